@@ -1,0 +1,31 @@
+cmake_minimum_required(VERSION 3.10)
+project(fmi_adapter C)
+
+find_package(catkin REQUIRED)
+catkin_python_setup()
+# add_fmu() for this package and for every package that depends on it.
+catkin_package(CFG_EXTRAS fmu_build.cmake)
+include("${CATKIN_DEVEL_PREFIX}/share/${PROJECT_NAME}/cmake/fmu_build.cmake")
+
+# Example FMUs built from this package's own C sources: the C++ adapter's
+# TransportDelay and a DampedPendulum, in FMI 2.0 and 3.0. The tests and the
+# demo run them; they land in devel/share/fmi_adapter/fmus/fmi<2|3>/.
+set(FMU_OUT "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_SHARE_DESTINATION}/fmus")
+foreach(model transport_delay pendulum)
+  if(model STREQUAL transport_delay)
+    set(name TransportDelay)
+  else()
+    set(name DampedPendulum)
+  endif()
+  foreach(version 2 3)
+    add_fmu(${name}_fmi${version}
+      FMI_VERSION ${version}
+      MODEL_DIR "${CMAKE_CURRENT_SOURCE_DIR}/test_fmus/${model}"
+      MODEL_DESCRIPTION "${CMAKE_CURRENT_SOURCE_DIR}/test_fmus/${model}/fmi${version}ModelDescription.xml"
+      OUTPUT "${FMU_OUT}/fmi${version}/${name}.fmu")
+  endforeach()
+endforeach()
+
+catkin_install_python(PROGRAMS nodes/fmi_adapter_node
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -1,0 +1,20 @@
+<launch>
+  <!-- Any FMU as a ROS node. Example:
+       roslaunch fmi_adapter fmi_adapter_node.launch fmu_path:=/path/to/Model.fmu -->
+  <arg name="fmu_path" doc="the FMU file to run (required)"/>
+  <arg name="node_name" default="fmi_adapter_node" doc="the node's name, and so its topics' namespace"/>
+  <arg name="step_size" default="0.0" doc="communication step in s; 0 = the FMU's default experiment step"/>
+  <arg name="update_period" default="0.01" doc="period of the timer that steps the FMU, s"/>
+  <arg name="interpolate_input" default="true" doc="linear interpolation between input samples (false: hold)"/>
+  <arg name="params_file" default="" doc="a rosparam YAML of FMU parameter values, loaded into the node's namespace"/>
+  <arg name="clock_master" default="false" doc="publish /clock and run as fast as possible"/>
+
+  <node name="$(arg node_name)" pkg="fmi_adapter" type="fmi_adapter_node" output="screen" required="true">
+    <param name="fmu_path" value="$(arg fmu_path)"/>
+    <param name="step_size" value="$(arg step_size)"/>
+    <param name="update_period" value="$(arg update_period)"/>
+    <param name="interpolate_input" value="$(arg interpolate_input)"/>
+    <param name="clock_master" value="$(arg clock_master)"/>
+    <rosparam if="$(eval arg('params_file') != '')" command="load" file="$(arg params_file)"/>
+  </node>
+</launch>

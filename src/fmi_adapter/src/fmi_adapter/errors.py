@@ -1,0 +1,49 @@
+"""Errors and warnings of the FMI-Adapter.
+
+Every message names what is wrong: the FMU file, the variable, the FMI
+function and what the FMU itself logged.
+"""
+from __future__ import annotations
+
+
+class FMIAdapterError(Exception):
+    """Base class of everything the FMI-Adapter raises."""
+
+
+class FMUFileError(FMIAdapterError):
+    """The FMU file is missing, not an FMU, or has no binary or interface we can run."""
+
+
+class UnknownVariableError(FMIAdapterError, KeyError):
+    """A variable name that the FMU does not have."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class VariableUsageError(FMIAdapterError):
+    """A variable used against its causality or type (a value on a non-input, say)."""
+
+
+class AdapterStateError(FMIAdapterError):
+    """A call that the adapter's current mode does not allow."""
+
+
+class FMUCallError(FMIAdapterError):
+    """An FMI function returned an error status; carries what the FMU logged."""
+
+    def __init__(self, function: str, status: int, fmu_messages: list[str], fmu_path: str):
+        label = {2: "discard", 3: "error", 4: "fatal"}.get(status, str(status))
+        detail = "; ".join(fmu_messages) if fmu_messages else "the FMU logged nothing"
+        super().__init__(f"{function} failed with status {label} in {fmu_path}: {detail}")
+        self.function = function
+        self.status = status
+        self.fmu_messages = fmu_messages
+
+
+class StopTimeReached(FMIAdapterError):
+    """A step past the FMU's stop time, when the adapter was asked to honour it."""
+
+
+class FMUValidationWarning(UserWarning):
+    """The model description fails fmpy's strict schema validation but can run."""

@@ -1,0 +1,119 @@
+"""Opening an FMU file: checks that name the problem, the model description,
+the interface to run and the folder it is unpacked into.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+import warnings
+import zipfile
+from dataclasses import dataclass
+
+import fmpy
+from fmpy.model_description import ModelDescription, ValidationError
+
+from .errors import FMUFileError, FMUValidationWarning
+
+CO_SIMULATION = "CoSimulation"
+MODEL_EXCHANGE = "ModelExchange"
+INTERFACES = (CO_SIMULATION, MODEL_EXCHANGE)
+
+
+@dataclass
+class OpenedFMU:
+    """An FMU checked, described and unpacked into a folder of its own."""
+
+    path: str
+    model_description: ModelDescription
+    interface: str           # CO_SIMULATION or MODEL_EXCHANGE
+    model_identifier: str
+    unzip_dir: str
+
+    @property
+    def fmi_major(self) -> int:
+        return int(self.model_description.fmiVersion.split(".")[0])
+
+    def remove(self) -> None:
+        shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+
+def read_model_description(path: str) -> ModelDescription:
+    """The model description, strictly validated if it can be, else leniently
+    with one FMUValidationWarning that names the schema problems: FMUs from
+    common exporters fail fmpy's strict validation yet run fine."""
+    try:
+        return fmpy.read_model_description(path, validate=True)
+    except ValidationError as error:
+        problems = "; ".join(str(p) for p in error.problems[:5]) or str(error)
+        more = len(error.problems) - 5
+        if more > 0:
+            problems += f" (and {more} more)"
+        warnings.warn(f"{path}: modelDescription.xml fails fmpy's schema validation "
+                      f"({problems}); loading it anyway", FMUValidationWarning, stacklevel=3)
+    except Exception as error:  # lxml or fmpy parse failure
+        raise FMUFileError(f"{path}: modelDescription.xml cannot be read: {error}") from error
+    try:
+        return fmpy.read_model_description(path, validate=False)
+    except Exception as error:
+        raise FMUFileError(f"{path}: modelDescription.xml cannot be read: {error}") from error
+
+
+def open_fmu(path: str, interface: str | None = None, tmp_path: str | None = None) -> OpenedFMU:
+    """Check `path`, read its model description, choose the interface and unpack it.
+
+    Args:
+        path: the .fmu file.
+        interface: CO_SIMULATION, MODEL_EXCHANGE, or None for co-simulation
+            where offered, else model exchange.
+        tmp_path: the folder to create the unpacking folder in (default: the
+            system's temporary folder).
+
+    Raises:
+        FMUFileError: missing file, not a zip, no modelDescription.xml, no
+            binary for this platform, or the interface asked for not offered.
+    """
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise FMUFileError(f"FMU file not found: {path}")
+    if not os.path.isfile(path):
+        raise FMUFileError(f"not a file: {path}")
+    if not zipfile.is_zipfile(path):
+        raise FMUFileError(f"{path} is not an FMU: not a zip archive")
+    with zipfile.ZipFile(path) as archive:
+        names = set(archive.namelist())
+    if "modelDescription.xml" not in names:
+        raise FMUFileError(f"{path} is not an FMU: it has no modelDescription.xml")
+
+    md = read_model_description(path)
+    major = int(md.fmiVersion.split(".")[0])
+    if major not in (2, 3):
+        raise FMUFileError(f"{path} is an FMI {md.fmiVersion} FMU; FMI 2.0 and 3.0 are supported")
+    offered = {CO_SIMULATION: md.coSimulation, MODEL_EXCHANGE: md.modelExchange}
+    if interface is None:
+        interface = CO_SIMULATION if md.coSimulation else MODEL_EXCHANGE
+    elif interface not in INTERFACES:
+        raise FMUFileError(f"unknown FMI interface {interface!r}; use one of {INTERFACES}")
+    if offered[interface] is None:
+        have = [name for name, kind in offered.items() if kind is not None]
+        raise FMUFileError(f"{path} does not offer {interface} (it offers "
+                           f"{', '.join(have) if have else 'no interface at all'})")
+
+    platform = fmpy.platform  # fmpy names FMI 3.0 platform tuples the same way
+    platforms = [p for p in fmpy.supported_platforms(path) if p != "c-code"]
+    if platform not in platforms:
+        has = ", ".join(platforms) if platforms else "none"
+        hint = (" It has C sources: 'python -m fmpy compile' can build one."
+                if "c-code" in fmpy.supported_platforms(path) else "")
+        raise FMUFileError(f"{path} has no binary for this platform ({platform}); "
+                           f"binaries it has: {has}.{hint}")
+
+    # Each instance gets its own folder: an FMU's binary may keep global
+    # state per loaded library, and a library is loaded once per path.
+    unzip_dir = tempfile.mkdtemp(prefix="fmi_adapter_", dir=tmp_path)
+    try:
+        fmpy.extract(path, unzipdir=unzip_dir)
+    except Exception as error:
+        shutil.rmtree(unzip_dir, ignore_errors=True)
+        raise FMUFileError(f"{path} cannot be unpacked: {error}") from error
+    return OpenedFMU(path, md, interface, offered[interface].modelIdentifier, unzip_dir)

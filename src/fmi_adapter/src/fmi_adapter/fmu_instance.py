@@ -1,0 +1,291 @@
+"""One running FMU behind one set of calls, whatever its FMI version (2.0, 3.0)
+and interface (co-simulation; model exchange integrated here with fmpy's
+CVode). Lifecycle calls go through fmpy; the calls made every step (set and
+get values, do a step) go straight to the binary's functions with buffers
+made once, which is what keeps the adapter as fast as a bare fmpy loop.
+"""
+from __future__ import annotations
+
+import ctypes
+import logging
+from collections import deque
+from ctypes import POINTER, byref, c_bool, c_double, c_int, c_int32, c_size_t, c_uint, c_void_p
+
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+from fmpy.fmi3 import FMU3Model, FMU3Slave
+
+from . import fmu_file
+from .errors import FMUCallError
+
+LOG = logging.getLogger("fmi_adapter.fmu")
+
+REAL, INTEGER, BOOLEAN = "real", "integer", "boolean"
+
+# Variable types of the two standards onto the kinds the adapter handles.
+KIND_OF_TYPE = {
+    "Real": REAL, "Float64": REAL,
+    "Integer": INTEGER, "Enumeration": INTEGER, "Int32": INTEGER,
+    "Boolean": BOOLEAN,
+}
+
+_LOG_LEVEL = {0: logging.DEBUG, 1: logging.WARNING, 2: logging.WARNING, 3: logging.ERROR,
+              4: logging.CRITICAL}
+_FAILED = 2  # fmi2Discard/fmi3Discard and worse
+
+
+class ValueAccess:
+    """Raw getter and setter of one value kind, with the C types they take."""
+
+    __slots__ = ("get", "set", "ctype", "fmi3")
+
+    def __init__(self, dll, prefix: str, suffix: str, ctype, fmi3: bool):
+        self.ctype = ctype
+        self.fmi3 = fmi3
+        self.get = getattr(dll, f"{prefix}Get{suffix}")
+        self.set = getattr(dll, f"{prefix}Set{suffix}")
+        args = [c_void_p, POINTER(c_uint), c_size_t, POINTER(ctype)]
+        if fmi3:
+            args.append(c_size_t)
+        self.get.argtypes = args
+        self.set.argtypes = args
+        self.get.restype = self.set.restype = c_int
+
+
+class FMUInstance:
+    """An instantiated FMU in one of the four (version, interface) flavours.
+
+    Args:
+        opened: the unpacked FMU.
+        instance_name: the FMI instance name (shown in the FMU's log).
+    """
+
+    def __init__(self, opened: fmu_file.OpenedFMU, instance_name: str):
+        self.opened = opened
+        md = opened.model_description
+        self.fmi3 = opened.fmi_major >= 3
+        self.model_exchange = opened.interface == fmu_file.MODEL_EXCHANGE
+        self.messages: deque[str] = deque(maxlen=8)
+        cls = {(False, False): FMU2Slave, (False, True): FMU2Model,
+               (True, False): FMU3Slave, (True, True): FMU3Model}[(self.fmi3, self.model_exchange)]
+        try:
+            # fmpy calls the FMI 3.0 instantiation token `guid` too.
+            self.fmu = cls(guid=md.guid, unzipDirectory=opened.unzip_dir,
+                           modelIdentifier=opened.model_identifier, instanceName=instance_name)
+        except (OSError, AttributeError) as error:
+            raise FMUCallError("loading the binary", 3, [str(error)], opened.path) from error
+        self._instantiate()
+        dll = self.fmu.dll
+        if self.fmi3:
+            self.access = {REAL: ValueAccess(dll, "fmi3", "Float64", c_double, True),
+                           INTEGER: ValueAccess(dll, "fmi3", "Int32", c_int32, True),
+                           BOOLEAN: ValueAccess(dll, "fmi3", "Boolean", c_bool, True)}
+        else:
+            self.access = {REAL: ValueAccess(dll, "fmi2", "Real", c_double, False),
+                           INTEGER: ValueAccess(dll, "fmi2", "Integer", c_int, False),
+                           BOOLEAN: ValueAccess(dll, "fmi2", "Boolean", c_int, False)}
+        self.component = self.fmu.component
+        self._raw_do_step = None
+        if not self.model_exchange:
+            self._raw_do_step = getattr(dll, "fmi3DoStep" if self.fmi3 else "fmi2DoStep")
+            if self.fmi3:
+                self._raw_do_step.argtypes = [c_void_p, c_double, c_double, c_bool,
+                                              POINTER(c_bool), POINTER(c_bool), POINTER(c_bool),
+                                              POINTER(c_double)]
+                self._step_flags = [c_bool(), c_bool(), c_bool(), c_double()]
+                self._step_refs = [byref(f) for f in self._step_flags]
+            else:
+                self._raw_do_step.argtypes = [c_void_p, c_double, c_double, c_int]
+            self._raw_do_step.restype = c_int
+        self.solver = None
+        self.next_event_time: float | None = None
+        self.terminated_by_fmu = False
+        self.do_step = self._make_do_step()
+
+    # -------------------------------------------------------------- logging
+    def _log(self, status: int, category: bytes | None, message: bytes | None) -> None:
+        text = (message or b"").decode("utf-8", "replace")
+        self.messages.append(text)
+        LOG.log(_LOG_LEVEL.get(status, logging.ERROR), "%s: %s", self.opened.path, text)
+
+    def _instantiate(self) -> None:
+        if self.fmi3:
+            def log_message(env, status, category, message):
+                self._log(status, category, message)
+            if self.model_exchange:
+                call = lambda: self.fmu.instantiate(logMessage=log_message)
+            else:
+                call = lambda: self.fmu.instantiate(logMessage=log_message, eventModeUsed=False)
+        else:
+            from fmpy import calloc, free
+            self._callbacks = fmi2CallbackFunctions()
+            self._callbacks.logger = fmi2CallbackLoggerTYPE(
+                lambda env, name, status, category, message: self._log(status, category, message))
+            self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            try:  # formats the variadic message in C, which ctypes cannot
+                from fmpy.logging import addLoggerProxy
+                addLoggerProxy(byref(self._callbacks))
+            except Exception:  # pragma: no cover - fmpy without its logging helper
+                pass
+            call = lambda: self.fmu.instantiate(callbacks=self._callbacks)
+        try:
+            call()
+        except Exception as error:
+            raise FMUCallError("instantiate", 3, list(self.messages) or [str(error)],
+                               self.opened.path) from error
+
+    def fail(self, function: str, status: int):
+        raise FMUCallError(function, status, list(self.messages), self.opened.path)
+
+    def _call(self, function: str, call, *args):
+        """A lifecycle call through fmpy, its failure turned into FMUCallError."""
+        try:
+            return call(*args)
+        except FMICallException as error:
+            self.fail(function, getattr(error, "status", 3))
+
+    # ------------------------------------------------------------ lifecycle
+    def enter_initialization(self, start_time: float, stop_time: float | None,
+                             tolerance: float | None) -> None:
+        if self.fmi3:
+            self._call("fmi3EnterInitializationMode", self.fmu.enterInitializationMode,
+                       tolerance, start_time, stop_time)
+        else:
+            self._call("fmi2SetupExperiment", self.fmu.setupExperiment,
+                       tolerance, start_time, stop_time)
+            self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+
+    def exit_initialization(self, start_time: float, step_size: float, tolerance: float) -> None:
+        name = "fmi3ExitInitializationMode" if self.fmi3 else "fmi2ExitInitializationMode"
+        self._call(name, self.fmu.exitInitializationMode)
+        if self.model_exchange:
+            self._settle_events()
+            self._call("enterContinuousTimeMode", self.fmu.enterContinuousTimeMode)
+            self._make_solver(start_time, step_size, tolerance)
+
+    def terminate_and_free(self) -> None:
+        try:
+            self.fmu.terminate()
+        except Exception:
+            pass  # an FMU in error mode may refuse; it is freed all the same
+        try:
+            self.fmu.freeInstance()
+        except Exception as error:  # pragma: no cover
+            LOG.warning("%s: freeing the instance failed: %s", self.opened.path, error)
+
+    # -------------------------------------------------------------- stepping
+    def _make_do_step(self):
+        """do_step(t, h) for this flavour, as a closure over the raw function:
+        it runs every step, so it does no more than the call and the check."""
+        if self.model_exchange:
+            return lambda t, h: self._integrate(t, t + h)
+        raw, component, fail = self._raw_do_step, self.component, self.fail
+        if self.fmi3:
+            refs, flags = self._step_refs, self._step_flags
+
+            def do_step(t: float, h: float) -> None:
+                status = raw(component, t, h, True, *refs)
+                if status >= _FAILED:
+                    fail("fmi3DoStep", status)
+                if flags[1].value:
+                    self.terminated_by_fmu = True
+        else:
+            def do_step(t: float, h: float) -> None:
+                status = raw(component, t, h, 1)
+                if status >= _FAILED:
+                    fail("fmi2DoStep", status)
+        return do_step
+
+    def make_reader(self, kind: str, vr: int, what: str):
+        """A function returning the current value of one variable."""
+        access = self.access[kind]
+        get, component, fail = access.get, self.component, self.fail
+        vrs, vals = (c_uint * 1)(vr), (access.ctype * 1)()
+        if access.fmi3:
+            def read():
+                status = get(component, vrs, 1, vals, 1)
+                if status >= _FAILED:
+                    fail(what, status)
+                return vals[0]
+        else:
+            def read():
+                status = get(component, vrs, 1, vals)
+                if status >= _FAILED:
+                    fail(what, status)
+                return vals[0]
+        return read
+
+    def make_writer(self, kind: str, vrs_list: list[int], what: str):
+        """A function writing values (a sequence, one per reference) in one call."""
+        access = self.access[kind]
+        put, component, fail = access.set, self.component, self.fail
+        n = len(vrs_list)
+        vrs, vals = (c_uint * n)(*vrs_list), (access.ctype * n)()
+        if access.fmi3:
+            def write(values):
+                vals[:] = values
+                status = put(component, vrs, n, vals, n)
+                if status >= _FAILED:
+                    fail(what, status)
+        else:
+            def write(values):
+                vals[:] = values
+                status = put(component, vrs, n, vals)
+                if status >= _FAILED:
+                    fail(what, status)
+        return write
+
+    # ------------------------------------------------ model exchange, CVode
+    def _settle_events(self) -> None:
+        """Event iteration until the discrete states are settled."""
+        update = self.fmu.updateDiscreteStates if self.fmi3 else self.fmu.newDiscreteStates
+        for _ in range(1000):
+            info = self._call("event update", update)
+            needed, terminate, _, _, time_defined, next_time = info
+            if terminate:
+                self.terminated_by_fmu = True
+            if not needed:
+                self.next_event_time = next_time if time_defined else None
+                return
+        self.fail("event iteration (no end after 1000 rounds)", 3)
+
+    def _make_solver(self, start_time: float, step_size: float, tolerance: float) -> None:
+        from fmpy.sundials import CVodeSolver
+        md = self.opened.model_description
+        fmu = self.fmu
+        self.solver = CVodeSolver(
+            nx=md.numberOfContinuousStates, nz=md.numberOfEventIndicators,
+            get_x=fmu.getContinuousStates, set_x=fmu.setContinuousStates,
+            get_dx=fmu.getContinuousStateDerivatives if self.fmi3 else fmu.getDerivatives,
+            get_z=fmu.getEventIndicators, get_nominals=fmu.getNominalsOfContinuousStates,
+            set_time=fmu.setTime, input=self, startTime=start_time,
+            maxStep=step_size, relativeTolerance=tolerance)
+        self.apply_inputs = lambda t: None  # the adapter installs its own
+
+    def apply(self, t: float) -> None:
+        """CVode's input hook (called from its root function)."""
+        self.apply_inputs(t)
+
+    def _integrate(self, t: float, t_end: float) -> None:
+        fmu = self.fmu
+        while t < t_end - 1e-12 * max(1.0, abs(t_end)):
+            t_next = t_end
+            if self.next_event_time is not None and self.next_event_time < t_next:
+                t_next = self.next_event_time
+            try:
+                state_event, _, t_reached = self.solver.step(t, t_next)
+            except RuntimeError as error:
+                raise FMUCallError("CVode", 3, [str(error)], self.opened.path) from error
+            fmu.setTime(t_reached)
+            step_event, terminate = fmu.completedIntegratorStep()
+            time_event = self.next_event_time is not None and t_reached >= self.next_event_time
+            if terminate:
+                self.terminated_by_fmu = True
+            if state_event or step_event or time_event:
+                fmu.enterEventMode()
+                self._settle_events()
+                fmu.enterContinuousTimeMode()
+                self.solver.reset(t_reached)
+            t = t_reached

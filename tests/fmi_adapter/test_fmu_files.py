@@ -1,0 +1,68 @@
+"""Bad FMU files get errors that name the problem."""
+from __future__ import annotations
+
+import zipfile
+
+import pytest
+
+from conftest import built_fmu
+from fmi_adapter import FMIAdapter, FMUFileError, FMUValidationWarning
+
+DELAY2 = built_fmu("fmi_adapter", "fmus/fmi2/TransportDelay.fmu")
+
+
+def repack(src: str, dst, drop_prefix: str = "", edit=None, extra: dict | None = None):
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            if drop_prefix and item.filename.startswith(drop_prefix):
+                continue
+            data = zin.read(item.filename)
+            if edit and item.filename == "modelDescription.xml":
+                data = edit(data.decode()).encode()
+            zout.writestr(item, data)
+        for name, data in (extra or {}).items():
+            zout.writestr(name, data)
+    return str(dst)
+
+
+def test_missing_file():
+    with pytest.raises(FMUFileError, match="FMU file not found: /no/such.fmu"):
+        FMIAdapter("/no/such.fmu")
+
+
+def test_not_a_zip(tmp_path):
+    bad = tmp_path / "bad.fmu"
+    bad.write_text("hello")
+    with pytest.raises(FMUFileError, match=r"bad.fmu is not an FMU: not a zip archive"):
+        FMIAdapter(str(bad))
+
+
+def test_no_model_description(tmp_path):
+    path = repack(DELAY2, tmp_path / "nomd.fmu", drop_prefix="modelDescription.xml")
+    with pytest.raises(FMUFileError, match="has no modelDescription.xml"):
+        FMIAdapter(path)
+
+
+def test_no_binary_for_this_platform_names_the_ones_it_has(tmp_path):
+    path = repack(DELAY2, tmp_path / "win.fmu", drop_prefix="binaries/",
+                  extra={"binaries/win64/TransportDelay.dll": b"MZ"})
+    with pytest.raises(FMUFileError, match=r"no binary for this platform \(linux64\); "
+                                           r"binaries it has: win64.*C sources"):
+        FMIAdapter(path)
+
+
+def test_interface_not_offered():
+    with pytest.raises(FMUFileError, match="does not offer ModelExchange.*CoSimulation"):
+        FMIAdapter(DELAY2, interface="ModelExchange")
+
+
+def test_schema_problem_loads_with_one_warning(tmp_path):
+    # An attribute the schema does not know: lxml's validation fails, the FMU runs.
+    path = repack(DELAY2, tmp_path / "lax.fmu",
+                  edit=lambda xml: xml.replace('generationTool=', 'exporterQuirk="1" generationTool='))
+    with pytest.warns(FMUValidationWarning, match="lax.fmu.*schema.*exporterQuirk") as record:
+        with FMIAdapter(path, 0.001) as a:
+            a.exit_initialization_mode(0.0)
+            a.do_steps_until(0.01)
+            assert a.get_value("steps") == 10
+    assert len([w for w in record if issubclass(w.category, FMUValidationWarning)]) == 1

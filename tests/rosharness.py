@@ -1,0 +1,135 @@
+"""Running ROS processes from tests: a roscore of our own and nodes under it.
+
+Nothing here assumes a master is running or talks to anything but loopback.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import tempfile
+import time
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(predicate, timeout: float, interval: float = 0.02, what: str = "condition"):
+    """Poll `predicate` until it returns a truthy value; AssertionError on timeout."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(interval)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+class RosMaster:
+    """`roscore -p PORT` with its own ROS_MASTER_URI, log and home folders."""
+
+    def __init__(self):
+        self.port = free_port()
+        self.home = tempfile.mkdtemp(prefix="ros_home_")
+        self.uri = f"http://127.0.0.1:{self.port}"
+        self.env = {
+            "ROS_MASTER_URI": self.uri,
+            "ROS_IP": "127.0.0.1",
+            "ROS_HOSTNAME": "127.0.0.1",
+            "ROS_HOME": self.home,
+            "ROS_LOG_DIR": os.path.join(self.home, "log"),
+        }
+        self.process: subprocess.Popen | None = None
+
+    def child_env(self, **extra: str) -> dict[str, str]:
+        env = dict(os.environ)
+        env.update(self.env)
+        env.update(extra)
+        return env
+
+    def __enter__(self) -> "RosMaster":
+        self.process = subprocess.Popen(
+            ["roscore", "-p", str(self.port)], env=self.child_env(),
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        import rosgraph
+        master = rosgraph.Master("/rosharness", master_uri=self.uri)
+
+        def online():
+            if self.process.poll() is not None:
+                raise RuntimeError(f"roscore on port {self.port} exited with "
+                                   f"{self.process.returncode}")
+            try:
+                master.getPid()
+                return True
+            except Exception:
+                return False
+        wait_for(online, 30.0, 0.1, f"roscore on port {self.port}")
+        return self
+
+    def __exit__(self, *exc) -> None:
+        stop_process(self.process)
+
+
+def stop_process(process: subprocess.Popen | None, timeout: float = 10.0) -> None:
+    """SIGINT the process group of `process` (ours alone), then SIGKILL."""
+    if process is None or process.poll() is not None:
+        return
+    try:
+        os.killpg(process.pid, signal.SIGINT)
+        process.wait(timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait(timeout)
+    except ProcessLookupError:
+        pass
+
+
+class Node:
+    """A node started with rosrun (or any command) under the test master."""
+
+    def __init__(self, master: RosMaster, command: list[str], **env: str):
+        self.log = tempfile.NamedTemporaryFile(prefix="node_", suffix=".log", delete=False)
+        self.process = subprocess.Popen(command, env=master.child_env(**env), stdout=self.log,
+                                        stderr=subprocess.STDOUT, start_new_session=True)
+
+    def output(self) -> str:
+        with open(self.log.name, encoding="utf-8", errors="replace") as f:
+            return f.read()
+
+    def wait(self, timeout: float) -> int:
+        return self.process.wait(timeout)
+
+    def stop(self) -> None:
+        stop_process(self.process)
+
+    def __enter__(self) -> "Node":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+        os.unlink(self.log.name)
+
+
+class Collector:
+    """Subscribe to a topic and keep (receive time, message) pairs."""
+
+    def __init__(self, topic: str, msg_type):
+        import rospy
+        self.messages: list = []
+        self.sub = rospy.Subscriber(topic, msg_type, self._on, queue_size=1000)
+
+    def _on(self, msg) -> None:
+        self.messages.append((time.monotonic(), msg))
+
+    def close(self) -> None:
+        self.sub.unregister()
+
+    def __enter__(self) -> "Collector":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
