@@ -12,10 +12,10 @@ setup:
 
 build: setup
 	@mkdir -p build && touch build/CATKIN_IGNORE
-	@if [ ! -f build/Makefile ]; then \
-	  cmake -S . -B build -DPYTHON_EXECUTABLE=$(PY) -DCATKIN_DEVEL_PREFIX=$(ROOT)/devel \
-	        -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=OFF >build/configure.log || \
-	  { cat build/configure.log; exit 1; }; fi
+	@# configured every time: catkin finds the packages under src/ at configure time
+	@cmake -S . -B build -DPYTHON_EXECUTABLE=$(PY) -DCATKIN_DEVEL_PREFIX=$(ROOT)/devel \
+	       -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=OFF >build/configure.log 2>&1 || \
+	  { cat build/configure.log; exit 1; }
 	@$(MAKE) --no-print-directory -C build -j2 >build/build.log 2>&1 || { tail -50 build/build.log; exit 1; }
 	@touch devel/CATKIN_IGNORE
 	@echo "build: devel space in $(ROOT)/devel (source devel/setup.bash)"

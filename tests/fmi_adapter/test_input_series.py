@@ -66,3 +66,11 @@ def test_far_jumps_are_found_by_bisection():
         s.add(float(k), float(k) * 2)
     assert s.value_at(0.5) == pytest.approx(1.0)
     assert s.value_at(500.25) == pytest.approx(1000.5)
+
+
+def test_past_the_last_sample_after_dropping_holds_it():
+    s = InputSeries(0.0, True)
+    for k in range(300):
+        s.add(float(k), float(k))
+    assert s.value_at(299.5) == 299.0
+    assert s.value_at(400.0) == 299.0

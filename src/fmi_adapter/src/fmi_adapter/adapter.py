@@ -160,6 +160,7 @@ class FMIAdapter:
         self._fmu_time = self._start_time
         self.reached_stop_time = False
         self._feed = None                 # per-kind functions feeding the inputs each step
+        self._inputs_set_at = None        # FMU time the inputs were last set for, if still valid
         self._output_readers: dict = {}
         self._slack = 1e-6 * self._step   # "at or before" in do_steps_until
         self._stop_limit = (self._stop_time + 1e-9 * max(1.0, abs(self._stop_time))
@@ -343,6 +344,7 @@ class FMIAdapter:
             self._inputs[name] = series
             self._feed = None
         series.add(self._to_fmu_time(time), value)
+        self._inputs_set_at = None
 
     def _build_feed(self):
         """One function per value kind in use that sets all inputs of that
@@ -365,8 +367,10 @@ class FMIAdapter:
         return feed
 
     def _apply_inputs_at(self, t: float) -> None:
-        for feed in (self._feed if self._feed is not None else self._build_feed()):
-            feed(t)
+        if self._inputs and self._inputs_set_at != t:
+            for feed in (self._feed if self._feed is not None else self._build_feed()):
+                feed(t)
+            self._inputs_set_at = t
 
     # --------------------------------------------------------------- stepping
     def _to_fmu_time(self, t: TimeLike) -> float:
@@ -381,7 +385,8 @@ class FMIAdapter:
 
     def do_step(self, step: TimeLike | None = None) -> rospy.Time:
         """One communication step (the adapter's step size unless `step` is
-        given), with every input set to its value at the step's start.
+        given), with every input set to its value at the step's start, and
+        to its value at the step's end afterwards (for direct feedthrough).
 
         Returns the new simulation time (ROS time).
 
@@ -401,6 +406,7 @@ class FMIAdapter:
                 raise FMIAdapterError(f"{self.fmu_path} cannot handle a variable communication "
                                       f"step size; it steps by {self._step} s only")
         self._step_once(h)
+        self._apply_inputs_at(self._fmu_time)
         return self.get_simulation_time()
 
     def _step_once(self, h: float) -> None:
@@ -409,9 +415,7 @@ class FMIAdapter:
             self.reached_stop_time = True
             raise StopTimeReached(f"{self.fmu_path}: a step to t = {t + h:.9g} s would pass "
                                   f"the stop time {self._stop_time:g} s")
-        if self._inputs:
-            for feed in (self._feed if self._feed is not None else self._build_feed()):
-                feed(t)
+        self._apply_inputs_at(t)
         self._instance.do_step(t, h)
         if h == self._step:
             self._steps += 1
@@ -422,7 +426,10 @@ class FMIAdapter:
 
     def do_steps_until(self, time: TimeLike) -> None:
         """Step (at the step size) as far as ROS `time` allows: the last step
-        ends at or before it, within a millionth of a step. With the stop
+        ends at or before it, within a millionth of a step. Each step takes
+        the inputs at its start; at the end they are set to their values at
+        the time reached, so that outputs with direct feedthrough are those
+        of that time. With the stop
         time honoured, stepping ends there (``reached_stop_time``). Read the
         time reached with ``get_simulation_time``.
 
@@ -444,6 +451,8 @@ class FMIAdapter:
         step_once = self._step_once
         while self._fmu_time + h <= limit:
             step_once(h)
+        # Outputs with direct feedthrough then show g(x(t), u(t)) at the time reached.
+        self._apply_inputs_at(self._fmu_time)
         if stopped:
             self.reached_stop_time = True
 

@@ -66,6 +66,7 @@ class InputSeries:
             # needed again: drop them now and then, not at every step.
             del times[:k]
             del self._values[:k]
+            n -= k
             k = 0
         self._cursor = k
         if k + 1 == n or not self.interpolate:

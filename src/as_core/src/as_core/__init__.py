@@ -1,0 +1,1 @@
+"""Shared core of the DevKit stack: kinematics and command profiles (no ROS)."""

@@ -1,0 +1,142 @@
+"""Command profiles: the scenarios of the design note (§7.7, §8) and the
+paper's field-test sequence (§5.1), as named, parameterised trapezoids.
+
+A segment ramps linearly from 0 to its (v, w) over `ramp` seconds from its
+start, holds, and ramps back to 0 by its end. Segments do not overlap.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+class ProfileError(ValueError):
+    """An unknown profile name or an invalid profile parameter."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One trapezoid of the command: (v, w) held on [start + ramp, end - ramp]."""
+
+    start: float
+    end: float
+    v: float = 0.0
+    w: float = 0.0
+    ramp: float = 1.0
+    kind: str = ""  # "forward", "backward", "turn_cw", "turn_ccw", "arc"
+
+    def gain(self, t: float) -> float:
+        if t <= self.start or t >= self.end:
+            return 0.0
+        if self.ramp <= 0.0:
+            return 1.0
+        return min(1.0, (t - self.start) / self.ramp, (self.end - t) / self.ramp)
+
+
+def _kind(v: float, w: float) -> str:
+    if v == 0.0:
+        return "turn_cw" if w < 0 else "turn_ccw"
+    if w == 0.0:
+        return "forward" if v > 0 else "backward"
+    return "arc"
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A command profile: (v, w) as a function of time.
+
+    Attributes:
+        name: the scenario name.
+        segments: the trapezoids, in time order.
+        duration: how long to run it, s.
+        caster_angle: the casters' angle at the start (the plant's initial state).
+        filter_phi_init: the Path Filter's phi_hat_init consistent with it.
+    """
+
+    name: str
+    segments: tuple[Segment, ...]
+    duration: float
+    caster_angle: float = 0.0
+    filter_phi_init: float = 0.0
+    params: dict = field(default_factory=dict)
+
+    def command(self, t: float) -> tuple[float, float]:
+        for s in self.segments:
+            if s.start < t < s.end:
+                g = s.gain(t)
+                return g * s.v, g * s.w
+        return 0.0, 0.0
+
+    def segment_at(self, t: float) -> Segment | None:
+        for s in self.segments:
+            if s.start <= t < s.end:
+                return s
+        return None
+
+
+def _segments(spec, ramp: float) -> tuple[Segment, ...]:
+    out = []
+    for start, end, v, w in spec:
+        if end - start < 2.0 * ramp:
+            raise ProfileError(f"segment [{start}, {end}] is shorter than its two {ramp} s ramps")
+        out.append(Segment(start, end, v, w, ramp, _kind(v, w)))
+    for a, b in zip(out, out[1:]):
+        if b.start < a.end:
+            raise ProfileError(f"segments [{a.start}, {a.end}] and [{b.start}, {b.end}] overlap")
+    return tuple(out)
+
+
+def s_field(v: float = 0.3, w: float = 0.5, hold: float = 5.0, gap: float = 1.0,
+            ramp: float = 1.0) -> Profile:
+    """The paper's field test (§5.1) and Fig. 9: forward, CW turn on the spot,
+    forward, backward, forward, with a standstill gap between segments."""
+    t, spec = 0.0, []
+    for sv, sw in ((v, 0.0), (0.0, -w), (v, 0.0), (-v, 0.0), (v, 0.0)):
+        spec.append((t, t + hold, sv, sw))
+        t += hold + gap
+    return Profile("S_FIELD", _segments(spec, ramp), duration=t, params=dict(
+        v=v, w=w, hold=hold, gap=gap, ramp=ramp))
+
+
+def s_turn(direction: int = -1, v: float = 0.3, w: float = 0.5, ramp: float = 1.0) -> Profile:
+    """Forward on [0, 4], standstill, turn on the spot on [5, 11] (CW for
+    direction -1), end at 13 s (§8)."""
+    if direction not in (-1, 1):
+        raise ProfileError(f"direction must be -1 (CW) or +1 (CCW), not {direction}")
+    spec = [(0.0, 4.0, v, 0.0), (5.0, 11.0, 0.0, direction * w)]
+    return Profile("S_TURN", _segments(spec, ramp), duration=13.0, params=dict(
+        direction=direction, v=v, w=w, ramp=ramp))
+
+
+def s_rev(v: float = 0.3, ramp: float = 1.0) -> Profile:
+    """Forward on [0, 5], then straight backward on [5, 13]: a direct
+    reversal through zero at 5 s; end at 14 s (§8, paper Fig. 7)."""
+    spec = [(0.0, 5.0, v, 0.0), (5.0, 13.0, -v, 0.0)]
+    return Profile("S_REV", _segments(spec, ramp), duration=14.0, params=dict(v=v, ramp=ramp))
+
+
+def s_bf(v: float = 0.3, ramp: float = 1.0) -> Profile:
+    """Backward on [0, 4] with the casters trailing backward (phi = pi), then
+    forward on [5, 10]; end at 11 s (§8, paper Fig. 13)."""
+    spec = [(0.0, 4.0, -v, 0.0), (5.0, 10.0, v, 0.0)]
+    return Profile("S_BF", _segments(spec, ramp), duration=11.0, caster_angle=math.pi,
+                   filter_phi_init=math.pi, params=dict(v=v, ramp=ramp))
+
+
+SCENARIOS = {"S_FIELD": s_field, "S_TURN": s_turn, "S_REV": s_rev, "S_BF": s_bf}
+
+
+def scenario(name: str, **params) -> Profile:
+    """The named scenario with its parameters overridden by keyword.
+
+    Raises:
+        ProfileError: an unknown name or parameter.
+    """
+    try:
+        make = SCENARIOS[name.upper()]
+    except KeyError:
+        raise ProfileError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}") from None
+    try:
+        return make(**params)
+    except TypeError as error:
+        raise ProfileError(f"scenario {name}: {error}") from None

@@ -1,0 +1,13 @@
+<launch>
+  <!-- The Path Filter between a path tracker (/velDes) and an engine driver (/velDesFil). -->
+  <arg name="params" default="$(find path_filter)/config/devkit.yaml" doc="rosparam YAML of the filter's parameters"/>
+  <arg name="enabled" default="true" doc="false: pass /velDes through unchanged"/>
+  <arg name="in" default="/velDes"/>
+  <arg name="out" default="/velDesFil"/>
+  <node name="PathFilter" pkg="path_filter" type="path_filter_node" output="screen" required="true">
+    <rosparam command="load" file="$(arg params)"/>
+    <param name="enabled" value="$(arg enabled)"/>
+    <remap from="velDes" to="$(arg in)"/>
+    <remap from="velDesFil" to="$(arg out)"/>
+  </node>
+</launch>
