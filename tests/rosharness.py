@@ -125,6 +125,12 @@ class Collector:
     def _on(self, msg) -> None:
         self.messages.append((time.monotonic(), msg))
 
+    def wait_connected(self, timeout: float = 20.0) -> "Collector":
+        """Until a publisher is connected: earlier messages would be lost."""
+        wait_for(lambda: self.sub.get_num_connections() > 0, timeout,
+                 what=f"a publisher of {self.sub.resolved_name}")
+        return self
+
     def close(self) -> None:
         self.sub.unregister()
 

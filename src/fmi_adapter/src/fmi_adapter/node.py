@@ -112,7 +112,7 @@ class FMIAdapterNode:
         if self.clock_master:
             self._run_as_clock_master()
             return
-        start = self._wait_for_clock()
+        start = wait_for_ros_time()
         with self.lock:
             self.adapter.exit_initialization_mode(start)
             self._publish_outputs()
@@ -123,14 +123,6 @@ class FMIAdapterNode:
         if not self._advance(rospy.Time.now()):
             self.timer.shutdown()
             rospy.signal_shutdown("FMU stop time reached")
-
-    def _wait_for_clock(self) -> rospy.Time:
-        """Under simulated time, ROS time is zero until the first /clock."""
-        now = rospy.Time.now()
-        while now.is_zero() and not rospy.is_shutdown():
-            time.sleep(0.005)
-            now = rospy.Time.now()
-        return now
 
     def _run_as_clock_master(self) -> None:
         period = rospy.Duration.from_sec(self.update_period)
@@ -149,6 +141,16 @@ class FMIAdapterNode:
                 ahead = (sim.to_sec() / self.real_time_factor) - (time.monotonic() - wall_start)
                 if ahead > 0:
                     time.sleep(ahead)
+
+
+def wait_for_ros_time() -> rospy.Time:
+    """ROS time, once there is one: under simulated time it is zero until
+    the first /clock arrives, and an FMU must not start at zero then."""
+    now = rospy.Time.now()
+    while now.is_zero() and not rospy.is_shutdown():
+        time.sleep(0.005)
+        now = rospy.Time.now()
+    return now
 
 
 def main() -> int:

@@ -13,8 +13,10 @@ Beyond it, what users of velocity smoothers expect:
 * ``~rate`` (0 Hz): > 0 publishes at that fixed rate instead of per command.
 * ``~enabled`` and the tuning constants (``~w_max``, ``~T_phi``, ``~T_w``,
   ``~x_c``, ``~y_c``, ``~r_c``, ``~trail_c``) through dynamic_reconfigure;
-  disabled passes ``velDes`` through unchanged (the A/B test). A new tuning
-  restarts the filter from its initial estimates.
+  disabled passes ``velDes`` through unchanged (the A/B test) while the
+  filter keeps running on the commands, so that switching it on does not
+  start from a stale estimate. A new tuning restarts the filter from its
+  initial estimates.
 * NaN or infinite commands are refused with a throttled warning.
 * Output stamps never go backwards; if ROS time jumps back (a restarted
   simulation) the filter restarts.
@@ -28,6 +30,7 @@ import rospy
 from geometry_msgs.msg import TwistStamped
 
 from fmi_adapter import FMIAdapter, FMIAdapterError
+from fmi_adapter.node import wait_for_ros_time
 
 from .reference import PathFilterError, PathFilterParams
 
@@ -81,7 +84,7 @@ class PathFilterNode:
             adapter.initialize_from_ros_parameters("~")
             for name, value in tuning.items():
                 adapter.set_initial_value(name, value)
-            adapter.exit_initialization_mode(rospy.Time.now())
+            adapter.exit_initialization_mode(wait_for_ros_time())
         except Exception:
             adapter.close()
             raise
