@@ -7,6 +7,7 @@ import argparse
 import importlib
 import json
 import pathlib
+import subprocess
 import sys
 import time
 
@@ -14,7 +15,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests"))  # rosharness: our own roscore
 
-BENCHMARKS = ["bench_fmi_adapter"]
+BENCHMARKS = ["bench_fmi_adapter", "bench_path_filter"]
 
 
 def main() -> int:
@@ -25,7 +26,16 @@ def main() -> int:
     args = parser.parse_args()
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    for name in args.only or BENCHMARKS:
+    names = args.only or BENCHMARKS
+    if len(names) > 1:
+        # one process per benchmark: rospy initialises a node once per process
+        for name in names:
+            cmd = [sys.executable, __file__, "--out", str(out), "--only", name]
+            if args.quick:
+                cmd.append("--quick")
+            subprocess.run(cmd, check=True)
+        return 0
+    for name in names:
         module = importlib.import_module(name)
         started = time.time()
         result = module.run(quick=args.quick)

@@ -117,10 +117,11 @@ class Node:
 class Collector:
     """Subscribe to a topic and keep (receive time, message) pairs."""
 
-    def __init__(self, topic: str, msg_type):
+    def __init__(self, topic: str, msg_type, tcp_nodelay: bool = False):
         import rospy
         self.messages: list = []
-        self.sub = rospy.Subscriber(topic, msg_type, self._on, queue_size=1000)
+        self.sub = rospy.Subscriber(topic, msg_type, self._on, queue_size=1000,
+                                    tcp_nodelay=tcp_nodelay)
 
     def _on(self, msg) -> None:
         self.messages.append((time.monotonic(), msg))

@@ -217,3 +217,8 @@ def test_model_exchange_follows_its_input():
         a.set_input_value("tau", 0.0, 4.905)
         a.do_steps_until(20.0)
         assert a.get_output_value("theta") == pytest.approx(math.asin(0.5), abs=1e-5)
+
+
+def test_coalescing_needs_held_inputs():
+    with pytest.raises(FMIAdapterError, match="coalesce_steps needs held inputs"):
+        FMIAdapter(DELAY[2], 0.001, interpolate_input=True, coalesce_steps=True)

@@ -106,6 +106,11 @@ class FMIAdapter:
         tolerance: relative tolerance for model exchange (CVode) and for
             ``setupExperiment``; default: the FMU's, else 1e-6.
         instance_name: the FMI instance name.
+        coalesce_steps: with held inputs, run a stretch of whole steps in
+            which no input changes as one communication step of that length
+            (the grid is kept). Only for FMUs whose results do not depend on
+            how such a stretch is split, such as FMUs that sub-step at a fixed
+            internal step (PathFilter.fmu); it saves the per-step call cost.
 
     Raises:
         FMUFileError: the file is missing, not an FMU, has no binary for this
@@ -117,7 +122,8 @@ class FMIAdapter:
     def __init__(self, fmu_path: str, step_size: TimeLike | None = None,
                  interpolate_input: bool = True, tmp_path: str | None = None, *,
                  interface: str | None = None, honour_stop_time: bool = False,
-                 tolerance: float | None = None, instance_name: str | None = None):
+                 tolerance: float | None = None, instance_name: str | None = None,
+                 coalesce_steps: bool = False):
         self._closed = True
         self._opened = fmu_file.open_fmu(fmu_path, interface, tmp_path)
         md = self._opened.model_description
@@ -150,6 +156,12 @@ class FMIAdapter:
             self._opened.remove()
             raise
         self._closed = False
+        if coalesce_steps and (interpolate_input
+                               or not self.can_handle_variable_communication_step_size()):
+            self.close()
+            raise FMIAdapterError("coalesce_steps needs held inputs (interpolate_input=False) "
+                                  "and an FMU that can vary its communication step")
+        self._coalesce = coalesce_steps
         self._variables = {v.name: _Variable(v, self._instance) for v in md.modelVariables}
         self._inputs: dict[str, InputSeries] = {}
         self._initial_values: dict[str, object] = {}
@@ -330,6 +342,20 @@ class FMIAdapter:
             VariableUsageError: `name` is not an input, or `value` is NaN or
                 infinite (the last good samples stay).
         """
+        self._add_sample(name, self._to_fmu_time(time), value)
+
+    def set_input_values(self, time: TimeLike, values: dict) -> None:
+        """Samples of several inputs at one ROS `time`; all or none are added.
+
+        Raises:
+            as set_input_value.
+        """
+        t = self._to_fmu_time(time)
+        checked = [(name, self._checked_input(name, value)) for name, value in values.items()]
+        for name, value in checked:
+            self._add_sample(name, t, value, checked=True)
+
+    def _checked_input(self, name: str, value):
         var = self._variable(name)
         if var.causality != "input":
             raise VariableUsageError(f"{name!r} is not an input of {self.fmu_path} "
@@ -337,13 +363,19 @@ class FMIAdapter:
         value = var.convert(value)
         if var.kind == REAL and not math.isfinite(value):
             raise VariableUsageError(f"refused non-finite value {value} for input {name!r}")
+        return value
+
+    def _add_sample(self, name: str, t: float, value, checked: bool = False) -> None:
+        if not checked:
+            value = self._checked_input(name, value)
         series = self._inputs.get(name)
         if series is None:
+            var = self._variables[name]
             initial = self._initial_values.get(name, var.start_value())
             series = InputSeries(initial, self.interpolate_input and var.kind == REAL)
             self._inputs[name] = series
             self._feed = None
-        series.add(self._to_fmu_time(time), value)
+        series.add(t, value)
         self._inputs_set_at = None
 
     def _build_feed(self):
@@ -440,7 +472,7 @@ class FMIAdapter:
             self._require_stepping("do_steps_until")
         target = self._to_fmu_time(time)
         h, slack = self._step, self._slack
-        if target < self._fmu_time - slack:
+        if target < self._fmu_time - slack:  # as is_after
             raise FMIAdapterError(
                 f"do_steps_until: time {target:.9f} s (FMU time) is before the simulation time "
                 f"{self._fmu_time:.9f} s; the FMU cannot step backwards")
@@ -448,17 +480,41 @@ class FMIAdapter:
         stopped = limit > self._stop_limit  # the stop time comes first
         if stopped:
             limit = self._stop_limit
-        step_once = self._step_once
-        while self._fmu_time + h <= limit:
-            step_once(h)
+        if self._coalesce:
+            self._coalesced_steps_until(limit)
+        else:
+            step_once = self._step_once
+            while self._fmu_time + h <= limit:
+                step_once(h)
         # Outputs with direct feedthrough then show g(x(t), u(t)) at the time reached.
         self._apply_inputs_at(self._fmu_time)
         if stopped:
             self.reached_stop_time = True
 
+    def _coalesced_steps_until(self, limit: float) -> None:
+        """Whole steps up to `limit`, each stretch of held inputs as one doStep."""
+        h = self._step
+        while self._fmu_time + h <= limit:
+            t = self._fmu_time
+            n = int((limit - t) / h)  # whole steps that fit
+            for series in self._inputs.values():
+                change = series.next_time_after(t)
+                if change is not None and change < t + n * h:
+                    # steps starting before the change keep the held value
+                    n = max(1, min(n, int(math.ceil((change - t) / h - 1e-9))))
+            self._apply_inputs_at(t)
+            self._instance.do_step(t, n * h)
+            self._steps += n
+            self._fmu_time = self._anchor + self._steps * h
+
     def get_simulation_time(self) -> rospy.Time:
         """The FMU's time as ROS time."""
         return rospy.Time(nsecs=self._offset_ns + int(round(self._fmu_time * 1e9)))
+
+    def is_after(self, time: TimeLike) -> bool:
+        """Whether the simulation time is past ROS `time` (by more than the
+        slack of do_steps_until), without building a rospy.Time."""
+        return self._to_fmu_time(time) < self._fmu_time - self._slack
 
     def get_fmu_time(self) -> float:
         """The FMU's own time in seconds."""

@@ -41,6 +41,11 @@ class InputSeries:
             self._values.insert(k, value)
             self._cursor = -1  # out-of-order samples are rare: seek afresh next time
 
+    def next_time_after(self, time: float) -> float | None:
+        """The time of the first sample after `time`, None if there is none."""
+        k = bisect.bisect_right(self._times, time)
+        return self._times[k] if k < len(self._times) else None
+
     def value_at(self, time: float) -> float:
         """The input's value at `time`.
 

@@ -17,6 +17,10 @@ Beyond it, what users of velocity smoothers expect:
   filter keeps running on the commands, so that switching it on does not
   start from a stale estimate. A new tuning restarts the filter from its
   initial estimates.
+* ``~interpolate_input`` (false): commands are held from their time on, and
+  the FMU runs each stretch between commands as one communication step
+  (PathFilter.fmu sub-steps at its own h_int, so the result is the same bit
+  for bit); true interpolates between commands as the C++ adapter does.
 * NaN or infinite commands are refused with a throttled warning.
 * Output stamps never go backwards; if ROS time jumps back (a restarted
   simulation) the filter restarts.
@@ -35,6 +39,7 @@ from fmi_adapter.node import wait_for_ros_time
 from .reference import PathFilterError, PathFilterParams
 
 TUNING = ("w_max", "T_phi", "T_w", "x_c", "y_c", "r_c", "trail_c")
+JUMP_BACK = rospy.Duration(1)  # ROS time this far behind the filter means a clock reset
 
 
 def default_fmu_path() -> str:
@@ -52,7 +57,10 @@ class PathFilterNode:
     def __init__(self):
         self.fmu_path = rospy.get_param("~fmu_path", "") or default_fmu_path()
         self.step_size = float(rospy.get_param("~step_size", 0.0))
-        self.interpolate = bool(rospy.get_param("~interpolate_input", True))
+        # Held commands (the default) act at once and let the FMU run each
+        # stretch between commands as one step; interpolating between them,
+        # the C++ adapter's default, delays each by one command period.
+        self.interpolate = bool(rospy.get_param("~interpolate_input", False))
         self.use_header_stamp = bool(rospy.get_param("~use_header_stamp", False))
         self.timeout = rospy.Duration.from_sec(float(rospy.get_param("~timeout", 0.5)))
         self.rate = float(rospy.get_param("~rate", 0.0))
@@ -67,7 +75,10 @@ class PathFilterNode:
         self.stale = False
         self.last_stamp = rospy.Time(0)
         self.pub = rospy.Publisher("velDesFil", TwistStamped, queue_size=10)
-        self.sub = rospy.Subscriber("velDes", TwistStamped, self._on_command, queue_size=10)
+        self.out_msg = TwistStamped()
+        # tcp_nodelay: a control path must not wait for Nagle's algorithm (up to 40 ms)
+        self.sub = rospy.Subscriber("velDes", TwistStamped, self._on_command, queue_size=10,
+                                    tcp_nodelay=True)
         self._start_reconfigure()
         period = 1.0 / self.rate if self.rate > 0.0 else min(0.05, self.timeout.to_sec() / 5.0)
         self.timer = rospy.Timer(rospy.Duration.from_sec(period), self._on_timer)
@@ -79,7 +90,8 @@ class PathFilterNode:
     def _make_filter(self, tuning: dict[str, float]) -> FMIAdapter:
         """A fresh FMU instance with the private params and `tuning`, initialised now."""
         adapter = FMIAdapter(self.fmu_path, self.step_size, self.interpolate,
-                             instance_name=rospy.get_name())
+                             instance_name=rospy.get_name(),
+                             coalesce_steps=not self.interpolate)
         try:
             adapter.initialize_from_ros_parameters("~")
             for name, value in tuning.items():
@@ -98,13 +110,18 @@ class PathFilterNode:
         rospy.logwarn("%s: filter restarted (%s)", rospy.get_name(), why)
 
     def _run_to(self, now: rospy.Time) -> None:
-        if now < self.filter.get_simulation_time():
-            self._restart(self.tuning, f"ROS time jumped back to {now.to_sec():.3f} s")
+        """Step the FMU to `now`. A `now` a little behind it is another thread's
+        race and needs no step; a second behind, the clock was reset."""
+        if self.filter.is_after(now):
+            if self.filter.is_after(now + JUMP_BACK):
+                self._restart(self.tuning, f"ROS time jumped back to {now.to_sec():.3f} s")
+            else:
+                return
         self.filter.do_steps_until(now)
 
     # ---------------------------------------------------------- publishing
     def _publish(self, v: float, w: float, stamp: rospy.Time) -> None:
-        msg = TwistStamped()
+        msg = self.out_msg  # one message, reused: publish serialises it at once
         msg.header.stamp = stamp if stamp > self.last_stamp else self.last_stamp
         msg.header.frame_id = self.frame_id
         msg.twist.linear.x = v
@@ -128,10 +145,10 @@ class PathFilterNode:
             rospy.logwarn_throttle(1.0, f"{rospy.get_name()}: refused a non-finite command "
                                         f"on {self.sub.resolved_name} (v={v}, w={w})")
             return
-        now = rospy.Time.now()
-        stamp = msg.header.stamp if self.use_header_stamp and not msg.header.stamp.is_zero() \
-            else now
         with self.lock:
+            now = rospy.Time.now()  # under the lock: the timer may just have stepped
+            stamp = msg.header.stamp if self.use_header_stamp and not msg.header.stamp.is_zero() \
+                else now
             if self.stale:
                 rospy.loginfo("%s: commands again", rospy.get_name())
                 self.stale = False
@@ -139,8 +156,7 @@ class PathFilterNode:
             self.last_twist = msg.twist
             self.frame_id = msg.header.frame_id
             try:
-                self.filter.set_input_value("v_des", stamp, v)
-                self.filter.set_input_value("w_des", stamp, w)
+                self.filter.set_input_values(stamp, {"v_des": v, "w_des": w})
                 self._run_to(now)
             except FMIAdapterError as error:
                 rospy.logerr_throttle(1.0, f"{rospy.get_name()}: {error}")
@@ -152,26 +168,27 @@ class PathFilterNode:
                     self._publish(v, w, stamp)
 
     def _on_timer(self, event) -> None:
-        now = rospy.Time.now()
         with self.lock:
+            now = rospy.Time.now()
             if (self.last_command is not None and not self.stale
                     and now - self.last_command > self.timeout):
                 self.stale = True
                 rospy.logwarn("%s: no command on %s for %.2f s: publishing zero",
                               rospy.get_name(), self.sub.resolved_name, self.timeout.to_sec())
                 try:  # bring the filter itself to standstill too
-                    self.filter.set_input_value("v_des", now, 0.0)
-                    self.filter.set_input_value("w_des", now, 0.0)
+                    self.filter.set_input_values(now, {"v_des": 0.0, "w_des": 0.0})
                 except FMIAdapterError as error:
                     rospy.logerr(f"{rospy.get_name()}: {error}")
                 if self.rate <= 0.0:
                     self._publish(0.0, 0.0, now)
+            try:
+                # Keep the FMU near the present even without commands, so that
+                # a command after a pause does not wait for a long catch-up.
+                self._run_to(now)
+            except FMIAdapterError as error:
+                rospy.logerr_throttle(1.0, f"{rospy.get_name()}: {error}")
+                return
             if self.rate > 0.0:
-                try:
-                    self._run_to(now)
-                except FMIAdapterError as error:
-                    rospy.logerr_throttle(1.0, f"{rospy.get_name()}: {error}")
-                    return
                 self._publish_current(now)
 
     # ------------------------------------------------------ reconfigure

@@ -153,3 +153,25 @@ def test_fmpy_validates_and_simulates_it():
     result = fmpy.simulate_fmu(FMU, stop_time=0.5, start_values={"v_des": 0.3},
                                output=["v_fil", "w_fil"])
     assert result["v_fil"][-1] == pytest.approx(0.3, abs=1e-12)
+
+
+def test_coalesced_steps_are_bit_identical_to_single_steps():
+    import random
+    rng = random.Random(3)
+    samples = sorted((round(rng.uniform(0.0, 2.0), 4), rng.uniform(-0.3, 0.3),
+                      rng.uniform(-0.6, 0.6)) for _ in range(60))
+    targets = sorted(rng.uniform(0.0, 2.2) for _ in range(40))
+    results = []
+    for coalesce in (False, True):
+        with FMIAdapter(FMU, 0.001, interpolate_input=False, coalesce_steps=coalesce) as a:
+            a.exit_initialization_mode(0.0)
+            for t, v, w in samples:
+                a.set_input_value("v_des", t, v)
+                a.set_input_value("w_des", t, w)
+            run = []
+            for t in targets:
+                a.do_steps_until(t)
+                run.append((a.get_fmu_time(), a.get_value("phi_hat"), a.get_value("w_hat"),
+                            a.get_output_value("v_fil"), a.get_output_value("w_fil")))
+            results.append(run)
+    assert results[0] == results[1]
