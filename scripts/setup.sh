@@ -16,7 +16,7 @@ DEBIAN_PACKAGES=(
   ros-geometry-msgs libgeometry-msgs-dev python3-geometry-msgs
   ros-nav-msgs libnav-msgs-dev python3-nav-msgs
   python3-dynamic-reconfigure libdynamic-reconfigure-config-init-mutex-dev
-  python3-venv python3-dev cmake make gcc g++ zip
+  python3-yaml python3-venv python3-dev cmake make gcc g++ zip
 )
 
 missing=()

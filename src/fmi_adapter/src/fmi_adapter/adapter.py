@@ -31,6 +31,10 @@ from .input_series import InputSeries
 TimeLike = Union[rospy.Time, rospy.Duration, float, int]
 
 _NON_ROS_CHARS = re.compile(r"[^A-Za-z0-9_]")
+# ROS time has a resolution of 1 ns: a sample stamped within half of it of a
+# grid point is at that point (k * step, and k * step after a round trip
+# through nanoseconds, may differ in the last bit).
+SAME_INSTANT = 0.5e-9
 
 
 def _nsec(t: TimeLike) -> int:
@@ -342,7 +346,14 @@ class FMIAdapter:
             VariableUsageError: `name` is not an input, or `value` is NaN or
                 infinite (the last good samples stay).
         """
-        self._add_sample(name, self._to_fmu_time(time), value)
+        self._add_sample(name, self._sample_time(time), value)
+
+    def _sample_time(self, time: TimeLike) -> float:
+        """FMU time of a sample, snapped onto the step grid when it is there."""
+        t = self._to_fmu_time(time)
+        k = round((t - self._anchor) / self._step)
+        on_grid = self._anchor + k * self._step
+        return on_grid if abs(t - on_grid) <= SAME_INSTANT else t
 
     def set_input_values(self, time: TimeLike, values: dict) -> None:
         """Samples of several inputs at one ROS `time`; all or none are added.
@@ -350,7 +361,7 @@ class FMIAdapter:
         Raises:
             as set_input_value.
         """
-        t = self._to_fmu_time(time)
+        t = self._sample_time(time)
         checked = [(name, self._checked_input(name, value)) for name, value in values.items()]
         for name, value in checked:
             self._add_sample(name, t, value, checked=True)
@@ -501,7 +512,7 @@ class FMIAdapter:
                 change = series.next_time_after(t)
                 if change is not None and change < t + n * h:
                     # steps starting before the change keep the held value
-                    n = max(1, min(n, int(math.ceil((change - t) / h - 1e-9))))
+                    n = max(1, min(n, int(math.ceil((change - t) / h - 1e-6))))
             self._apply_inputs_at(t)
             self._instance.do_step(t, n * h)
             self._steps += n

@@ -1,0 +1,20 @@
+cmake_minimum_required(VERSION 3.10)
+project(as_sim C)
+
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs)
+catkin_python_setup()
+add_message_files(FILES EngineData.msg CasterTruth.msg)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
+
+# The vehicle model's time step, loaded by as_sim.plant through ctypes.
+add_library(as_plant SHARED csrc/plant.c)
+target_compile_options(as_plant PRIVATE -std=c99 -O2 -Wall -Wextra)
+target_link_libraries(as_plant m)
+set_target_properties(as_plant PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_LIB_DESTINATION}")
+
+catkin_install_python(PROGRAMS nodes/mil nodes/engine_sim_node nodes/manual_input_node
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS as_plant LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

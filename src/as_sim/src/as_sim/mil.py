@@ -1,0 +1,275 @@
+"""Offline model-in-the-loop runs, like the paper's Modelica MiL simulations:
+a command profile, optionally through the Path Filter (the Python reference
+or the FMU through FMIAdapter), into the vehicle model. No ROS master.
+
+Per tick (design note §7.5): filter inputs <- command(t_n); (v, w) <- filter
+outputs; plant step; filter step.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from as_core.profiles import Profile
+
+from .params import CASTERS, PlantParams
+from .plant import STATE_DTYPE, Plant
+
+FILTERS = ("off", "reference", "fmu")
+
+
+class MilError(ValueError):
+    """A run that cannot be made as asked (unknown filter, missing FMU, ...)."""
+
+
+class _NoFilter:
+    def outputs(self, t: float, v: float, w: float):
+        return v, w
+
+    def step(self, h: float) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+class _ReferenceFilter(_NoFilter):
+    def __init__(self, phi_hat_init: float):
+        from path_filter import PathFilter
+        self.filter = PathFilter(phi_hat_init=phi_hat_init)
+
+    def outputs(self, t, v, w):
+        self.filter.set_inputs(v, w)
+        return self.filter.outputs()
+
+    def step(self, h):
+        self.filter.do_step(h)
+
+
+class _FmuFilter(_NoFilter):
+    def __init__(self, phi_hat_init: float, h: float, fmu_path: str | None):
+        from fmi_adapter import FMIAdapter
+        if fmu_path is None:
+            from path_filter.node import default_fmu_path
+            fmu_path = default_fmu_path()
+        self.adapter = FMIAdapter(fmu_path, h, interpolate_input=False, coalesce_steps=True)
+        self.adapter.set_initial_value("phi_hat_init", phi_hat_init)
+        self.adapter.exit_initialization_mode(0.0)
+
+    def outputs(self, t, v, w):
+        # held inputs from t on; stepping to t applies them: outputs are g(x(t), u(t))
+        self.adapter.set_input_values(t, {"v_des": v, "w_des": w})
+        self.adapter.do_steps_until(t)
+        return self.adapter.get_output_value("v_fil"), self.adapter.get_output_value("w_fil")
+
+    def close(self):
+        self.adapter.close()
+
+
+def make_filter(kind: str, profile: Profile, h: float, fmu_path: str | None = None):
+    if kind == "off":
+        return _NoFilter()
+    if kind == "reference":
+        return _ReferenceFilter(profile.filter_phi_init)
+    if kind == "fmu":
+        return _FmuFilter(profile.filter_phi_init, h, fmu_path)
+    raise MilError(f"unknown filter {kind!r}; use one of {', '.join(FILTERS)}")
+
+
+@dataclass
+class MilRun:
+    """A recorded run: commands and the plant state after every step."""
+
+    profile: Profile
+    params: PlantParams
+    filter: str
+    seed: int
+    t: np.ndarray          # time at the end of each step
+    des: np.ndarray        # (n, 2) command of the profile at the step's start
+    cmd: np.ndarray        # (n, 2) what reached the engine driver
+    state: np.ndarray      # plant state after each step (STATE_DTYPE)
+    wall_time: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def real_time_factor(self) -> float:
+        return (self.t[-1] if len(self.t) else 0.0) / max(self.wall_time, 1e-9)
+
+    def column(self, name: str) -> np.ndarray:
+        return self.state[name]
+
+
+def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "off",
+            seed: int = 1, duration: float | None = None, fmu_path: str | None = None,
+            progress: bool = False) -> MilRun:
+    """Run `profile` on the vehicle model.
+
+    Args:
+        profile: the command profile (as_core.profiles).
+        params: plant parameters (default: §5 at 250 kg).
+        filter: "off", "reference" (Python Path Filter) or "fmu" (PathFilter.fmu).
+        seed: seed of the micro-slip noise.
+        duration: how long, s (default: the profile's).
+        fmu_path: the Path Filter FMU (default: the one the build made).
+        progress: draw a progress bar on stderr.
+
+    Raises:
+        MilError: an unknown filter or a bad duration.
+    """
+    params = (params or PlantParams()).validate()
+    duration = profile.duration if duration is None else float(duration)
+    if not duration > 0.0:
+        raise MilError(f"duration {duration} s must be > 0")
+    h = params.h
+    n = int(round(duration / h))
+    plant = Plant(params, seed, caster_angle=profile.caster_angle)
+    filt = make_filter(filter, profile, h, fmu_path)
+    t = np.empty(n)
+    des = np.empty((n, 2))
+    cmd = np.empty((n, 2))
+    state = np.empty(n, dtype=STATE_DTYPE)
+    view = plant.view
+    command = profile.command
+    bar = _Progress(n) if progress else None
+    started = time.perf_counter()
+    try:
+        for k in range(n):
+            tk = k * h
+            v_des, w_des = command(tk)
+            v, w = filt.outputs(tk, v_des, w_des)
+            plant.step(v, w)
+            filt.step(h)
+            des[k] = v_des, w_des
+            cmd[k] = v, w
+            state[k] = view[0]
+            if bar is not None and k % 500 == 0:
+                bar.update(k)
+    finally:
+        filt.close()
+        if bar is not None:
+            bar.done()
+    wall = time.perf_counter() - started
+    t[:] = state["t"]
+    return MilRun(profile, params, filter, seed, t, des, cmd, state, wall)
+
+
+class _Progress:
+    def __init__(self, total: int):
+        self.total = total
+        self.enabled = sys.stderr.isatty()
+
+    def update(self, k: int) -> None:
+        if self.enabled:
+            frac = k / self.total
+            sys.stderr.write(f"\r[{'#' * int(40 * frac):<40}] {100 * frac:5.1f}%")
+            sys.stderr.flush()
+
+    def done(self) -> None:
+        if self.enabled:
+            sys.stderr.write(f"\r[{'#' * 40}] 100.0%\n")
+
+
+# ----------------------------------------------------------------- summary
+
+def flip_times(run: MilRun) -> list[float | None]:
+    """The first time each caster's |phi| passes pi/2 (None: never)."""
+    out = []
+    phi = run.state["phi"]
+    for i in range(len(CASTERS)):
+        start_back = abs(phi[0, i]) > math.pi / 2
+        crossed = np.flatnonzero((np.abs(phi[:, i]) > math.pi / 2) != start_back)
+        out.append(float(run.t[crossed[0]]) if crossed.size else None)
+    return out
+
+
+def summary(run: MilRun) -> dict:
+    """The one-line facts of a run: did it turn, yaw reached, peak current, flips."""
+    s = run.state
+    h = run.params.h
+    yaw_des = float(np.sum(run.des[:, 1]) * h)
+    theta = float(s["theta"][-1])
+    omega = s["omega"]
+    moving = np.flatnonzero(np.abs(omega) > 0.05)
+    turn_segments = [seg for seg in run.profile.segments if seg.w != 0.0]
+    breakaway = None
+    if turn_segments:
+        seg = turn_segments[0]
+        window = np.flatnonzero((run.t >= seg.start) & (np.abs(omega) > 0.05))
+        breakaway = float(run.t[window[0]]) if window.size else None
+    current = np.abs(s["I"])
+    return {
+        "scenario": run.profile.name, "mass_kg": run.params.m, "filter": run.filter,
+        "seed": run.seed, "duration_s": round(float(run.t[-1]), 6),
+        # turned: 90 % of the commanded yaw (None where none was commanded)
+        "turned": bool(abs(theta) >= 0.9 * abs(yaw_des)) if turn_segments else None,
+        "yaw_desired_rad": round(yaw_des, 4), "yaw_reached_rad": round(theta, 4),
+        "yaw_ratio": round(theta / yaw_des, 4) if yaw_des else None,
+        "breakaway_s": breakaway,
+        "first_motion_s": float(run.t[moving[0]]) if moving.size else None,
+        "peak_current_A": [round(float(current[:, 0].max()), 3),
+                           round(float(current[:, 1].max()), 3)],
+        "peak_torque_Nm": round(float(np.abs(s["T"]).max()), 3),
+        "flip_times_s": dict(zip(CASTERS, flip_times(run))),
+        "final_caster_angles_rad": [round(float(a), 4) for a in s["phi"][-1]],
+        "real_time_factor": round(run.real_time_factor, 1),
+    }
+
+
+CSV_COLUMNS = ["t", "v_des", "w_des", "v_cmd", "w_cmd", "v", "w", "theta", "T_L", "T_R", "I_L",
+               "I_R", "phi_LF", "phi_RF", "phi_LB", "phi_RB", "mode_LF", "mode_RF", "mode_LB",
+               "mode_RB", "T_bore_sum"]
+
+
+def csv_rows(run: MilRun, every: float = 0.01) -> np.ndarray:
+    """The run in CSV_COLUMNS order, one row per `every` seconds."""
+    stride = max(1, int(round(every / run.params.h)))
+    idx = np.arange(stride - 1, len(run.t), stride)
+    s = run.state[idx]
+    return np.column_stack([
+        run.t[idx], run.des[idx], run.cmd[idx], s["u"], s["omega"], s["theta"], s["T"], s["I"],
+        s["phi"], s["mode"], s["T_bore"].sum(axis=1)])
+
+
+def write_csv(run: MilRun, path: str) -> None:
+    rows = csv_rows(run)
+    fmt = ["%.3f"] + ["%.9g"] * 15 + ["%d"] * 4 + ["%.9g"]
+    np.savetxt(path, rows, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt=fmt)
+
+
+def plot(run: MilRun, path: str) -> None:
+    """Fig. 6/7/10 layout: desired vs simulated motion on top, casters and torques below."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    s = run.state
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    ax = axes[0]
+    ax.plot(run.t, run.des[:, 0], "C0--", label="v desired")
+    ax.plot(run.t, s["u"], "C0", label="v simulated")
+    ax.plot(run.t, run.des[:, 1], "C1--", label="ω desired")
+    ax.plot(run.t, s["omega"], "C1", label="ω simulated")
+    if run.filter != "off":
+        ax.plot(run.t, run.cmd[:, 0], "C0:", label="v filtered")
+        ax.plot(run.t, run.cmd[:, 1], "C1:", label="ω filtered")
+    ax.set_ylabel("m/s, rad/s")
+    ax.legend(loc="upper right", fontsize=8, ncol=3)
+    ax.set_title(f"{run.profile.name}, {run.params.m:g} kg, filter {run.filter}, "
+                 f"seed {run.seed}")
+    for i, name in enumerate(CASTERS):
+        axes[1].plot(run.t, s["phi"][:, i], label=name)
+    axes[1].set_ylabel("caster angle, rad")
+    axes[1].legend(loc="upper right", fontsize=8, ncol=4)
+    axes[2].plot(run.t, s["T"][:, 0], label="T left")
+    axes[2].plot(run.t, s["T"][:, 1], label="T right")
+    axes[2].set_ylabel("wheel torque, N m")
+    axes[2].set_xlabel("t, s")
+    axes[2].legend(loc="upper right", fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,180 @@
+"""The vehicle model: a Python face on the C time step of csrc/plant.c.
+
+The step (contact solver and all) is C because the design note's method,
+eight contact rows and up to 30 Gauss-Seidel sweeps every millisecond, runs
+at a few times real time in pure Python and must run at ten times or more.
+The state lives in one ctypes structure; numpy views it without copies, so
+that a whole run records into an array at one copy per step.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+from ctypes import POINTER, Structure, byref, c_double, c_int
+
+import numpy as np
+
+from .params import PlantParams
+
+N_CASTERS, N_ROWS, N_SUPPORTS = 4, 8, 6
+VELOCITY, TORQUE = 0, 1
+
+
+class PlantError(RuntimeError):
+    """The compiled model is missing or refuses its input."""
+
+
+class CParams(Structure):
+    _fields_ = [(name, c_double) for name in (
+        "m", "k_z", "x_G", "y_G", "f_D", "g0", "gauge", "r_w", "J_w", "b_w",
+        "mu_A", "mu_S", "s_adh", "v_adh_min", "s_slide", "v_slide_min",
+        "T_max", "K_p", "K_i", "N_g", "k_t", "I_0")] + [
+        ("caster_x", c_double * N_CASTERS), ("caster_y", c_double * N_CASTERS)] + [
+        (name, c_double) for name in (
+            "r_c", "trail", "l_cp", "w_cp", "mu_bore", "k_stic", "lambda_lim", "h")] + [
+        ("pgs_sweeps", c_int), ("pgs_tolerance", c_double)]
+
+
+class CState(Structure):
+    _fields_ = [(name, c_double) for name in ("t", "X", "Y", "theta", "Vx", "Vy", "omega")] + [
+        ("Omega", c_double * 2), ("iota", c_double * 2), ("phi", c_double * N_CASTERS),
+        ("sliding", c_int * 2), ("p", c_double * N_ROWS), ("xi", c_double * N_CASTERS),
+        ("u", c_double), ("v_y", c_double), ("T", c_double * 2), ("I", c_double * 2),
+        ("w_c", c_double * N_CASTERS), ("T_bore", c_double * N_CASTERS),
+        ("mode", c_int * N_CASTERS), ("F_N", c_double * N_SUPPORTS),
+        ("slip", c_double * 2), ("sweeps", c_int)]
+
+
+STATE_DTYPE = np.dtype(CState)
+
+
+def _find_library() -> str:
+    override = os.environ.get("AS_SIM_PLANT_LIB")
+    if override:
+        return override
+    for prefix in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep):
+        candidate = os.path.join(prefix, "lib", "libas_plant.so")
+        if prefix and os.path.exists(candidate):
+            return candidate
+    here = os.path.dirname(os.path.abspath(__file__))
+    candidate = os.path.join(here, "..", "..", "..", "..", "devel", "lib", "libas_plant.so")
+    if os.path.exists(candidate):
+        return os.path.normpath(candidate)
+    raise PlantError("libas_plant.so (the compiled vehicle model) is not in any workspace of "
+                     "CMAKE_PREFIX_PATH: build the workspace (make build) and source "
+                     "devel/setup.bash, or set AS_SIM_PLANT_LIB")
+
+
+_LIB = None
+
+
+def library():
+    global _LIB
+    if _LIB is None:
+        lib = ctypes.CDLL(_find_library())
+        lib.plant_step.argtypes = [POINTER(CParams), POINTER(CState), c_int, c_double, c_double]
+        lib.plant_step.restype = None
+        lib.plant_normal_forces.argtypes = [POINTER(CParams), POINTER(c_double * N_CASTERS),
+                                            POINTER(c_double * N_SUPPORTS)]
+        lib.plant_normal_forces.restype = c_int
+        _LIB = lib
+    return _LIB
+
+
+def c_params(p: PlantParams) -> CParams:
+    cp = CParams()
+    for name, _ in CParams._fields_:
+        value = getattr(p, name)
+        if name in ("caster_x", "caster_y"):
+            getattr(cp, name)[:] = value
+        else:
+            setattr(cp, name, value)
+    return cp
+
+
+def normal_forces(params: PlantParams, phi) -> np.ndarray:
+    """Static normal forces (L, R, LF, RF, LB, RB) for caster angles phi (§4.4)."""
+    out = (c_double * N_SUPPORTS)()
+    angles = (c_double * N_CASTERS)(*phi)
+    if library().plant_normal_forces(byref(c_params(params)), byref(angles), byref(out)) == 0:
+        raise PlantError("the normal forces have no solution: the supports cannot carry the CoG")
+    return np.array(out)
+
+
+class Plant:
+    """The DevKit: body, driven wheels with PI engine driver, casters with bore friction.
+
+    Args:
+        params: the model parameters (default: design note §5 at 250 kg).
+        seed: seed of the micro-slip noise (numpy's default_rng).
+        caster_angle: the casters' initial angle (0: trailing forward).
+    """
+
+    def __init__(self, params: PlantParams | None = None, seed: int = 1,
+                 caster_angle: float = 0.0):
+        self.params = (params or PlantParams()).validate()
+        self._lib = library()
+        self._cparams = c_params(self.params)
+        self._pref = byref(self._cparams)
+        self.state = CState()
+        self._sref = byref(self.state)
+        for i in range(N_CASTERS):
+            self.state.phi[i] = caster_angle
+        self.view = np.frombuffer(self.state, dtype=STATE_DTYPE, count=1)
+        self._rng = np.random.default_rng(seed)
+        self._noise_every = max(1, int(round(self.params.tau_xi / self.params.h)))
+        self._steps = 0
+        self._step = self._lib.plant_step
+        self.normal_forces_now()
+
+    def normal_forces_now(self) -> np.ndarray:
+        angles = (c_double * N_CASTERS)(*self.state.phi)
+        self._lib.plant_normal_forces(self._pref, byref(angles), byref(self.state.F_N))
+        return np.array(self.state.F_N)
+
+    def _draw_noise(self) -> None:
+        # every tau_xi, i.i.d. N(0, sigma_rel^2) for LF, RF, LB, RB in that order (§3.4)
+        if self._steps % self._noise_every == 0:
+            self.state.xi[:] = self._rng.normal(0.0, self.params.sigma_rel, N_CASTERS) \
+                if self.params.sigma_rel > 0.0 else (0.0,) * N_CASTERS
+        self._steps += 1
+
+    def step(self, v_cmd: float, w_cmd: float) -> None:
+        """One step h with the velocity command (v, w) held, through the engine driver."""
+        if not (math.isfinite(v_cmd) and math.isfinite(w_cmd)):
+            raise PlantError(f"refused a non-finite command (v={v_cmd}, w={w_cmd})")
+        self._draw_noise()
+        self._step(self._pref, self._sref, VELOCITY, v_cmd, w_cmd)
+
+    def step_torque(self, T_L: float, T_R: float) -> None:
+        """One step h with the wheel torques applied directly (no controller)."""
+        self._draw_noise()
+        self._step(self._pref, self._sref, TORQUE, T_L, T_R)
+
+    # ------------------------------------------------------------ readings
+    @property
+    def t(self) -> float:
+        return self.state.t
+
+    @property
+    def caster_angles(self) -> np.ndarray:
+        return np.array(self.state.phi)
+
+    def wheel_speeds(self) -> tuple[float, float]:
+        return self.state.Omega[0], self.state.Omega[1]
+
+    def measured_motion(self) -> tuple[float, float]:
+        """(v, w) from the wheel speeds, as the engine driver reports it (§2.1)."""
+        from as_core.kinematics import body_motion_from_wheels
+        return body_motion_from_wheels(self.state.Omega[0], self.state.Omega[1],
+                                       self.params.gauge, self.params.r_w)
+
+    def kinetic_energy(self) -> float:
+        s, p = self.state, self.params
+        return 0.5 * (p.m * (s.Vx ** 2 + s.Vy ** 2) + p.I_z * s.omega ** 2
+                      + p.J_w * (s.Omega[0] ** 2 + s.Omega[1] ** 2))
+
+    def bore_torque_limits(self) -> np.ndarray:
+        """T_max of each caster for the current normal forces, eq. (7)."""
+        return np.array(self.state.F_N[2:]) * self.params.mu_bore * self.params.s_rep
