@@ -175,3 +175,14 @@ def test_coalesced_steps_are_bit_identical_to_single_steps():
                             a.get_output_value("v_fil"), a.get_output_value("w_fil")))
             results.append(run)
     assert results[0] == results[1]
+
+
+def test_coalescing_ends_where_a_division_rounds_below_one_step():
+    # 0.3 - 0.299 = 0.0010000000000000009 but (0.3 + 1e-9 - 0.299) / 0.001 may round
+    # either way: every target a whole step ahead must take exactly that step.
+    with FMIAdapter(FMU, 0.001, interpolate_input=False, coalesce_steps=True) as a:
+        a.exit_initialization_mode(0.0)
+        for k in range(1, 2000):
+            a.set_input_value("v_des", k * 0.001, 0.1)
+            a.do_steps_until(k * 0.001)
+            assert a.get_fmu_time() == pytest.approx(k * 0.001, abs=1e-12)

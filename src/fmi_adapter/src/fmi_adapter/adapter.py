@@ -507,7 +507,9 @@ class FMIAdapter:
         h = self._step
         while self._fmu_time + h <= limit:
             t = self._fmu_time
-            n = int((limit - t) / h)  # whole steps that fit
+            # whole steps that fit; at least one, which the loop condition allows
+            # even where the division rounds just below 1
+            n = max(1, int((limit - t) / h))
             for series in self._inputs.values():
                 change = series.next_time_after(t)
                 if change is not None and change < t + n * h:

@@ -1,0 +1,48 @@
+<launch>
+  <!-- The ActiveShuttle DevKit (paper §4.3, §5.1), with the vehicle simulated:
+
+         manual_input_node -/velDes-> [PathFilter -/velDesFil->] engine_sim_node -/engine_data->
+
+       roslaunch launch/devkit.launch                      drives S_FIELD once at 200 kg with the
+                                                           filter, records a bag, then exits
+       roslaunch launch/devkit.launch path_filter:=false   the same without the filter -->
+  <arg name="path_filter" default="true" doc="insert the Path Filter between /velDes and the engine driver"/>
+  <arg name="mass" default="200" doc="vehicle mass, kg (150, 200, 250 or any)"/>
+  <arg name="input" default="profile" doc="manual-mode input: profile, joystick or keyboard"/>
+  <arg name="profile" default="S_FIELD" doc="the profile played in input:=profile (S_FIELD, S_TURN, S_REV, S_BF)"/>
+  <arg name="record" default="true" doc="record /velDes, /velDesFil, /engine_data and the ground truth into bag_dir"/>
+  <arg name="bag_dir" default="$(dirname)/../bags" doc="where the bags go"/>
+  <arg name="sim_speed" default="fast" doc="realtime, or fast: simulated time run faster than real time"/>
+  <arg name="real_time_factor" default="10" doc="with sim_speed:=fast, how much faster (0: as fast as possible)"/>
+  <arg name="filter_params" default="$(find path_filter)/config/devkit.yaml" doc="rosparam YAML of the Path Filter"/>
+  <arg name="seed" default="1" doc="seed of the simulated floor's micro-slip"/>
+  <arg name="device" default="/dev/input/js0" doc="joystick device for input:=joystick"/>
+
+  <arg name="fast" value="$(eval sim_speed == 'fast')"/>
+  <arg name="filter_tag" value="$(eval 'on' if path_filter else 'off')"/>
+  <param name="use_sim_time" value="$(arg fast)"/>
+
+  <node name="manual_input" pkg="as_sim" type="manual_input_node" output="screen"
+        required="$(eval input == 'profile')" launch-prefix="$(eval 'xterm -e' if input == 'keyboard' else '')">
+    <param name="mode" value="$(arg input)"/>
+    <param name="profile" value="$(arg profile)"/>
+    <param name="device" value="$(arg device)"/>
+  </node>
+
+  <!-- The Path Filter is the paper's two-line change: one node added ... -->
+  <node if="$(arg path_filter)" name="PathFilter" pkg="path_filter" type="path_filter_node" output="screen">
+    <rosparam command="load" file="$(arg filter_params)"/>
+  </node>
+
+  <node name="engine_sim" pkg="as_sim" type="engine_sim_node" output="screen">
+    <!-- ... and one remap: the engine driver listens to the filtered command. -->
+    <remap if="$(arg path_filter)" from="velDes" to="/velDesFil"/>
+    <param name="mass" value="$(arg mass)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="publish_clock" value="$(arg fast)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+  </node>
+
+  <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="log"
+        args="-o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag) /velDes /velDesFil /engine_data /sim_truth /sim_odom /measured_velocity"/>
+</launch>
