@@ -11,9 +11,9 @@
   <arg name="input" default="profile" doc="manual-mode input: profile, joystick or keyboard"/>
   <arg name="profile" default="S_FIELD" doc="the profile played in input:=profile (S_FIELD, S_TURN, S_REV, S_BF)"/>
   <arg name="record" default="true" doc="record /velDes, /velDesFil, /engine_data and the ground truth into bag_dir"/>
-  <arg name="bag_dir" default="$(dirname)/../bags" doc="where the bags go"/>
+  <arg name="bag_dir" default="$(dirname)/../bags/runs" doc="where the bags go (the folder must exist)"/>
   <arg name="sim_speed" default="fast" doc="realtime, or fast: simulated time run faster than real time"/>
-  <arg name="real_time_factor" default="10" doc="with sim_speed:=fast, how much faster (0: as fast as possible)"/>
+  <arg name="real_time_factor" default="3" doc="with sim_speed:=fast, how much faster than real time (0: as fast as possible; above about 3 the message latencies, ten times larger in simulated time, begin to show in the currents)"/>
   <arg name="filter_params" default="$(find path_filter)/config/devkit.yaml" doc="rosparam YAML of the Path Filter"/>
   <arg name="seed" default="1" doc="seed of the simulated floor's micro-slip"/>
   <arg name="device" default="/dev/input/js0" doc="joystick device for input:=joystick"/>
@@ -44,5 +44,5 @@
   </node>
 
   <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="log"
-        args="-o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag) /velDes /velDesFil /engine_data /sim_truth /sim_odom /measured_velocity"/>
+        args="--lz4 -o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag) /velDes /velDesFil /engine_data /sim_truth"/>
 </launch>

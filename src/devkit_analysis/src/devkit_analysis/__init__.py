@@ -1,0 +1,1 @@
+"""Analysis of DevKit bags: motor currents with and without the Path Filter."""

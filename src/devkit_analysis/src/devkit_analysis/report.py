@@ -1,0 +1,146 @@
+"""Tables (CSV, Markdown, JSON) and the Fig. 12 / Fig. 13 plots of an analysis."""
+from __future__ import annotations
+
+import csv
+import json
+import pathlib
+
+import numpy as np
+
+from .analysis import METRIC_KEYS, as_dict, measured_state
+from .bagio import COMMAND, ENGINE, FILTERED
+
+TABLE_KEYS = ("run", "index", "kind", "after", "start_s") + METRIC_KEYS + ("oscillation_decay",)
+
+
+def _fmt(value) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, float):
+        return f"{value:.3f}"
+    return str(value)
+
+
+def markdown(rows: list[dict], keys) -> str:
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    lines += ["| " + " | ".join(_fmt(r.get(k)) for k in keys) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_table(rows: list[dict], keys, stem: pathlib.Path) -> None:
+    with open(f"{stem}.csv", "w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=list(keys), extrasaction="ignore")
+        writer.writeheader()
+        for r in rows:
+            writer.writerow({k: r.get(k) for k in keys})
+    pathlib.Path(f"{stem}.md").write_text(markdown(rows, keys), encoding="utf-8")
+
+
+def write_topics(bag, out: pathlib.Path) -> None:
+    """Every topic of the bag as its own CSV: t and the fields."""
+    out.mkdir(parents=True, exist_ok=True)
+    for name, topic in bag.topics.items():
+        path = out / f"{bag.name}{name.replace('/', '_')}.csv"
+        cols = [topic.t] + list(topic.fields.values())
+        np.savetxt(path, np.column_stack(cols), delimiter=",", comments="",
+                   header=",".join(["t"] + list(topic.fields)), fmt="%.9g")
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _segment_start(run, kind, after=None):
+    for seg in run["segments"]:
+        if seg.kind == kind and (after is None or seg.after == after):
+            return seg.start
+    return None
+
+
+def plot_currents(pair: dict, kind: str, path: pathlib.Path, after=None) -> bool:
+    """Fig. 12: left and right motor currents around a segment's start,
+    dashed without the filter, solid with it."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    drawn = False
+    for label, style in (("off", "--"), ("on", "-")):
+        run = pair.get(label)
+        t0 = _segment_start(run, kind, after) if run else None
+        if t0 is None:
+            continue
+        e = run["bag"].topics[ENGINE]
+        sel = (e.t >= t0 - 0.5) & (e.t <= t0 + 3.0)
+        ax.plot(e.t[sel] - t0, e["current_left"][sel], "C0" + style,
+                label=f"left, filter {label}")
+        ax.plot(e.t[sel] - t0, e["current_right"][sel], "C3" + style,
+                label=f"right, filter {label}")
+        drawn = True
+    if not drawn:
+        plt.close(fig)
+        return False
+    ax.set_xlabel(f"time from the start of the {kind.replace('_', ' ')}" +
+                  (f" after {after}" if after else "") + ", s")
+    ax.set_ylabel("motor current, A")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Motor currents with (solid) and without (dashed) the Path Filter")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def plot_state(pair: dict, kind: str, path: pathlib.Path, vehicle, after=None) -> bool:
+    """Fig. 13: desired, filtered and measured v and w around a segment's start."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    drawn = False
+    for label, style in (("off", "--"), ("on", "-")):
+        run = pair.get(label)
+        t0 = _segment_start(run, kind, after) if run else None
+        if t0 is None:
+            continue
+        bag = run["bag"]
+        t_m, v_m, w_m = measured_state(bag, vehicle)
+        for ax, key, meas in ((axes[0], "v", v_m), (axes[1], "w", w_m)):
+            c = bag.topics[COMMAND]
+            sel = (c.t >= t0 - 0.5) & (c.t <= t0 + 3.0)
+            if label == "on":
+                ax.plot(c.t[sel] - t0, c[key][sel], "k:", label="desired")
+                if FILTERED in bag.topics:
+                    f = bag.topics[FILTERED]
+                    fs = (f.t >= t0 - 0.5) & (f.t <= t0 + 3.0)
+                    ax.plot(f.t[fs] - t0, f[key][fs], "C2-", label="filtered")
+            ms = (t_m >= t0 - 0.5) & (t_m <= t0 + 3.0)
+            ax.plot(t_m[ms] - t0, meas[ms], "C0" + style, label=f"measured, filter {label}")
+        drawn = True
+    if not drawn:
+        plt.close(fig)
+        return False
+    axes[0].set_ylabel("v, m/s")
+    axes[1].set_ylabel("ω, rad/s")
+    axes[1].set_xlabel(f"time from the start of the {kind.replace('_', ' ')}" +
+                       (f" after {after}" if after else "") + ", s")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_title("Desired, filtered and measured motion")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def write_json(path: pathlib.Path, runs: list[dict], ratio_rows: list[dict], plots: list[str]):
+    doc = {
+        "runs": [{"bag": r["bag"].path, **r["facts"], "problems": r["bag"].problems,
+                  "notes": r["bag"].notes,
+                  "messages": {k: len(v) for k, v in r["bag"].topics.items()},
+                  "segments": [as_dict(m) for m in r["metrics"]]} for r in runs],
+        "ratios_filter_over_no_filter": ratio_rows,
+        "plots": plots,
+    }
+    path.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
