@@ -1,0 +1,60 @@
+"""launch/devkit.launch as a user runs it, in simulated time, each launch
+under a roscore of its own on a free loopback port."""
+from __future__ import annotations
+
+import glob
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+from devkit_analysis.bagio import read_bag
+from rosharness import free_port
+
+
+def launch(tmp_path, **args) -> str:
+    port = free_port()
+    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1",
+               ROS_HOSTNAME="127.0.0.1", ROS_HOME=str(tmp_path / "ros_home"))
+    bag_dir = tmp_path / "bags"
+    bag_dir.mkdir(exist_ok=True)
+    argv = ["roslaunch", "-p", str(port), str(ROOT / "launch/devkit.launch"),
+            f"bag_dir:={bag_dir}"] + [f"{k}:={v}" for k, v in args.items()]
+    done = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=240)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    bags = glob.glob(str(bag_dir / "*.bag"))
+    assert len(bags) == 1, (bags, done.stdout[-2000:])
+    return bags[0]
+
+
+@pytest.fixture(scope="module")
+def turn_bags(tmp_path_factory):
+    return {f: launch(tmp_path_factory.mktemp(f"turn_{f}"), path_filter=f, mass=250,
+                      profile="S_TURN") for f in ("true", "false")}
+
+
+def test_with_the_filter_the_250_kg_turn_on_the_spot_completes(turn_bags):
+    bag = read_bag(turn_bags["true"])
+    assert "devkit_250kg_filter-on_" in bag.path
+    theta = bag.topics["/sim_truth"]["theta"]
+    assert theta[-1] <= -0.9 * 2.5          # S_TURN commands -2.5 rad
+
+
+def test_without_it_the_casters_lock(turn_bags):
+    bag = read_bag(turn_bags["false"])
+    assert "devkit_250kg_filter-off_" in bag.path
+    truth = bag.topics["/sim_truth"]
+    assert abs(truth["theta"][-1]) < 0.01
+    assert np.abs(truth["w"]).max() < 0.01
+    assert "/velDesFil" not in bag.topics
+
+
+@pytest.mark.parametrize("topic", ["/velDes", "/velDesFil", "/engine_data", "/sim_truth"])
+def test_the_bag_has_the_topics_at_their_rates(turn_bags, topic):
+    data = read_bag(turn_bags["true"]).topics[topic]
+    t = data.t
+    rate = (len(t) - 1) / (t[-1] - t[0])
+    assert rate == pytest.approx(100.0, rel=0.1), f"{topic}: {rate:.1f} Hz"
+    assert t[-1] - t[0] >= 13.0 - 0.5

@@ -1,0 +1,94 @@
+"""Bags written by the tests themselves with rosbags' writer, from arrays."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from rosbags.rosbag1 import Writer
+
+from devkit_analysis.bagio import typestore
+
+TS = typestore()
+T = TS.types
+
+
+def header(t: float, frame: str = "base_link"):
+    sec = int(math.floor(t))
+    return T["std_msgs/msg/Header"](seq=0, stamp=T["builtin_interfaces/msg/Time"](
+        sec=sec, nanosec=int(round((t - sec) * 1e9))), frame_id=frame)
+
+
+def twist(t, v, w):
+    V3 = T["geometry_msgs/msg/Vector3"]
+    return T["geometry_msgs/msg/TwistStamped"](header=header(t), twist=T["geometry_msgs/msg/Twist"](
+        linear=V3(x=v, y=0.0, z=0.0), angular=V3(x=0.0, y=0.0, z=w)))
+
+
+def engine(t, speeds, currents, torques):
+    return T["as_sim/msg/EngineData"](header=header(t), speed_left=speeds[0],
+                                      speed_right=speeds[1], current_left=currents[0],
+                                      current_right=currents[1], torque_left=torques[0],
+                                      torque_right=torques[1])
+
+
+def command(t):
+    """forward 0.3 m/s on [1, 3), CW turn on the spot -0.5 rad/s on [4, 6)."""
+    if 1.0 <= t < 3.0:
+        return 0.3, 0.0
+    if 4.0 <= t < 6.0:
+        return 0.0, -0.5
+    return 0.0, 0.0
+
+
+def rpm(v, w, gear=20.0, r_w=0.1, gauge=0.4):
+    to_rpm = gear * 60.0 / (2.0 * math.pi)
+    return (v - w * gauge / 2) / r_w * to_rpm, (v + w * gauge / 2) / r_w * to_rpm
+
+
+def currents(t, scale=1.0):
+    """A known trace: 2 A driving forward; in the turn a peak of +15 A left at 4.2 s
+    and -15 A right at 4.3 s on a 5 A base; torques at the 8 N m limit for 0.1 s."""
+    il = ir = 0.0
+    if 1.0 <= t < 3.0:
+        il = ir = 2.0
+    if 4.0 <= t < 6.0:
+        il, ir = 5.0, -5.0
+        if abs(t - 4.2) < 1e-6:
+            il = 15.0
+        if abs(t - 4.3) < 1e-6:
+            ir = -15.0
+    il, ir = il * scale, ir * scale
+    tl, tr = il * 0.44, ir * 0.44
+    if 4.1 <= t < 4.2 - 1e-9:
+        tl = 8.0
+    return (il, ir), (tl, tr)
+
+
+def write_bag(path, *, scale=1.0, duration=7.0, filtered=True, engine_topic="/engine_data",
+              drop_engine=None, shuffle_commands=False, stamp_offset=0.0, delay=0.2):
+    """A 100 Hz DevKit bag: /velDes, /velDesFil (a copy), engine data whose
+    wheel speeds follow the command `delay` s late."""
+    with Writer(path) as writer:
+        c_cmd = writer.add_connection("/velDes", "geometry_msgs/msg/TwistStamped", typestore=TS)
+        c_fil = writer.add_connection("/velDesFil", "geometry_msgs/msg/TwistStamped",
+                                      typestore=TS) if filtered else None
+        c_eng = writer.add_connection(engine_topic, "as_sim/msg/EngineData", typestore=TS)
+        times = np.arange(0.0, duration, 0.01).round(6)
+        order = list(range(len(times)))
+        stamps = [t + stamp_offset for t in times]
+        if shuffle_commands:
+            stamps[100], stamps[101] = stamps[101], stamps[100]
+        for k in order:
+            t = float(times[k])
+            ns = int(round(t * 1e9))
+            v, w = command(t)
+            data = TS.serialize_ros1(twist(stamps[k], v, w), "geometry_msgs/msg/TwistStamped")
+            writer.write(c_cmd, ns, data)
+            if c_fil is not None:
+                writer.write(c_fil, ns, data)
+            if drop_engine and drop_engine[0] <= t < drop_engine[1]:
+                continue
+            i, tq = currents(t, scale)
+            speeds = rpm(*command(t - delay))
+            writer.write(c_eng, ns, TS.serialize_ros1(engine(t + stamp_offset, speeds, i, tq),
+                                                      "as_sim/msg/EngineData"))

@@ -1,0 +1,116 @@
+"""The bag analysis on bags the tests write: known traces give known numbers;
+bad bags give messages that name the bag and the topic."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from devkit_analysis.analysis import Vehicle, find_segments, ratios, run_facts, segment_metrics
+from devkit_analysis.bagio import BagError, read_bag
+from devkit_analysis.cli import main
+from synthetic import write_bag
+
+
+@pytest.fixture
+def bag(tmp_path):
+    path = tmp_path / "devkit_200kg_filter-off_x.bag"
+    write_bag(path)
+    return str(path)
+
+
+def test_segments_from_the_commands(bag):
+    b = read_bag(bag)
+    segs = find_segments(b)
+    assert [(s.kind, s.after) for s in segs] == [("forward", ""), ("turn_cw", "forward")]
+    assert segs[0].start == pytest.approx(1.0) and segs[0].end == pytest.approx(3.0)  # back at rest
+    assert segs[1].start == pytest.approx(4.0) and (segs[1].v, segs[1].w) == (0.0, -0.5)
+
+
+def test_known_current_trace_gives_known_metrics(bag):
+    b = read_bag(bag)
+    m = segment_metrics(b, find_segments(b), Vehicle())
+    turn = m[1]
+    assert (turn.peak_current_left_A, turn.peak_current_right_A) == (15.0, 15.0)
+    assert m[0].peak_current_left_A == 2.0
+    # RMS of both wheels over [4, 7): 198 samples with 5 A on each side, two with
+    # 15 A on one side and 5 A on the other, 100 at rest
+    assert turn.rms_current_A == pytest.approx(((198 * 25 + 2 * (225 + 25) / 2) / 300) ** 0.5,
+                                               rel=1e-12)
+    assert turn.time_at_torque_limit_s == pytest.approx(0.10, abs=0.011)
+    # the wheels follow 0.2 s late: the commanded motion is reached 0.2 s in
+    assert turn.time_to_command_s == pytest.approx(0.2, abs=0.011)
+    assert m[0].time_to_command_s == pytest.approx(0.2, abs=0.011)
+
+
+def test_ratios_of_a_run_with_half_the_current(tmp_path, bag):
+    half = tmp_path / "devkit_200kg_filter-on_x.bag"
+    write_bag(half, scale=0.5)
+    on, off = read_bag(str(half)), read_bag(bag)
+    assert run_facts(on) == {"mass_kg": 200.0, "filter": True}
+    m_on = segment_metrics(on, find_segments(on), Vehicle())
+    m_off = segment_metrics(off, find_segments(off), Vehicle())
+    r = ratios(m_on, m_off)
+    assert [row["kind"] for row in r] == ["forward", "turn_cw"]
+    assert r[1]["peak_current_left_A"] == 0.5 and r[1]["rms_current_A"] == 0.5
+
+
+def test_the_papers_topic_name_is_accepted(tmp_path):
+    path = tmp_path / "real.bag"
+    write_bag(path, engine_topic="/engine-data")
+    assert len(read_bag(str(path)).topics["/engine_data"]) == 700
+
+
+def test_missing_topic_is_named(tmp_path):
+    path = tmp_path / "nofil.bag"
+    write_bag(path, filtered=False)
+    b = read_bag(str(path))
+    assert any("no /velDesFil: taken as a run without the Path Filter" in n for n in b.notes)
+    assert run_facts(b)["filter"] is False
+
+
+def test_gaps_and_out_of_order_stamps_are_reported_and_sorted(tmp_path):
+    path = tmp_path / "gappy.bag"
+    write_bag(path, drop_engine=(2.0, 3.0), shuffle_commands=True)
+    b = read_bag(str(path))
+    text = "\n".join(b.problems)
+    assert "gappy.bag: /engine_data: 1 gaps longer than 5 times the median period 10.0 ms, " \
+           "the longest 1.010 s at t = 1.990 s" in text
+    assert "gappy.bag: /velDes: 1 stamps out of order; sorted" in text
+    assert (b.topics["/velDes"].t[1:] >= b.topics["/velDes"].t[:-1]).all()
+
+
+def test_header_stamps_or_record_time(tmp_path):
+    path = tmp_path / "offset.bag"
+    write_bag(path, stamp_offset=100.0)
+    assert read_bag(str(path)).topics["/velDes"].t[0] == pytest.approx(100.0)
+    assert read_bag(str(path), "record").topics["/velDes"].t[0] == pytest.approx(0.0)
+
+
+def test_truncated_and_missing_bags(tmp_path, bag):
+    cut = tmp_path / "cut.bag"
+    data = open(bag, "rb").read()
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(BagError, match=r"cut.bag: cannot be read .*rosbag reindex"):
+        read_bag(str(cut))
+    with pytest.raises(BagError, match="nope.bag: no such bag"):
+        read_bag(str(tmp_path / "nope.bag"))
+
+
+def test_cli_analyses_what_it_can_and_names_what_it_cannot(tmp_path, bag, capsys):
+    on = tmp_path / "devkit_200kg_filter-on_y.bag"
+    write_bag(on, scale=0.5)
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(open(bag, "rb").read()[:1000])
+    out = tmp_path / "out"
+    assert main([bag, str(on), str(cut), "--out", str(out), "--jobs", "2"]) == 0
+    captured = capsys.readouterr()
+    assert "cut.bag: cannot be read" in captured.err
+    doc = json.loads((out / "summary.json").read_text())
+    assert len(doc["runs"]) == 2
+    turn = [r for r in doc["ratios_filter_over_no_filter"] if r["kind"] == "turn_cw"][0]
+    assert turn["peak_current_right_A"] == 0.5
+    assert (out / "plots" / "fig12_currents_200kg_turn_cw_after_forward.png").stat().st_size > 5000
+    assert (out / "summary.md").read_text().startswith("| run |")
+    assert (out / "topics" / "devkit_200kg_filter-off_x_engine_data.csv").exists()
+    assert "Ratios, filter / no filter" in captured.out
