@@ -8,7 +8,6 @@
 from __future__ import annotations
 
 import pathlib
-import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -25,16 +24,9 @@ def rtf(filter_kind: str, repeats: int) -> float:
 
 
 def node_cpu_share(seconds: float) -> float:
-    from bench_fmi_adapter import cpu_seconds
-    from rosharness import Node, RosMaster
-    with RosMaster() as master:
-        cmd = [str(ROOT / "devel/lib/as_sim/engine_sim_node"), "__name:=bench_engine_sim"]
-        with Node(master, cmd) as node:
-            time.sleep(3.0)
-            c0, t0 = cpu_seconds(node.process.pid), time.monotonic()
-            time.sleep(seconds)
-            c1, t1 = cpu_seconds(node.process.pid), time.monotonic()
-            return (c1 - c0) / (t1 - t0)
+    from procstat import node_cpu_share as share
+    return share([str(ROOT / "devel/lib/as_sim/engine_sim_node"), "__name:=bench_engine_sim"],
+                 seconds)
 
 
 def run(quick: bool = False) -> dict:

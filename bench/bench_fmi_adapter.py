@@ -8,10 +8,8 @@
 """
 from __future__ import annotations
 
-import os
 import pathlib
 import shutil
-import subprocess
 import time
 
 import rospy
@@ -64,22 +62,10 @@ def fmpy_steps_per_second(n: int) -> float:
         shutil.rmtree(unzip, ignore_errors=True)
 
 
-def cpu_seconds(pid: int) -> float:
-    fields = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def node_cpu_share(seconds: float) -> float:
-    from rosharness import Node, RosMaster
-    with RosMaster() as master:
-        cmd = [str(ROOT / "devel/lib/fmi_adapter/fmi_adapter_node"), f"_fmu_path:={FMU}",
-               "_step_size:=0.001", "_update_period:=0.01", "__name:=bench_node"]
-        with Node(master, cmd) as node:
-            time.sleep(3.0)                      # start-up and imports are not the steady state
-            c0, t0 = cpu_seconds(node.process.pid), time.monotonic()
-            time.sleep(seconds)
-            c1, t1 = cpu_seconds(node.process.pid), time.monotonic()
-            return (c1 - c0) / (t1 - t0)
+    from procstat import node_cpu_share as share
+    return share([str(ROOT / "devel/lib/fmi_adapter/fmi_adapter_node"), f"_fmu_path:={FMU}",
+                  "_step_size:=0.001", "_update_period:=0.01", "__name:=bench_node"], seconds)
 
 
 def run(quick: bool = False) -> dict:

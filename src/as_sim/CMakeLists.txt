@@ -14,6 +14,11 @@ target_link_libraries(as_plant m)
 set_target_properties(as_plant PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_LIB_DESTINATION}")
 
+# `as_sim_mil` on PATH in the devel space (rosrun as_sim mil is the same program)
+configure_file(cmake_mil_relay.in "${CATKIN_DEVEL_PREFIX}/bin/as_sim_mil" @ONLY
+  FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+  WORLD_READ WORLD_EXECUTE)
+
 catkin_install_python(PROGRAMS nodes/mil nodes/engine_sim_node nodes/manual_input_node
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS as_plant LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

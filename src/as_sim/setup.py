@@ -1,4 +1,6 @@
 from catkin_pkg.python_setup import generate_distutils_setup
 from setuptools import setup
 
-setup(**generate_distutils_setup(packages=["as_sim"], package_dir={"": "src"}))
+setup(**generate_distutils_setup(
+    packages=["as_sim"], package_dir={"": "src"},
+    entry_points={"console_scripts": ["as_sim_mil = as_sim.cli:main"]}))

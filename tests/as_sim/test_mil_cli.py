@@ -34,3 +34,9 @@ def test_rosrun_mil_lists_the_parameters():
     out = subprocess.run(["rosrun", "as_sim", "mil", "--help"], capture_output=True, text=True,
                          check=True).stdout
     assert "k_stic" in out and "sigma_rel" in out and "--filter" in out
+
+
+def test_the_console_script_is_on_path():
+    out = subprocess.run(["as_sim_mil", "--scenario", "S_BF", "--mass", "200", "--filter",
+                          "reference"], capture_output=True, text=True, check=True).stdout
+    assert out.startswith("S_BF 200 kg filter=reference seed=1: no turn commanded")

@@ -186,3 +186,27 @@ def test_coalescing_ends_where_a_division_rounds_below_one_step():
             a.set_input_value("v_des", k * 0.001, 0.1)
             a.do_steps_until(k * 0.001)
             assert a.get_fmu_time() == pytest.approx(k * 0.001, abs=1e-12)
+
+
+def test_fmpy_rebuilds_the_binary_from_the_fmus_own_sources(tmp_path):
+    import zipfile
+    from fmpy.build import build_platform_binary
+    unzipped = tmp_path / "unzipped"
+    with zipfile.ZipFile(FMU) as z:
+        for name in z.namelist():
+            if not name.startswith("binaries/"):
+                z.extract(name, unzipped)
+    build_platform_binary(str(unzipped))               # cmake + cc, from sources/ only
+    rebuilt = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as z:
+        for path in unzipped.rglob("*"):
+            if path.is_file():
+                z.write(path, path.relative_to(unzipped).as_posix())
+    values = []
+    for fmu in (FMU, str(rebuilt)):
+        with FMIAdapter(fmu, 0.001) as a:
+            a.exit_initialization_mode(0.0)
+            a.set_input_value("w_des", 0.0, -0.5)
+            a.do_steps_until(0.2)
+            values.append((a.get_output_value("v_fil"), a.get_output_value("w_fil")))
+    assert values[0] == pytest.approx(values[1], abs=1e-12)
