@@ -273,3 +273,28 @@ def test_the_static_threshold_hand_calculation():
     assert 250 * per_kg == pytest.approx(9.01, abs=0.01)
     assert 2 * (p.gauge / 2) * p.T_max / p.r_w / (40 * 0.5 * 9.81 / 4 * p.mu_bore * p.s_rep) \
         == pytest.approx(222, abs=1)
+
+
+# ------------------------------------------------------------ A6, A7: the filter removes the randomness
+
+def flips_with_directions(name, mass, filt, seed):
+    r = run_mil(scenario(name), PlantParams(m=mass), filt, seed)
+    times = summary(r)["flip_times_s"]
+    directions = []
+    for i, t in enumerate(times.values()):
+        k = np.searchsorted(r.t, t)
+        directions.append(int(np.sign(r.state["phi"][k, i])))  # the side it swung through
+    return np.array(list(times.values()), dtype=float), directions
+
+
+@pytest.mark.parametrize("name, mass, command_start", [("S_REV", 250, 5.0), ("S_BF", 200, 5.0)])
+def test_a6_a7_with_the_filter_the_flips_no_longer_depend_on_the_seed(name, mass, command_start):
+    runs = [flips_with_directions(name, mass, "reference", seed) for seed in (1, 2, 3)]
+    for times, directions in runs[1:]:
+        assert np.abs(times - runs[0][0]).max() < 0.002
+        assert directions == runs[0][1]
+    assert runs[0][0].max() <= command_start + 1.3        # soon after the direction changes
+    unfiltered = np.array([flips_with_directions(name, mass, "off", seed)[0]
+                           for seed in (1, 2, 3)])
+    assert unfiltered.min() > runs[0][0].max()              # without it they come later ...
+    assert np.ptp(unfiltered, axis=0).max() > 0.05          # ... and at seed-dependent times

@@ -114,3 +114,22 @@ def test_cli_analyses_what_it_can_and_names_what_it_cannot(tmp_path, bag, capsys
     assert (out / "summary.md").read_text().startswith("| run |")
     assert (out / "topics" / "devkit_200kg_filter-off_x_engine_data.csv").exists()
     assert "Ratios, filter / no filter" in captured.out
+
+
+def test_direct_decoding_equals_rosbags_deserialisation(monkeypatch):
+    import glob
+
+    import numpy as np
+
+    from conftest import ROOT
+    from devkit_analysis import bagio
+    path = sorted(glob.glob(str(ROOT / "bags/reference/*filter-on*.bag")))[0]
+    fast = read_bag(path)
+    monkeypatch.setattr(bagio, "_fast_decoder", lambda msgtype, digest: None)
+    slow = read_bag(path)
+    assert set(fast.topics) == set(slow.topics) == {"/velDes", "/velDesFil", "/engine_data",
+                                                    "/sim_truth"}
+    for name, topic in slow.topics.items():
+        assert np.array_equal(fast.topics[name].t, topic.t)
+        for key, values in topic.fields.items():
+            assert np.array_equal(fast.topics[name][key], values), (name, key)

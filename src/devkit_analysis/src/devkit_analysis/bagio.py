@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import struct
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -92,6 +93,31 @@ def _fields(msgtype: str, msg) -> tuple:
     raise BagError(f"unexpected message type {msgtype}")
 
 
+# Direct decoders of the ROS 1 wire format for the types we know, used where a
+# connection's md5 says the definition is ours: several times faster than a
+# general deserialisation. Anything else is deserialised by its own definition.
+_HEADER = struct.Struct("<IIII")  # seq, stamp.sec, stamp.nsec, len(frame_id)
+_FAST = {
+    "geometry_msgs/msg/TwistStamped": (struct.Struct("<6d"), lambda v: (v[0], v[5])),
+    "as_sim/msg/EngineData": (struct.Struct("<6d"), lambda v: v),
+    "as_sim/msg/CasterTruth": (struct.Struct("<3d3d4d4b4d6d"),
+                               lambda v: (v[0], v[1], v[2], v[3], v[5], *v[6:18])),
+}
+
+
+def _fast_decoder(msgtype: str, digest: str):
+    """A function raw -> (stamp seconds, fields...), or None to deserialise."""
+    if msgtype not in _FAST or typestore().generate_msgdef(msgtype)[1] != digest:
+        return None
+    body, pick = _FAST[msgtype]
+    header, unpack = _HEADER.unpack_from, body.unpack_from
+
+    def decode(raw):
+        _, sec, nsec, n = header(raw, 0)
+        return (sec + nsec * 1e-9, *pick(unpack(raw, 16 + n)))
+    return decode
+
+
 FIELD_NAMES = {
     "geometry_msgs/msg/TwistStamped": ("v", "w"),
     "as_sim/msg/EngineData": ("speed_left", "speed_right", "current_left", "current_right",
@@ -151,14 +177,19 @@ def read_bag(path: str, time_source: str = "header", progress=None) -> BagData:
         types = {c.topic: c.msgtype for c in conns}
         total = sum(c.msgcount for c in conns) or 1
         done = 0
+        decoders = {c.id: _fast_decoder(c.msgtype, c.digest) for c in conns}
         try:
             for conn, timestamp, raw in reader.messages(connections=conns):
-                msg = reader.deserialize(raw, conn.msgtype)
-                stamp = msg.header.stamp
-                t = stamp.sec + stamp.nanosec * 1e-9
-                if time_source == "record" or t == 0.0:
-                    t = timestamp * 1e-9
-                rows[conn.topic].append((t, *_fields(conn.msgtype, msg)))
+                decode = decoders[conn.id]
+                if decode is not None:
+                    row = decode(raw)
+                else:
+                    msg = reader.deserialize(raw, conn.msgtype)
+                    stamp = msg.header.stamp
+                    row = (stamp.sec + stamp.nanosec * 1e-9, *_fields(conn.msgtype, msg))
+                if time_source == "record" or row[0] == 0.0:
+                    row = (timestamp * 1e-9, *row[1:])
+                rows[conn.topic].append(row)
                 done += 1
                 if progress is not None and done % 20000 == 0:
                     progress(done / total)
