@@ -118,6 +118,6 @@ def test_broken_fmu_ends_the_node_with_the_librarys_error(ros_master, tmp_path):
 def test_launch_file_runs_the_node(ros_master):
     cmd = ["roslaunch", "--wait", "fmi_adapter", "fmi_adapter_node.launch",
            f"fmu_path:={DELAY3}", "node_name:=launched"]
-    with Node(ros_master, cmd) as node, Collector("/launched/steps", rospy.AnyMsg) as steps:
+    with Node(ros_master, cmd), Collector("/launched/steps", rospy.AnyMsg) as steps:
         wait_for(lambda: steps.messages, 30.0, what="/launched/steps")
         assert rospy.get_param("/launched/fmu_path") == DELAY3

@@ -14,7 +14,6 @@ communication points however many steps are taken.
 """
 from __future__ import annotations
 
-import ctypes
 import difflib
 import math
 import re

@@ -6,7 +6,6 @@ made once, which is what keeps the adapter as fast as a bare fmpy loop.
 """
 from __future__ import annotations
 
-import ctypes
 import logging
 from collections import deque
 from ctypes import POINTER, byref, c_bool, c_double, c_int, c_int32, c_size_t, c_uint, c_void_p
