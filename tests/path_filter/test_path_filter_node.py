@@ -48,11 +48,21 @@ def test_step_command_gives_the_golden_vectors_in_simulated_time(ros_master):
         clock = rospy.Publisher("/clock", Clock, queue_size=10, latch=True)
         clock.publish(Clock(rospy.Time(99, 500_000_000)))
         node = Node(ros_master, rosrun("__name:=pf_golden", "_use_header_stamp:=true",
+                                       "_timeout:=5.0",   # no watchdog in the clock jumps
                                        "velDes:=/g/velDes", "velDesFil:=/g/velDesFil"))
         with node, Collector("/g/velDesFil", TwistStamped) as out:
             pub = rospy.Publisher("/g/velDes", TwistStamped, queue_size=10)
             connected(pub, out)
             wait_for(lambda: "published per command" in node.output(), 20.0, what="node ready")
+            # Standstill commands leave the filter's state exactly as it is: they
+            # warm the connection up (a first message may be lost) and change nothing.
+            def answered():
+                pub.publish(command(0.0, 0.0, stamp=rospy.Time(99, 500_000_000)))
+                time.sleep(0.05)
+                return out.messages
+            wait_for(answered, 10.0, what="an answer to a standstill command")
+            time.sleep(0.2)
+            first = len(out.messages)
             golden = [(0.235849528301, 0.0), (0.237247705667, -0.005635805453),
                       (0.238623096104, -0.011266511008), (0.239974263231, -0.016885887001)]
             for n, (v_fil, w_fil) in enumerate(golden):
@@ -60,7 +70,7 @@ def test_step_command_gives_the_golden_vectors_in_simulated_time(ros_master):
                 clock.publish(Clock(t))
                 time.sleep(0.1)                        # the clock reaches the node first
                 pub.publish(command(0.0, -0.5, stamp=t))
-                wait_for(lambda: len(out.messages) == n + 1, 10.0, what=f"output {n}")
+                wait_for(lambda: len(out.messages) == first + n + 1, 10.0, what=f"output {n}")
                 msg = out.messages[-1][1]
                 assert msg.header.stamp == t
                 assert msg.header.frame_id == "base_link"
@@ -82,10 +92,15 @@ def test_disabled_filter_passes_commands_through_and_reconfigure_switches_it(ros
     with node, Collector("/ab/velDesFil", TwistStamped) as out:
         pub = rospy.Publisher("/ab/velDes", TwistStamped, queue_size=10)
         connected(pub, out)
-        pub.publish(command(0.0, -0.5))
-        wait_for(lambda: out.messages, 10.0, what="a pass-through output")
-        assert (out.messages[-1][1].twist.linear.x, out.messages[-1][1].twist.angular.z) == \
-            (0.0, -0.5)
+        # the first message on a new connection may be lost: repeat until one comes back
+        def passed_through():
+            pub.publish(command(0.0, -0.5))
+            time.sleep(0.05)
+            return any(m.twist.angular.z == -0.5 for _, m in out.messages)
+        wait_for(passed_through, 10.0, what="a pass-through output")
+        # unchanged, bit for bit (a watchdog zero aside)
+        assert all((m.twist.linear.x, m.twist.angular.z) in ((0.0, -0.5), (0.0, 0.0))
+                   for _, m in out.messages)
         from dynamic_reconfigure.client import Client
         Client("/pf_ab", timeout=20).update_configuration({"enabled": True})
         wait_for(lambda: "filter on" in node.output(), 10.0, what="the switch")
@@ -127,8 +142,12 @@ def test_nan_command_is_refused_with_a_warning(ros_master):
     with node, Collector("/nan/velDesFil", TwistStamped) as out:
         pub = rospy.Publisher("/nan/velDes", TwistStamped, queue_size=10)
         connected(pub, out)
-        pub.publish(command(0.3, 0.0))
-        wait_for(lambda: out.messages, 10.0, what="an output")
+        def answered():
+            pub.publish(command(0.3, 0.0))
+            time.sleep(0.05)
+            return out.messages
+        wait_for(answered, 10.0, what="an output")
+        time.sleep(0.1)
         n = len(out.messages)
         pub.publish(command(math.nan, 0.0))
         pub.publish(command(0.0, math.inf))
