@@ -67,12 +67,6 @@ class Profile:
                 return g * s.v, g * s.w
         return 0.0, 0.0
 
-    def segment_at(self, t: float) -> Segment | None:
-        for s in self.segments:
-            if s.start <= t < s.end:
-                return s
-        return None
-
 
 def _segments(spec, ramp: float) -> tuple[Segment, ...]:
     out = []

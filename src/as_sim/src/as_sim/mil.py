@@ -99,9 +99,6 @@ class MilRun:
     def real_time_factor(self) -> float:
         return (self.t[-1] if len(self.t) else 0.0) / max(self.wall_time, 1e-9)
 
-    def column(self, name: str) -> np.ndarray:
-        return self.state[name]
-
 
 def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "off",
             seed: int = 1, duration: float | None = None, fmu_path: str | None = None,

@@ -161,9 +161,6 @@ class Plant:
     def caster_angles(self) -> np.ndarray:
         return np.array(self.state.phi)
 
-    def wheel_speeds(self) -> tuple[float, float]:
-        return self.state.Omega[0], self.state.Omega[1]
-
     def measured_motion(self) -> tuple[float, float]:
         """(v, w) from the wheel speeds, as the engine driver reports it (§2.1)."""
         from as_core.kinematics import body_motion_from_wheels
@@ -174,7 +171,3 @@ class Plant:
         s, p = self.state, self.params
         return 0.5 * (p.m * (s.Vx ** 2 + s.Vy ** 2) + p.I_z * s.omega ** 2
                       + p.J_w * (s.Omega[0] ** 2 + s.Omega[1] ** 2))
-
-    def bore_torque_limits(self) -> np.ndarray:
-        """T_max of each caster for the current normal forces, eq. (7)."""
-        return np.array(self.state.F_N[2:]) * self.params.mu_bore * self.params.s_rep

@@ -17,7 +17,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from typing import Iterable, Union
+from typing import Union
 
 import rospy
 
@@ -563,6 +563,3 @@ class FMIAdapter:
             read = var.read if var.kind != BOOLEAN else (lambda r=var.read: bool(r()))
             self._output_readers[name] = read
         return read()
-
-    def get_values(self, names: Iterable[str]) -> dict[str, object]:
-        return {n: self.get_value(n) for n in names}
