@@ -221,3 +221,21 @@ def test_model_exchange_follows_its_input():
 def test_coalescing_needs_held_inputs():
     with pytest.raises(FMIAdapterError, match="coalesce_steps needs held inputs"):
         FMIAdapter(DELAY[2], 0.001, interpolate_input=True, coalesce_steps=True)
+
+
+def test_hot_path_setter_and_reader_equal_the_plain_calls():
+    with FMIAdapter(PENDULUM[2], 0.01) as a, FMIAdapter(PENDULUM[2], 0.01) as b:
+        for f in (a, b):
+            f.exit_initialization_mode(T0)
+        set_tau = b.input_setter("tau")
+        read = b.output_reader("theta", "omega")
+        for k in range(1, 50):
+            a.set_input_value("tau", at(k * 0.01), 0.1 * k)
+            set_tau(at(k * 0.01), 0.1 * k)
+            a.do_steps_until(at(k * 0.01))
+            b.do_steps_until(at(k * 0.01))
+            assert read() == (a.get_output_value("theta"), a.get_output_value("omega"))
+        with pytest.raises(VariableUsageError, match="non-finite"):
+            set_tau(at(1.0), float("nan"))
+        with pytest.raises(VariableUsageError, match="not a Real input"):
+            b.input_setter("theta")

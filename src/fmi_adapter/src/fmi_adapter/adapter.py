@@ -365,6 +365,40 @@ class FMIAdapter:
         for name, value in checked:
             self._add_sample(name, t, value, checked=True)
 
+    def input_setter(self, *names: str):
+        """A function ``set(time, *values)`` adding one sample to each of the
+        Real inputs `names` at ROS `time`: set_input_values without the
+        per-call look-ups, for a node's hot path.
+
+        Raises (when called):
+            VariableUsageError: a NaN or infinite value (no sample is added).
+        """
+        for name in names:
+            var = self._variable(name)
+            if var.causality != "input" or var.kind != REAL:
+                raise VariableUsageError(f"{name!r} is not a Real input of {self.fmu_path}")
+        series = [self._series(name) for name in names]
+        isfinite = math.isfinite
+
+        def set_values(time, *values) -> None:
+            for name, value in zip(names, values):
+                if not isfinite(value):
+                    raise VariableUsageError(f"refused non-finite value {value} for input "
+                                             f"{name!r}")
+            t = self._sample_time(time)
+            for s, value in zip(series, values):
+                s.add(t, float(value))
+            self._inputs_set_at = None
+        return set_values
+
+    def output_reader(self, *names: str):
+        """A function returning the current values of the outputs `names`."""
+        readers = []
+        for name in names:
+            self.get_output_value(name)  # checks the name, caches its reader
+            readers.append(self._output_readers[name])
+        return lambda: tuple(read() for read in readers)
+
     def _checked_input(self, name: str, value):
         var = self._variable(name)
         if var.causality != "input":
@@ -375,9 +409,8 @@ class FMIAdapter:
             raise VariableUsageError(f"refused non-finite value {value} for input {name!r}")
         return value
 
-    def _add_sample(self, name: str, t: float, value, checked: bool = False) -> None:
-        if not checked:
-            value = self._checked_input(name, value)
+    def _series(self, name: str) -> InputSeries:
+        """The samples of input `name`, made on first use."""
         series = self._inputs.get(name)
         if series is None:
             var = self._variables[name]
@@ -385,7 +418,12 @@ class FMIAdapter:
             series = InputSeries(initial, self.interpolate_input and var.kind == REAL)
             self._inputs[name] = series
             self._feed = None
-        series.add(t, value)
+        return series
+
+    def _add_sample(self, name: str, t: float, value, checked: bool = False) -> None:
+        if not checked:
+            value = self._checked_input(name, value)
+        self._series(name).add(t, value)
         self._inputs_set_at = None
 
     def _build_feed(self):

@@ -100,6 +100,9 @@ class PathFilterNode:
         except Exception:
             adapter.close()
             raise
+        # the per-command calls, with their look-ups done once
+        self.set_command = adapter.input_setter("v_des", "w_des")
+        self.read_output = adapter.output_reader("v_fil", "w_fil")
         return adapter
 
     def _restart(self, tuning: dict[str, float], why: str) -> None:
@@ -135,8 +138,7 @@ class PathFilterNode:
         elif not self.enabled:
             self._publish(self.last_twist.linear.x, self.last_twist.angular.z, now)
         else:
-            self._publish(self.filter.get_output_value("v_fil"),
-                          self.filter.get_output_value("w_fil"), self.filter.get_simulation_time())
+            self._publish(*self.read_output(), self.filter.get_simulation_time())
 
     # ----------------------------------------------------------- callbacks
     def _on_command(self, msg: TwistStamped) -> None:
@@ -156,7 +158,7 @@ class PathFilterNode:
             self.last_twist = msg.twist
             self.frame_id = msg.header.frame_id
             try:
-                self.filter.set_input_values(stamp, {"v_des": v, "w_des": w})
+                self.set_command(stamp, v, w)
                 self._run_to(now)
             except FMIAdapterError as error:
                 rospy.logerr_throttle(1.0, f"{rospy.get_name()}: {error}")
@@ -176,7 +178,7 @@ class PathFilterNode:
                 rospy.logwarn("%s: no command on %s for %.2f s: publishing zero",
                               rospy.get_name(), self.sub.resolved_name, self.timeout.to_sec())
                 try:  # bring the filter itself to standstill too
-                    self.filter.set_input_values(now, {"v_des": 0.0, "w_des": 0.0})
+                    self.set_command(now, 0.0, 0.0)
                 except FMIAdapterError as error:
                     rospy.logerr(f"{rospy.get_name()}: {error}")
                 if self.rate <= 0.0:
