@@ -28,6 +28,14 @@ void model_log(const ModelInstance *m, ModelStatus status, const char *category,
               message);
 }
 
+bool model_check_parameter(const ModelInstance *m, bool ok, const char *name, double value,
+                           const char *allowed) {
+    if (!ok)
+        model_log(m, MODEL_ERROR, "logStatusError", "parameter %s = %g is invalid: %s", name,
+                  value, allowed);
+    return ok;
+}
+
 #define FAIL(c, ...) do { model_log(&(c)->m, MODEL_ERROR, "logStatusError", __VA_ARGS__); \
                           return MODEL_ERROR; } while (0)
 

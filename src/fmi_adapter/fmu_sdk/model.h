@@ -46,6 +46,11 @@ void model_log(const ModelInstance *m, ModelStatus status, const char *category,
 #endif
     ;
 
+/* Implemented by the SDK: a parameter rule for model_exit_initialization.
+   Returns `ok`; when false, logs "parameter <name> = <value> is invalid: <allowed>". */
+bool model_check_parameter(const ModelInstance *m, bool ok, const char *name, double value,
+                           const char *allowed);
+
 /* Implemented by each model. */
 void        model_set_start_values(ModelInstance *m);   /* instantiate and reset */
 ModelStatus model_exit_initialization(ModelInstance *m); /* check parameters, set states */

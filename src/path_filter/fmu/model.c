@@ -41,12 +41,9 @@ void model_set_start_values(ModelInstance *m) {
 
 bool model_is_input(unsigned int vr) { return vr == VR_V_DES || vr == VR_W_DES; }
 
-/* One parameter rule: log the parameter, its value and the allowed range. */
+/* One parameter rule: the parameter, its value and the allowed range are logged. */
 static bool require(ModelInstance *m, bool ok, int vr, const char *name, const char *range) {
-    if (!ok)
-        model_log(m, MODEL_ERROR, "logStatusError", "parameter %s = %g is invalid: %s", name,
-                  m->data.r[vr], range);
-    return ok;
+    return model_check_parameter(m, ok, name, m->data.r[vr], range);
 }
 
 ModelStatus model_exit_initialization(ModelInstance *m) {

@@ -60,17 +60,23 @@ def _segment_start(run, kind, after=None):
     return None
 
 
+def _aligned(pair: dict, kind: str, after):
+    """(label, line style, run, segment start) of each run of the pair that has
+    the segment: without the filter dashed, with it solid."""
+    for label, style in (("off", "--"), ("on", "-")):
+        run = pair.get(label)
+        t0 = _segment_start(run, kind, after) if run else None
+        if t0 is not None:
+            yield label, style, run, t0
+
+
 def plot_currents(pair: dict, kind: str, path: pathlib.Path, after=None) -> bool:
     """Fig. 12: left and right motor currents around a segment's start,
     dashed without the filter, solid with it."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     drawn = False
-    for label, style in (("off", "--"), ("on", "-")):
-        run = pair.get(label)
-        t0 = _segment_start(run, kind, after) if run else None
-        if t0 is None:
-            continue
+    for label, style, run, t0 in _aligned(pair, kind, after):
         e = run["bag"].topics[ENGINE]
         sel = (e.t >= t0 - 0.5) & (e.t <= t0 + 3.0)
         ax.plot(e.t[sel] - t0, e["current_left"][sel], "C0" + style,
@@ -98,11 +104,7 @@ def plot_state(pair: dict, kind: str, path: pathlib.Path, vehicle, after=None) -
     plt = _plt()
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     drawn = False
-    for label, style in (("off", "--"), ("on", "-")):
-        run = pair.get(label)
-        t0 = _segment_start(run, kind, after) if run else None
-        if t0 is None:
-            continue
+    for label, style, run, t0 in _aligned(pair, kind, after):
         bag = run["bag"]
         t_m, v_m, w_m = measured_state(bag, vehicle)
         for ax, key, meas in ((axes[0], "v", v_m), (axes[1], "w", w_m)):

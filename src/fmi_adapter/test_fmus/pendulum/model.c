@@ -28,20 +28,15 @@ void model_set_start_values(ModelInstance *m) {
 bool model_is_input(unsigned int vr) { return vr == VR_TAU; }
 
 static bool positive(ModelInstance *m, int vr, const char *name) {
-    if (m->data.r[vr] > 0.0) return true;
-    model_log(m, MODEL_ERROR, "logStatusError", "parameter %s = %g is invalid: it must be > 0",
-              name, m->data.r[vr]);
-    return false;
+    return model_check_parameter(m, m->data.r[vr] > 0.0, name, m->data.r[vr], "it must be > 0");
 }
 
 ModelStatus model_exit_initialization(ModelInstance *m) {
     if (!positive(m, VR_L, "l") || !positive(m, VR_M, "m") || !positive(m, VR_H_INT, "h_int"))
         return MODEL_ERROR;
-    if (!(m->data.r[VR_DAMPING] >= 0.0)) {
-        model_log(m, MODEL_ERROR, "logStatusError", "parameter c = %g is invalid: it must be >= 0",
-                  m->data.r[VR_DAMPING]);
+    if (!model_check_parameter(m, m->data.r[VR_DAMPING] >= 0.0, "c", m->data.r[VR_DAMPING],
+                               "it must be >= 0"))
         return MODEL_ERROR;
-    }
     m->data.r[VR_THETA] = m->data.r[VR_THETA_START];
     m->data.r[VR_OMEGA] = m->data.r[VR_OMEGA_START];
     return MODEL_OK;

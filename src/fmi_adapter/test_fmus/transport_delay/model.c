@@ -60,11 +60,9 @@ void model_set_start_values(ModelInstance *m) {
 bool model_is_input(unsigned int vr) { return vr == VR_X || vr == VR_BYPASS; }
 
 ModelStatus model_exit_initialization(ModelInstance *m) {
-    if (!(m->data.r[VR_D] >= 0.0)) {
-        model_log(m, MODEL_ERROR, "logStatusError",
-                  "parameter d = %g is invalid: the delay must be >= 0 s", m->data.r[VR_D]);
+    if (!model_check_parameter(m, m->data.r[VR_D] >= 0.0, "d", m->data.r[VR_D],
+                               "the delay must be >= 0 s"))
         return MODEL_ERROR;
-    }
     m->data.count = 0;
     record(m, m->time, m->data.r[VR_X]);
     return MODEL_OK;
