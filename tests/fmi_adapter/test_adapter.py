@@ -239,3 +239,14 @@ def test_hot_path_setter_and_reader_equal_the_plain_calls():
             set_tau(at(1.0), float("nan"))
         with pytest.raises(VariableUsageError, match="not a Real input"):
             b.input_setter("theta")
+
+
+def test_closing_before_initialisation_logs_no_fmu_error(caplog):
+    import logging
+    with caplog.at_level(logging.WARNING, logger="fmi_adapter.fmu"):
+        with FMIAdapter(PENDULUM[2]) as a:
+            a.set_initial_value("l", -1.0)
+            with pytest.raises(FMUCallError):
+                a.exit_initialization_mode(T0)
+        FMIAdapter(DELAY[3]).close()
+    assert [r.getMessage() for r in caplog.records if "must not be called" in r.getMessage()] == []

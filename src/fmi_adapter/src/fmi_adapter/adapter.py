@@ -128,6 +128,7 @@ class FMIAdapter:
                  tolerance: float | None = None, instance_name: str | None = None,
                  coalesce_steps: bool = False):
         self._closed = True
+        self._initialized = False          # out of initialisation mode: may be terminated
         self._opened = fmu_file.open_fmu(fmu_path, interface, tmp_path)
         md = self._opened.model_description
         self.fmu_path = self._opened.path
@@ -195,7 +196,7 @@ class FMIAdapter:
         if self._closed:
             return
         self._closed = True
-        self._instance.terminate_and_free()
+        self._instance.terminate_and_free(initialized=self._initialized)
         self._opened.remove()
 
     def __enter__(self) -> "FMIAdapter":
@@ -333,6 +334,7 @@ class FMIAdapter:
             raise AdapterStateError("exit_initialization_mode called twice")
         self._instance.exit_initialization(self._start_time, self._step, self._tolerance)
         self._in_initialization = False
+        self._initialized = True
         self._offset_ns = _nsec(ros_time) - int(round(self._start_time * 1e9))
         self._instance.apply_inputs = self._apply_inputs_at
 

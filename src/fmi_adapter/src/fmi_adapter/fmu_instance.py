@@ -164,11 +164,13 @@ class FMUInstance:
             self._call("enterContinuousTimeMode", self.fmu.enterContinuousTimeMode)
             self._make_solver(start_time, step_size, tolerance)
 
-    def terminate_and_free(self) -> None:
-        try:
-            self.fmu.terminate()
-        except Exception:
-            pass  # an FMU in error mode may refuse; it is freed all the same
+    def terminate_and_free(self, initialized: bool = True) -> None:
+        """Terminate (only an initialised FMU may be) and free the instance."""
+        if initialized:
+            try:
+                self.fmu.terminate()
+            except Exception:
+                pass  # an FMU in error mode may refuse; it is freed all the same
         try:
             self.fmu.freeInstance()
         except Exception as error:  # pragma: no cover
