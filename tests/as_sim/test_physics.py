@@ -298,3 +298,9 @@ def test_a6_a7_with_the_filter_the_flips_no_longer_depend_on_the_seed(name, mass
                            for seed in (1, 2, 3)])
     assert unfiltered.min() > runs[0][0].max()              # without it they come later ...
     assert np.ptp(unfiltered, axis=0).max() > 0.05          # ... and at seed-dependent times
+
+
+def test_a1_3_the_outcome_switches_between_about_210_and_240_kg():
+    # §6: the static threshold is 222 kg; the prototype turned at 210 kg and locked at 240 kg.
+    assert abs(turn(210).state["theta"][-1]) >= 0.9 * 2.5
+    assert abs(turn(240).state["theta"][-1]) < 0.05
