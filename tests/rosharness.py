@@ -29,6 +29,18 @@ def wait_for(predicate, timeout: float, interval: float = 0.02, what: str = "con
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
+def publish_until(pub, make_message, predicate, timeout: float, what: str,
+                  period: float = 0.05):
+    """Publish make_message() every `period` s until predicate() holds. rospy
+    may drop the first message on a new connection, so a test that needs an
+    answer repeats its question."""
+    def attempt():
+        pub.publish(make_message())
+        time.sleep(period)
+        return predicate()
+    return wait_for(attempt, timeout, interval=0.0, what=what)
+
+
 class RosMaster:
     """`roscore -p PORT` with its own ROS_MASTER_URI, log and home folders."""
 

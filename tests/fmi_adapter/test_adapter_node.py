@@ -10,7 +10,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from conftest import built_fmu
-from rosharness import Collector, Node, wait_for
+from rosharness import Collector, Node, publish_until, wait_for
 
 DELAY2 = built_fmu("fmi_adapter", "fmus/fmi2/TransportDelay.fmu")
 DELAY3 = built_fmu("fmi_adapter", "fmus/fmi3/TransportDelay.fmu")
@@ -18,17 +18,6 @@ DELAY3 = built_fmu("fmi_adapter", "fmus/fmi3/TransportDelay.fmu")
 
 def rosrun(*args: str) -> list[str]:
     return ["rosrun", "fmi_adapter", "fmi_adapter_node", *args]
-
-
-def publish_until(pub, value, predicate, timeout=15.0):
-    """Publish `value` every 20 ms until `predicate()` holds."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        pub.publish(Float64(value))
-        if predicate():
-            return
-        time.sleep(0.02)
-    raise AssertionError(f"no expected output within {timeout} s")
 
 
 def test_papers_example_delay_param_and_remapped_input(ros_master):
@@ -40,7 +29,9 @@ def test_papers_example_delay_param_and_remapped_input(ros_master):
         wait_for(lambda: y.messages, 20.0, what="/nodeB/y from nodeB")
         wait_for(lambda: pub.get_num_connections() > 0, 10.0, what="nodeB subscribing")
         first = time.monotonic()
-        publish_until(pub, 1.25, lambda: y.messages[-1][1].data == pytest.approx(1.25))
+        publish_until(pub, lambda: Float64(1.25),
+                      lambda: y.messages[-1][1].data == pytest.approx(1.25), 15.0,
+                      "y = 1.25", period=0.02)
         arrived = next(t for t, m in y.messages if m.data == pytest.approx(1.25))
         # d = 0.5 s from the parameter server (the FMU's own default is 1 s)
         assert 0.4 < arrived - first < 0.9, node.output()
@@ -52,7 +43,9 @@ def test_nan_input_is_refused_and_the_last_good_value_holds(ros_master):
     with node, Collector("/nan_node/y", Float64) as y:
         pub = rospy.Publisher("/nan_node/x", Float64, queue_size=10)
         wait_for(lambda: pub.get_num_connections() > 0, 20.0, what="nan_node subscribing")
-        publish_until(pub, 3.0, lambda: y.messages and y.messages[-1][1].data == 3.0)
+        publish_until(pub, lambda: Float64(3.0),
+                      lambda: y.messages and y.messages[-1][1].data == 3.0, 15.0, "y = 3",
+                      period=0.02)
         n = len(y.messages)
         for _ in range(10):
             pub.publish(Float64(float("nan")))
@@ -65,10 +58,10 @@ def test_nan_input_is_refused_and_the_last_good_value_holds(ros_master):
 
 def test_simulated_time_drives_the_fmu(ros_master):
     rospy.set_param("/use_sim_time", True)
+    clock = rospy.Publisher("/clock", Clock, queue_size=10)
     try:
         node = Node(ros_master, rosrun(f"_fmu_path:={DELAY2}", "_d:=2.0", "__name:=sim_node"))
         with node, Collector("/sim_node/y", Float64) as y:
-            clock = rospy.Publisher("/clock", Clock, queue_size=10)
             x = rospy.Publisher("/sim_node/x", Float64, queue_size=10)
             wait_for(lambda: x.get_num_connections() > 0 and clock.get_num_connections() > 0,
                      20.0, what="sim_node subscribing")
@@ -86,6 +79,7 @@ def test_simulated_time_drives_the_fmu(ros_master):
             # The 2 s delay elapsed in simulated time, faster than the wall clock.
             assert wall < 2.0
     finally:
+        clock.unregister()  # nothing of this test's clock may reach the next one
         rospy.set_param("/use_sim_time", False)
 
 

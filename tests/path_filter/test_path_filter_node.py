@@ -10,7 +10,7 @@ from geometry_msgs.msg import TwistStamped
 from rosgraph_msgs.msg import Clock
 
 from conftest import ROOT
-from rosharness import Collector, Node, wait_for
+from rosharness import Collector, Node, publish_until, wait_for
 
 YAML = str(ROOT / "src/path_filter/config/devkit.yaml")
 
@@ -44,8 +44,8 @@ def test_step_command_gives_the_golden_vectors_in_simulated_time(ros_master):
     ns = "/pf_golden"
     load_devkit_params(ns)
     rospy.set_param("/use_sim_time", True)
+    clock = rospy.Publisher("/clock", Clock, queue_size=10, latch=True)
     try:
-        clock = rospy.Publisher("/clock", Clock, queue_size=10, latch=True)
         clock.publish(Clock(rospy.Time(99, 500_000_000)))
         node = Node(ros_master, rosrun("__name:=pf_golden", "_use_header_stamp:=true",
                                        "_timeout:=5.0",   # no watchdog in the clock jumps
@@ -56,11 +56,8 @@ def test_step_command_gives_the_golden_vectors_in_simulated_time(ros_master):
             wait_for(lambda: "published per command" in node.output(), 20.0, what="node ready")
             # Standstill commands leave the filter's state exactly as it is: they
             # warm the connection up (a first message may be lost) and change nothing.
-            def answered():
-                pub.publish(command(0.0, 0.0, stamp=rospy.Time(99, 500_000_000)))
-                time.sleep(0.05)
-                return out.messages
-            wait_for(answered, 10.0, what="an answer to a standstill command")
+            publish_until(pub, lambda: command(0.0, 0.0, stamp=rospy.Time(99, 500_000_000)),
+                          lambda: out.messages, 10.0, "an answer to a standstill command")
             time.sleep(0.2)
             first = len(out.messages)
             golden = [(0.235849528301, 0.0), (0.237247705667, -0.005635805453),
@@ -77,6 +74,7 @@ def test_step_command_gives_the_golden_vectors_in_simulated_time(ros_master):
                 assert (msg.twist.linear.x, msg.twist.angular.z) == \
                     pytest.approx((v_fil, w_fil), abs=1e-12)
     finally:
+        clock.unregister()  # its latched clock must not reach later tests
         rospy.set_param("/use_sim_time", False)
 
 
@@ -92,12 +90,9 @@ def test_disabled_filter_passes_commands_through_and_reconfigure_switches_it(ros
     with node, Collector("/ab/velDesFil", TwistStamped) as out:
         pub = rospy.Publisher("/ab/velDes", TwistStamped, queue_size=10)
         connected(pub, out)
-        # the first message on a new connection may be lost: repeat until one comes back
-        def passed_through():
-            pub.publish(command(0.0, -0.5))
-            time.sleep(0.05)
-            return any(m.twist.angular.z == -0.5 for _, m in out.messages)
-        wait_for(passed_through, 10.0, what="a pass-through output")
+        publish_until(pub, lambda: command(0.0, -0.5),
+                      lambda: any(m.twist.angular.z == -0.5 for _, m in out.messages), 10.0,
+                      "a pass-through output")
         # unchanged, bit for bit (a watchdog zero aside)
         assert all((m.twist.linear.x, m.twist.angular.z) in ((0.0, -0.5), (0.0, 0.0))
                    for _, m in out.messages)
@@ -142,11 +137,7 @@ def test_nan_command_is_refused_with_a_warning(ros_master):
     with node, Collector("/nan/velDesFil", TwistStamped) as out:
         pub = rospy.Publisher("/nan/velDes", TwistStamped, queue_size=10)
         connected(pub, out)
-        def answered():
-            pub.publish(command(0.3, 0.0))
-            time.sleep(0.05)
-            return out.messages
-        wait_for(answered, 10.0, what="an output")
+        publish_until(pub, lambda: command(0.3, 0.0), lambda: out.messages, 10.0, "an output")
         time.sleep(0.1)
         n = len(out.messages)
         pub.publish(command(math.nan, 0.0))
