@@ -1,0 +1,231 @@
+"""One reader of private ROS parameters for every node of the stack.
+
+A node declares its parameters as :class:`Param` specs (type, default,
+unit, allowed range or choices) and reads them all with :func:`read_params`.
+A value of the wrong type or out of range raises :class:`ParameterError`
+naming the parameter, what it got and what is allowed; the node's ``main``
+turns that into one FATAL line and exit status 1 (:func:`run_node`).
+Private parameters the node does not know are reported with the close
+names (:func:`warn_unknown`): a typo like ``_dd:=1`` must not pass silently.
+
+The checking itself (:func:`check_value`, :func:`unknown_names`) is plain
+Python, tested without a master; only :func:`read_params`,
+:func:`warn_unknown` and :func:`run_node` talk to rospy.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+
+class ParameterError(ValueError):
+    """A node parameter of the wrong type or out of its range.
+
+    Args:
+        name: the parameter's resolved name (``/node/rate``).
+        got: the value found.
+        allowed: what is allowed, in words (``a number > 0 Hz``).
+    """
+
+    def __init__(self, name: str, got: Any, allowed: str):
+        super().__init__(f"parameter {name} = {got!r} is invalid: it must be {allowed}")
+        self.name = name
+        self.got = got
+        self.allowed = allowed
+
+
+_KIND_WORD = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}
+
+
+@dataclass(frozen=True)
+class Param:
+    """The spec of one private parameter.
+
+    Args:
+        name: the name without ``~``.
+        default: its value when not set; None makes it optional (read as None).
+        kind: float, int, bool or str.
+        unit: its unit, for messages ("s", "Hz", "kg"; "" for none).
+        low, high: bounds, or None; ``low_open``/``high_open`` make them strict.
+        choices: for str (or int) parameters, the allowed values.
+        doc: what it is, in a few words (for ``--help``-like listings).
+    """
+
+    name: str
+    default: Any
+    kind: type = float
+    unit: str = ""
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    choices: tuple | None = None
+    doc: str = ""
+
+    def allowed(self) -> str:
+        """What the parameter accepts, in words."""
+        if self.choices is not None:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        words = [_KIND_WORD[self.kind]]
+        unit = f" {self.unit}" if self.unit else ""
+        if self.low is not None and self.high is not None:
+            words.append(f"in {'(' if self.low_open else '['}{self.low:g}, {self.high:g}"
+                         f"{')' if self.high_open else ']'}{unit}")
+        elif self.low is not None:
+            words.append(f"{'>' if self.low_open else '>='} {self.low:g}{unit}")
+        elif self.high is not None:
+            words.append(f"{'<' if self.high_open else '<='} {self.high:g}{unit}")
+        elif unit:
+            words.append(f"(in{unit})")
+        return " ".join(words)
+
+
+def check_value(spec: Param, value: Any, resolved_name: str | None = None) -> Any:
+    """`value` converted to `spec`'s kind, or ParameterError.
+
+    Numbers are accepted for float; a float with an integer value for int;
+    only real booleans (or "true"/"false") for bool; NaN and infinities
+    never (a timeout of inf is spelled as a large number on purpose).
+
+    Raises:
+        ParameterError: naming the parameter, the value and what is allowed.
+    """
+    name = resolved_name or "~" + spec.name
+    fail = ParameterError(name, value, spec.allowed())
+    if spec.kind is bool:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.lower() in ("true", "false"):
+            return value.lower() == "true"
+        raise fail
+    if spec.kind is str:
+        if not isinstance(value, str):
+            raise fail
+        converted: Any = value
+    elif spec.kind is int:
+        if isinstance(value, bool):
+            raise fail
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        if not isinstance(value, int):
+            raise fail
+        converted = value
+    elif spec.kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise fail
+        converted = float(value)
+        if not math.isfinite(converted):
+            raise fail
+    else:  # pragma: no cover - a spec error, not a user's
+        raise TypeError(f"Param {spec.name}: unsupported kind {spec.kind!r}")
+    if spec.choices is not None and converted not in spec.choices:
+        raise fail
+    if spec.low is not None and (converted < spec.low or (spec.low_open and converted == spec.low)):
+        raise fail
+    if spec.high is not None and (converted > spec.high
+                                  or (spec.high_open and converted == spec.high)):
+        raise fail
+    return converted
+
+
+def check_params(specs: Sequence[Param], given: Mapping[str, Any],
+                 prefix: str = "~") -> dict[str, Any]:
+    """Every spec's value from `given` (by name) or its default, checked.
+
+    Raises:
+        ParameterError: the first invalid one.
+    """
+    values = {}
+    for spec in specs:
+        if spec.name in given:
+            values[spec.name] = check_value(spec, given[spec.name], prefix + spec.name)
+        else:
+            values[spec.name] = spec.default
+    return values
+
+
+def unknown_names(given: Iterable[str], known: Iterable[str]) -> dict[str, list[str]]:
+    """The names of `given` not in `known`, each with up to three close known names."""
+    known = list(known)
+    return {name: difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+            for name in given if name not in known}
+
+
+# ------------------------------------------------------------------ rospy side
+def _private_names() -> dict[str, str]:
+    """The node's private parameters: {name relative to ~: resolved name}."""
+    import rospy
+    prefix = rospy.get_name().rstrip("/") + "/"
+    names = {}
+    for full in rospy.get_param_names():
+        if full.startswith(prefix):
+            names[full[len(prefix):]] = full
+    return names
+
+
+def read_params(specs: Sequence[Param]) -> dict[str, Any]:
+    """The node's private parameters of `specs`, checked (defaults where unset).
+
+    Raises:
+        ParameterError: the first invalid one, by its resolved name.
+    """
+    import rospy
+    given = {}
+    for spec in specs:
+        key = "~" + spec.name
+        if rospy.has_param(key):
+            given[spec.name] = rospy.get_param(key)
+    return check_params(specs, given, prefix=rospy.get_name().rstrip("/") + "/")
+
+
+def warn_unknown(known: Iterable[str], ignore: Callable[[str], bool] | None = None) -> list[str]:
+    """Warn once about each private parameter not in `known`, with close names.
+
+    Nested names (``a/b``) are judged by their first part. `ignore` lets a
+    node accept families of names (an FMU's variables, say).
+
+    Returns:
+        The unknown names, as warned.
+    """
+    import rospy
+    known = set(known)
+    given = {name.split("/")[0] for name in _private_names()}
+    given = {name for name in given if not (ignore and ignore(name))}
+    unknown = unknown_names(sorted(given), sorted(known))
+    for name, close in unknown.items():
+        hint = f"; did you mean {', '.join(close)}?" if close else ""
+        rospy.logwarn("%s: unknown parameter ~%s is ignored%s", rospy.get_name(), name, hint)
+    return list(unknown)
+
+
+def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
+             errors: tuple[type[BaseException], ...] = (), close: Callable[[Any], Any] | None = None,
+             anonymous: bool = False) -> int:
+    """A node's main: init, build, run, close; returns the exit status.
+
+    An error of `errors` or a ParameterError while building is one FATAL line
+    and status 1, no traceback. While running, `close` is always called.
+    """
+    import rospy
+    rospy.init_node(name, anonymous=anonymous)
+    try:
+        node = build()
+    except (ParameterError, *errors) as error:
+        rospy.logfatal("%s: %s", rospy.get_name(), error)
+        return 1
+    except rospy.ROSInterruptException:
+        return 0
+    try:
+        run(node)
+    except rospy.ROSInterruptException:
+        pass
+    except (ParameterError, *errors) as error:
+        rospy.logfatal("%s: %s", rospy.get_name(), error)
+        return 1
+    finally:
+        if close is not None:
+            close(node)
+    return 0
+

@@ -1,0 +1,160 @@
+"""ROS time for the nodes of the stack: waiting for a clock, and owning it.
+
+Two things every node that runs a model needs, in one place:
+
+* :func:`wait_for_ros_time`: under simulated time ROS time is zero until the
+  first ``/clock`` arrives, and a model must not start at zero then. A node
+  that waits says so after about 2 s, naming ``/use_sim_time`` (a launch that
+  died may have left it true on the master), and keeps saying so.
+* :class:`ClockMaster`: the loop of a node that owns time. It advances the
+  model by a fixed period of simulated time, publishes ``/clock``, and keeps
+  to a real-time factor (0: as fast as it can). Slower than asked is said,
+  throttled, with the figures.
+
+The pacing (:class:`Pacer`) is plain Python with an injectable wall clock,
+so tests drive it without a master.
+"""
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+WAIT_REPORT_AFTER = 2.0  # s of wall time before a node says it waits for /clock
+
+
+def wait_for_ros_time(report_after: float = WAIT_REPORT_AFTER):
+    """The current ROS time, once there is one (rospy.Time).
+
+    Under simulated time it is zero until the first /clock arrives. After
+    `report_after` seconds of waiting (and every 10 s after), a warning says
+    what the node waits for and why. Returns zero time on shutdown.
+    """
+    import rosgraph
+    import rospy
+    now = rospy.Time.now()
+    start = time.monotonic()
+    next_report = start + report_after
+    while now.is_zero() and not rospy.is_shutdown():
+        if time.monotonic() >= next_report:
+            rospy.logwarn(
+                "%s: waiting for /clock for %.0f s: /use_sim_time is true on %s and nobody "
+                "publishes /clock. Start the clock master (a simulator with ~publish_clock, "
+                "a bag with --clock), or `rosparam set /use_sim_time false` if a finished "
+                "launch left it behind.", rospy.get_name(), time.monotonic() - start,
+                rosgraph.get_master_uri())
+            next_report = time.monotonic() + 10.0
+        time.sleep(0.005)
+        now = rospy.Time.now()
+    return now
+
+
+class Pacer:
+    """Keeps simulated time at `real_time_factor` times wall time and tells
+    when it cannot.
+
+    Args:
+        real_time_factor: > 0: simulated seconds per wall second; 0: no pacing.
+        clock: the wall clock (time.monotonic; tests inject their own).
+        sleep: how to wait (time.sleep).
+        report: called with a message when the loop falls behind, at most
+            every `report_period` wall seconds.
+    """
+
+    def __init__(self, real_time_factor: float, clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep,
+                 report: Callable[[str], None] | None = None, report_period: float = 5.0):
+        if not real_time_factor >= 0.0:
+            raise ValueError(f"real_time_factor {real_time_factor} must be >= 0")
+        self.real_time_factor = real_time_factor
+        self._clock, self._sleep, self._report = clock, sleep, report
+        self._report_period = report_period
+        self._wall_start = clock()
+        self._sim_start: float | None = None
+        self._last_report = self._wall_start
+        self.behind = 0.0  # s of wall time behind the asked pace, at the last check
+
+    def pace(self, sim_time: float) -> None:
+        """Wait until wall time allows `sim_time`; report when behind."""
+        if self._sim_start is None:
+            self._sim_start = sim_time
+        if self.real_time_factor <= 0.0:
+            return
+        elapsed_sim = sim_time - self._sim_start
+        now = self._clock()
+        ahead = elapsed_sim / self.real_time_factor - (now - self._wall_start)
+        if ahead > 0.0:
+            self.behind = 0.0
+            self._sleep(ahead)
+            return
+        self.behind = -ahead
+        # behind by more than a tenth of the elapsed wall time: it cannot keep up
+        wall = now - self._wall_start
+        if self._report and wall > 1.0 and self.behind > 0.1 * wall \
+                and now - self._last_report >= self._report_period:
+            self._last_report = now
+            achieved = elapsed_sim / wall if wall > 0 else 0.0
+            self._report(f"falling behind: {achieved:.2f}x real time instead of "
+                         f"{self.real_time_factor:g}x ({self.behind:.1f} s behind after "
+                         f"{wall:.1f} s)")
+
+
+class ClockMaster:
+    """The loop of a node that owns ROS time.
+
+    Args:
+        advance: called with each new simulated time (seconds); runs the
+            model to it and publishes what is due. Returns False to end.
+        period: simulated seconds between /clock messages.
+        real_time_factor: see :class:`Pacer`.
+        start: the first simulated time (not zero: zero means "no clock yet").
+        name: the node, for messages.
+    """
+
+    def __init__(self, advance: Callable[[float], bool], period: float,
+                 real_time_factor: float, start: float = 1.0, name: str = "clock master"):
+        import rospy
+        from rosgraph_msgs.msg import Clock
+        if not period > 0.0:
+            raise ValueError(f"clock period {period} must be > 0 s")
+        if not start > 0.0:
+            raise ValueError(f"start time {start} must be > 0 s")
+        self._rospy, self._Clock = rospy, Clock
+        self.advance, self.period, self.start = advance, period, start
+        self.real_time_factor = real_time_factor
+        self.name = name
+        self.pub = rospy.Publisher("/clock", Clock, queue_size=20)
+        self.time = start
+
+    def publish(self) -> None:
+        """Publish the current simulated time on /clock."""
+        self.pub.publish(self._Clock(self._rospy.Time.from_sec(self.time)))
+
+    def hold_until(self, ready: Callable[[], bool], timeout: float, what: str) -> bool:
+        """Publish the start time until `ready()` or `timeout` wall seconds;
+        True if ready. Warns when it lets time run without."""
+        rospy = self._rospy
+        deadline = time.monotonic() + timeout
+        while not ready() and time.monotonic() < deadline and not rospy.is_shutdown():
+            self.publish()
+            time.sleep(0.05)
+        if ready():
+            return True
+        if not rospy.is_shutdown():
+            rospy.logwarn("%s: %s; letting time run anyway", self.name, what)
+        return False
+
+    def run(self) -> None:
+        """Advance and publish until shutdown or until `advance` says stop."""
+        rospy = self._rospy
+        pacer = Pacer(self.real_time_factor,
+                      report=lambda m: rospy.logwarn("%s: %s", self.name, m))
+        k = 0
+        self.publish()
+        while not rospy.is_shutdown():
+            k += 1
+            t = self.start + k * self.period  # by multiplication: no drift
+            if not self.advance(t):
+                break
+            self.time = t
+            self.publish()
+            pacer.pace(t)

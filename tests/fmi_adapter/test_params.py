@@ -1,0 +1,105 @@
+"""The one parameter reader of the nodes, and the clock pacing, without a master."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from fmi_adapter.params import Param, ParameterError, check_params, check_value, unknown_names
+from fmi_adapter.ros_time import Pacer
+
+RATE = Param("rate", 100.0, float, "Hz", low=0.0, low_open=True)
+TIMEOUT = Param("timeout", 0.5, float, "s", low=0.0, low_open=True, high=3600.0)
+SEED = Param("seed", 1, int, low=0)
+MODE = Param("mode", "profile", str, choices=("profile", "joystick"))
+FLAG = Param("enabled", True, bool)
+
+
+@pytest.mark.parametrize("spec, value", [
+    (RATE, 0.0), (RATE, -10.0), (RATE, "abc"), (RATE, math.nan), (RATE, math.inf), (RATE, True),
+    (TIMEOUT, 3601.0), (SEED, -1), (SEED, 2.5), (SEED, "abc"), (MODE, "joy"), (MODE, 3),
+    (FLAG, 2.5), (FLAG, "yes"), (FLAG, 1),
+])
+def test_invalid_values_name_parameter_value_and_range(spec, value):
+    with pytest.raises(ParameterError) as caught:
+        check_value(spec, value, "/node/" + spec.name)
+    text = str(caught.value)
+    assert f"/node/{spec.name}" in text and repr(value) in text
+    assert caught.value.allowed in text
+
+
+def test_messages_say_what_is_allowed_with_the_unit():
+    assert RATE.allowed() == "a number > 0 Hz"
+    assert TIMEOUT.allowed() == "a number in (0, 3600] s"
+    assert SEED.allowed() == "an integer >= 0"
+    assert MODE.allowed() == "one of 'profile', 'joystick'"
+
+
+def test_valid_values_are_converted_to_the_kind():
+    assert check_value(RATE, 50) == 50.0 and isinstance(check_value(RATE, 50), float)
+    assert check_value(SEED, 3.0) == 3 and isinstance(check_value(SEED, 3.0), int)
+    assert check_value(FLAG, "false") is False
+    assert check_value(TIMEOUT, 3600) == 3600.0
+
+
+def test_defaults_fill_what_is_not_given():
+    values = check_params([RATE, SEED, MODE], {"seed": 4})
+    assert values == {"rate": 100.0, "seed": 4, "mode": "profile"}
+    with pytest.raises(ParameterError, match="~rate"):
+        check_params([RATE], {"rate": -1})
+
+
+def test_unknown_names_come_with_close_known_names():
+    unknown = unknown_names(["dd", "rate", "timeuot"], ["d", "rate", "timeout", "seed"])
+    assert set(unknown) == {"dd", "timeuot"}
+    assert "timeout" in unknown["timeuot"]
+    assert "d" in unknown["dd"]
+
+
+class FakeWall:
+    def __init__(self):
+        self.t = 0.0
+        self.slept = []
+
+    def clock(self):
+        return self.t
+
+    def sleep(self, dt):
+        self.slept.append(dt)
+        self.t += dt
+
+
+def test_pacer_sleeps_to_keep_the_real_time_factor():
+    wall = FakeWall()
+    pacer = Pacer(2.0, clock=wall.clock, sleep=wall.sleep)
+    pacer.pace(10.0)          # the start
+    pacer.pace(12.0)          # 2 s simulated at 2x: 1 s wall
+    assert wall.t == pytest.approx(1.0)
+    pacer.pace(13.0)
+    assert wall.t == pytest.approx(1.5)
+
+
+def test_pacer_reports_falling_behind_with_the_figures():
+    wall = FakeWall()
+    said = []
+    pacer = Pacer(10.0, clock=wall.clock, sleep=wall.sleep, report=said.append,
+                  report_period=5.0)
+    pacer.pace(0.0)
+    for k in range(1, 200):   # each 0.01 s simulated step takes 0.05 s of wall time
+        wall.t += 0.05
+        pacer.pace(0.01 * k)
+    assert said, "a loop at 0.2x instead of 10x must say so"
+    assert "0.20x real time instead of 10x" in said[0]
+    assert len(said) <= 3     # throttled: every 5 s of the 10 s run
+
+
+def test_pacer_without_factor_never_sleeps_nor_reports():
+    wall = FakeWall()
+    said = []
+    pacer = Pacer(0.0, clock=wall.clock, sleep=wall.sleep, report=said.append)
+    for k in range(100):
+        wall.t += 1.0
+        pacer.pace(0.001 * k)
+    assert wall.slept == [] and said == []
+    with pytest.raises(ValueError):
+        Pacer(-1.0)
