@@ -61,7 +61,7 @@ int plant_normal_forces(const PlantParams *p, const double phi[N_CASTERS],
                 for (int c = 0; c < 3; c++) A[r][c] += k[j] * v[r] * v[c];
         }
         double c[3];
-        if (!solve3(A, rhs, c)) return 0;
+        if (!solve3(A, rhs, c)) break;
         int worst = -1;
         double most_negative = 0.0;
         for (int j = 0; j < N_SUPPORTS; j++) {
@@ -71,8 +71,10 @@ int plant_normal_forces(const PlantParams *p, const double phi[N_CASTERS],
         if (worst < 0) return n_active;
         active[worst] = 0;
         n_active--;
-        if (n_active < 3) return 0;
+        if (n_active < 3) break;
     }
+    for (int j = 0; j < N_SUPPORTS; j++) F_N[j] = NAN;
+    return 0;
 }
 
 /* --------------------------------------------------------- contact law §3.4 */
@@ -112,9 +114,16 @@ static void finish_row(Row *r, const double Minv[5]) {
 
 /* ------------------------------------------------------------------ step */
 
-void plant_step(const PlantParams *p, PlantState *s, int command_mode, double a, double b) {
+int plant_step(const PlantParams *p, PlantState *s, int command_mode, double a, double b) {
     const double h = p->h;
     const double half_gauge = 0.5 * p->gauge;
+    if (!isfinite(a) || !isfinite(b)) return PLANT_BAD_COMMAND;
+
+    /* 3. Normal forces from the caster angles, first: a CoG the supports
+       cannot carry is refused before any state changes. */
+    double F_N[N_SUPPORTS];
+    if (!plant_normal_forces(p, s->phi, F_N)) return PLANT_NO_SUPPORT;
+    memcpy(s->F_N, F_N, sizeof F_N);
 
     /* 1-2. Engine driver: a PI speed controller per wheel, torque clipped at
        the wheel, clamping anti-windup. */
@@ -131,9 +140,6 @@ void plant_step(const PlantParams *p, PlantState *s, int command_mode, double a,
             if (!(fabs(T_u) > p->T_max && sgn(e) == sgn(T_u))) s->iota[w] += h * e;
         }
     }
-
-    /* 3. Normal forces from the caster angles. */
-    plant_normal_forces(p, s->phi, s->F_N);
 
     /* 5. Rows and laws from the start-of-step velocities. */
     const double I_z = p->m * p->k_z * p->k_z;
@@ -259,4 +265,5 @@ void plant_step(const PlantParams *p, PlantState *s, int command_mode, double a,
         s->w_c[i] = ((s->Vx - s->omega * ry) * cos(ang) + (s->Vy + s->omega * rx) * sin(ang)) /
                     p->r_c;
     }
+    return PLANT_OK;
 }

@@ -51,10 +51,17 @@ typedef struct {
 #define PLANT_VELOCITY 0  /* a, b = v_cmd, w_cmd through the PI engine driver */
 #define PLANT_TORQUE 1    /* a, b = T_L, T_R applied directly (no controller) */
 
-void plant_step(const PlantParams *p, PlantState *s, int command_mode, double a, double b);
+/* What plant_step returns. On an error the state is left as it was. */
+#define PLANT_OK 0
+#define PLANT_BAD_COMMAND 1  /* a or b is NaN or infinite */
+#define PLANT_NO_SUPPORT 2   /* the normal forces have no solution: the CoG (x_G, y_G)
+                                is outside the polygon of the supports */
+
+int plant_step(const PlantParams *p, PlantState *s, int command_mode, double a, double b);
 
 /* Normal forces (L, R, LF, RF, LB, RB) for caster angles phi; returns the
-   number of supports carrying load. */
+   number of supports carrying load, or 0 when there is no solution with
+   every force >= 0 (F_N is then all NaN: no number that looks valid). */
 int plant_normal_forces(const PlantParams *p, const double phi[N_CASTERS],
                         double F_N[N_SUPPORTS]);
 

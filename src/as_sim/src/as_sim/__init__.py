@@ -1,5 +1,8 @@
 """The ActiveShuttle DevKit stand-in: vehicle model, MiL runs, and the ROS nodes."""
-from .params import PlantParams, ParameterError
+from .errors import (AsSimError, CommandError, JoystickError, MilError, PlantError,
+                     PlantParameterError)
+from .params import ParameterError, PlantParams
 from .plant import Plant
 
-__all__ = ["Plant", "PlantParams", "ParameterError"]
+__all__ = ["Plant", "PlantParams", "AsSimError", "PlantParameterError", "ParameterError",
+           "PlantError", "CommandError", "MilError", "JoystickError"]

@@ -1,60 +1,156 @@
-"""`mil`: one model-in-the-loop run of the DevKit model, without a ROS master."""
+"""`mil`: one model-in-the-loop run of the DevKit model, without a ROS master.
+
+Exit status: 0 done; 2 a usage error (a bad option or value, argparse's
+convention), named in one line; 1 a run that failed (a missing FMU, a
+file that cannot be written); 130 interrupted (Ctrl-C), leaving no partial
+output file.
+"""
 from __future__ import annotations
 
 import argparse
-import json
+import math
+import os
 import sys
+from typing import Any, Callable, NoReturn
 
 from as_core.profiles import SCENARIOS, ProfileError, scenario
 
-from .mil import FILTERS, MilError, plot, run_mil, summary, write_csv
-from .params import ParameterError, PlantParams
-from .plant import PlantError
+from .errors import AsSimError
+from .mil import FILTERS, check_duration, plot, run_mil, summary, write_csv, write_json
+from .params import PlantParams, plant_spec
+
+EXIT_USAGE, EXIT_RUN, EXIT_INTERRUPTED = 2, 1, 130
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors in one line (the usage is one --help away)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _number(check: Callable[[float], bool], allowed: str, kind: type = float) -> Callable:
+    def convert(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {allowed}") from None
+        if not check(value):
+            raise argparse.ArgumentTypeError(f"{text} is invalid: it must be {allowed}")
+        return value
+    return convert
+
+
+def _mass(text: str) -> float:
+    from fmi_adapter.params import ParameterError, check_value
+    spec = plant_spec("m")
+    try:
+        return check_value(spec, float(text))
+    except (ValueError, ParameterError):
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: it must be {spec.allowed()}") \
+            from None
+
+
+def _output(kind: str) -> Callable[[str], str]:
+    """A file the run will write: its folder must exist and be writable."""
+    def convert(path: str) -> str:
+        folder = os.path.dirname(os.path.abspath(path))
+        if os.path.isdir(path):
+            raise argparse.ArgumentTypeError(f"{path} is a directory; give a file name")
+        if not os.path.isdir(folder):
+            raise argparse.ArgumentTypeError(f"the folder {folder} does not exist")
+        if not os.access(folder, os.W_OK):
+            raise argparse.ArgumentTypeError(f"the folder {folder} is not writable")
+        if kind == "plot":
+            from matplotlib.backend_bases import FigureCanvasBase
+            formats = FigureCanvasBase.get_supported_filetypes()
+            ext = os.path.splitext(path)[1][1:].lower()
+            if ext not in formats:
+                raise argparse.ArgumentTypeError(
+                    f"{path}: the extension {ext or '(none)'!r} is not an image format; use "
+                    f"one of {', '.join(sorted(formats))}")
+        return path
+    return convert
 
 
 def parser() -> argparse.ArgumentParser:
+    """The command line of `mil`."""
     names = ", ".join(PlantParams.names())
-    p = argparse.ArgumentParser(
-        prog="mil", description=__doc__,
+    p = _Parser(
+        prog="mil", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=f"plant parameters for --set (SI units; the plant step is h): {names}")
-    p.add_argument("--scenario", default="S_TURN", help=f"one of {', '.join(SCENARIOS)}")
+    p.add_argument("--scenario", default="S_TURN", type=str.upper, choices=tuple(SCENARIOS),
+                   help=f"one of {', '.join(SCENARIOS)}")
     p.add_argument("--direction", type=int, choices=(-1, 1), help="S_TURN: -1 CW, +1 CCW")
-    p.add_argument("--mass", type=float, default=250.0, help="total mass, kg")
+    p.add_argument("--mass", type=_mass, default=250.0,
+                   help=f"total mass, kg ({plant_spec('m').allowed()})")
     p.add_argument("--filter", choices=FILTERS, default="off")
-    p.add_argument("--seed", type=int, default=1, help="seed of the micro-slip noise")
+    p.add_argument("--fmu", help="the Path Filter FMU for --filter fmu (default: the built one)")
+    p.add_argument("--seed", type=_number(lambda s: 0 <= s < 2 ** 32,
+                                          "an integer in [0, 2^32)", int),
+                   default=1, help="seed of the micro-slip noise")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a plant parameter (repeatable)")
-    p.add_argument("--duration", type=float, help="s (default: the scenario's)")
-    p.add_argument("--csv", help="write one row per 10 ms here")
-    p.add_argument("--plot", help="write the Fig. 6/7/10-style plot here (.png)")
-    p.add_argument("--json", help="write the summary here")
+    p.add_argument("--duration", type=_number(lambda d: math.isfinite(d) and d > 0.0,
+                                              "a number of seconds > 0"),
+                   help="s (default: the scenario's)")
+    p.add_argument("--csv", type=_output("csv"), help="write one row per 10 ms here")
+    p.add_argument("--plot", type=_output("plot"),
+                   help="write the Fig. 6/7/10-style plot here (.png)")
+    p.add_argument("--json", type=_output("json"), help="write the summary here")
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+def _plant_params(p: argparse.ArgumentParser, args: argparse.Namespace) -> PlantParams:
+    overrides: dict[str, Any] = {"m": args.mass}
+    for item in args.set:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            p.error(f"argument --set: {item!r}: expected NAME=VALUE")
+        overrides[name.strip()] = value.strip()
     try:
-        overrides = {"m": args.mass}
-        for item in args.set:
-            name, sep, value = item.partition("=")
-            if not sep:
-                raise ParameterError(f"--set {item!r}: expected NAME=VALUE")
-            overrides[name.strip()] = value.strip()
-        params = PlantParams().with_overrides(**overrides)
+        return PlantParams().with_overrides(**overrides)
+    except AsSimError as error:
+        p.error(f"argument --set: {error}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command; returns the exit status (see the module's docstring)."""
+    try:
+        return _main(argv)
+    except SystemExit as done:  # argparse's way out: --help (0) or a usage error (2)
+        return done.code if isinstance(done.code, int) else EXIT_USAGE
+    except KeyboardInterrupt:
+        print("mil: interrupted; no output written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _main(argv: list[str] | None) -> int:
+    p = parser()
+    args = p.parse_args(argv)
+    params = _plant_params(p, args)
+    try:
         kwargs = {"direction": args.direction} if args.direction is not None else {}
         profile = scenario(args.scenario, **kwargs)
-        run = run_mil(profile, params, args.filter, args.seed, args.duration, progress=True)
-    except (ParameterError, ProfileError, MilError, PlantError) as error:
+        check_duration(profile.duration if args.duration is None else args.duration, params.h)
+    except (ProfileError, AsSimError) as error:
+        p.error(str(error))
+    try:
+        run = run_mil(profile, params, args.filter, args.seed, args.duration, args.fmu,
+                      progress=True)
+        result = summary(run)
+        for path, write in ((args.csv, write_csv), (args.plot, plot)):
+            if path:
+                write(run, path)
+        if args.json:
+            write_json(result, args.json)
+    except AsSimError as error:
         print(f"mil: {error}", file=sys.stderr)
-        return 2
-    result = summary(run)
-    if args.csv:
-        write_csv(run, args.csv)
-    if args.plot:
-        plot(run, args.plot)
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as f:
-            json.dump(result, f, indent=2)
+        return EXIT_RUN
+    except OSError as error:
+        print(f"mil: cannot write {error.filename or 'an output'}: {error.strerror or error}",
+              file=sys.stderr)
+        return EXIT_RUN
     flips = ", ".join(f"{k} {v:.2f} s" for k, v in result["flip_times_s"].items() if v) or "none"
     print(f"{result['scenario']} {result['mass_kg']:g} kg filter={result['filter']} "
           f"seed={result['seed']}: "

@@ -1,19 +1,105 @@
 """The engine driver simulator's core, without ROS: a Plant stepped at its
 own step h to any requested time, under the last command held, with a
-command timeout that stops the vehicle as a real engine driver does.
+command timeout that stops the vehicle as a real engine driver does, and the
+schedule of its engine-data reports.
 
 Times are seconds on the caller's clock (ROS time in the node); the plant's
-own time starts at zero when the simulator starts.
+own time starts at zero when the simulator starts. The node's parameters are
+declared here too (:data:`NODE_PARAMS`), so that their checks run without a
+master.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, Callable, Mapping
 
-from .params import PlantParams
+from fmi_adapter.params import Param, ParameterError
+
+from .errors import CommandError, PlantParameterError
+from .params import PlantParams, plant_spec
 from .plant import Plant
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+TUPLE_PARAMS = ("caster_x", "caster_y")  # plant parameters that are lists, not ROS scalars
+
+_mass = plant_spec("m")
+NODE_PARAMS: tuple[Param, ...] = (
+    Param("mass", None, float, "kg", _mass.low, _mass.high, _mass.low_open, _mass.high_open,
+          doc="vehicle mass (the plant parameter m by its usual name)"),
+    Param("rate", 100.0, float, "Hz", 0.0, 1000.0, low_open=True, doc="engine data rate"),
+    Param("cmd_timeout", 0.5, float, "s", 0.0, 3600.0, low_open=True,
+          doc="an older command stops the vehicle"),
+    Param("seed", 1, int, "", 0, 2 ** 32 - 1, doc="micro-slip noise seed"),
+    Param("caster_angle", 0.0, float, "rad", -math.pi, math.pi, doc="initial caster angle"),
+    Param("publish_clock", False, bool, doc="be the clock master"),
+    Param("clock_period", 0.005, float, "s", 0.0, 1.0, low_open=True,
+          doc="/clock period in simulated time"),
+    Param("real_time_factor", 10.0, float, "", 0.0, 1000.0,
+          doc="as clock master: simulated s per wall s (0: as fast as possible)"),
+    Param("wait_for_command_publisher", 30.0, float, "s", 0.0, 3600.0,
+          doc="as clock master: hold time until a command publisher connects"),
+    Param("frame_id", "base_link", str, doc="frame of the published messages"),
+)
+
+
+def known_param_names() -> list[str]:
+    """Every private parameter engine_sim_node knows: its own and the plant's."""
+    return [p.name for p in NODE_PARAMS] + PlantParams.names()
+
+
+@dataclass(frozen=True)
+class EngineSimConfig:
+    """engine_sim_node's settings, checked as a whole.
+
+    Args:
+        params: the plant.
+        rate: engine data rate, Hz.
+        cmd_timeout, seed, caster_angle: see :class:`EngineSimulator`.
+        publish_clock, clock_period, real_time_factor, wait_for_command_publisher:
+            the clock master's settings (s, s/s, s).
+        frame_id: frame of the published messages.
+    """
+
+    params: PlantParams
+    rate: float = 100.0
+    cmd_timeout: float = 0.5
+    seed: int = 1
+    caster_angle: float = 0.0
+    publish_clock: bool = False
+    clock_period: float = 0.005
+    real_time_factor: float = 10.0
+    wait_for_command_publisher: float = 30.0
+    frame_id: str = "base_link"
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any], prefix: str = "~") -> EngineSimConfig:
+        """The config from checked parameter values (`fmi_adapter.params.check_params`
+        or `read_params` over :data:`NODE_PARAMS` and `PlantParams.specs()`), plus
+        the list-valued plant parameters as given.
+
+        Raises:
+            ParameterError: settings that do not fit together (by `prefix` + name).
+            PlantParameterError: plant parameters out of range or that do not fit.
+        """
+        plant = {name: values[name] for name in PlantParams.names() if name in values}
+        mass = values.get("mass")
+        if mass is not None:
+            if "m" in plant and plant["m"] != PlantParams().m and plant["m"] != mass:
+                raise ParameterError(prefix + "mass", mass,
+                                     f"unset or equal to {prefix}m = {plant['m']!r} "
+                                     "(the same parameter)")
+            plant["m"] = mass
+        params = PlantParams().with_overrides(**plant)
+        own = {p.name: values.get(p.name, p.default) for p in NODE_PARAMS if p.name != "mass"}
+        step_rate = 1.0 / params.h
+        if own["rate"] > step_rate * (1.0 + 1e-9):
+            raise ParameterError(prefix + "rate", own["rate"],
+                                 f"at most the plant's step rate 1/h = {step_rate:g} Hz")
+        if own["clock_period"] < params.h * (1.0 - 1e-9):
+            raise ParameterError(prefix + "clock_period", own["clock_period"],
+                                 f"at least the plant step h = {params.h:g} s")
+        return cls(params, **own)
 
 
 @dataclass
@@ -29,22 +115,56 @@ class EngineReport:
     torque_right: float
 
 
+@dataclass
+class TruthReport:
+    """The simulator's ground truth, for analysis only (SI units, REP 103)."""
+
+    t: float
+    x: float
+    y: float
+    theta: float
+    v: float              # body-frame velocity of the reference point, m/s
+    v_y: float
+    w: float              # yaw rate, rad/s
+    caster_angle: list    # LF, RF, LB, RB, rad
+    caster_mode: list     # -1, 0 (stuck), +1
+    bore_torque: list     # N m
+    normal_force: list    # L, R, LF, RF, LB, RB, N
+
+
 class EngineSimulator:
-    """Args:
+    """The engine driver and vehicle: held commands, timeout, reports.
+
+    Args:
         params: plant parameters.
         start: the caller's time at which the plant's time is zero.
-        cmd_timeout: a command older than this (s) is replaced by a stop.
-        seed: micro-slip noise seed; caster_angle: initial caster angle.
+        cmd_timeout: a command older than this (s, > 0) is replaced by a stop.
+        seed: micro-slip noise seed (>= 0).
+        caster_angle: initial caster angle, rad.
+        rate: engine-data reports per second of simulated time (> 0, at most 1/h).
+
+    Raises:
+        PlantParameterError: a timeout, rate or seed out of range.
     """
 
     def __init__(self, params: PlantParams, start: float, cmd_timeout: float = 0.5,
-                 seed: int = 1, caster_angle: float = 0.0):
+                 seed: int = 1, caster_angle: float = 0.0, rate: float = 100.0):
+        if not (math.isfinite(cmd_timeout) and cmd_timeout > 0.0):
+            raise PlantParameterError(f"cmd_timeout = {cmd_timeout} s must be > 0")
+        if not (math.isfinite(rate) and 0.0 < rate <= 1.0 / params.h * (1.0 + 1e-9)):
+            raise PlantParameterError(f"rate = {rate} Hz must lie in (0, 1/h = "
+                                      f"{1.0 / params.h:g}]")
+        if not (isinstance(seed, int) and seed >= 0):
+            raise PlantParameterError(f"seed = {seed!r} must be an integer >= 0")
         self.plant = Plant(params, seed, caster_angle)
         self.start = start
         self.cmd_timeout = cmd_timeout
+        self.rate = rate
         self.command = (0.0, 0.0)
         self.command_time: float | None = None
         self.timed_out = False
+        self._timeout_told = False
+        self._reports = 0  # reports made so far; the next is due at (n + 1) / rate
 
     @property
     def time(self) -> float:
@@ -56,22 +176,45 @@ class EngineSimulator:
         under the old command, so a command acts at the step it arrives in.
 
         Raises:
-            ValueError: for NaN or infinite values (the old command stays).
+            CommandError: for NaN or infinite values (the old command stays).
         """
         if not (math.isfinite(v) and math.isfinite(w)):
-            raise ValueError(f"refused a non-finite command (v={v}, w={w})")
+            raise CommandError(f"refused a non-finite command (v={v}, w={w})")
         self.advance_to(now)
         self.command = (v, w)
         self.command_time = now
         self.timed_out = False
+        self._timeout_told = False
 
-    def advance_to(self, now: float) -> int:
-        """Step the plant until its time reaches `now`; returns the steps made."""
+    def advance_to(self, now: float, on_report: Callable[[], None] | None = None,
+                   max_steps: int | None = None) -> int:
+        """Step the plant until its time reaches `now`; returns the steps made.
+
+        Args:
+            now: the caller's time to reach.
+            on_report: called after each step at which an engine-data report
+                is due (every 1/rate of plant time), with the plant at that time.
+            max_steps: do at most this many steps (a caller that must stay
+                responsive falls behind instead; see `behind`).
+        """
         h = self.plant.params.h
-        n = int(math.floor((now - self.time) / h + 1e-9))
-        for _ in range(max(0, n)):
+        n = max(0, int(math.floor((now - self.time) / h + 1e-9)))
+        if max_steps is not None:
+            n = min(n, max_steps)
+        for _ in range(n):
             self._step()
-        return max(0, n)
+            if on_report is not None and self.report_due():
+                self._reports = int(math.floor(self.plant.t * self.rate + 1e-6))
+                on_report()
+        return n
+
+    def behind(self, now: float) -> float:
+        """How far the plant's time lags `now`, s (less than h when caught up)."""
+        return max(0.0, now - self.time)
+
+    def report_due(self) -> bool:
+        """Whether the plant's time has reached the next report time (n + 1) / rate."""
+        return self.plant.t * self.rate + 1e-6 >= self._reports + 1
 
     def _step(self) -> None:
         v, w = self.command
@@ -81,7 +224,26 @@ class EngineSimulator:
             self.timed_out = True
         self.plant.step(v, w)
 
+    def timeout_notice(self) -> str | None:
+        """Once per stale command (until the next command): the message that
+        the vehicle was stopped; None otherwise."""
+        if self.timed_out and not self._timeout_told:
+            self._timeout_told = True
+            return f"no command for {self.cmd_timeout:.2f} s: stopping"
+        return None
+
     def report(self) -> EngineReport:
+        """The engine driver's report at the plant's current time."""
         s, p = self.plant.state, self.plant.params
         return EngineReport(self.time, s.Omega[0] * p.N_g * RPM_PER_RAD_S,
                             s.Omega[1] * p.N_g * RPM_PER_RAD_S, s.I[0], s.I[1], s.T[0], s.T[1])
+
+    def measured(self) -> tuple[float, float]:
+        """(v, w) from the wheel speeds, as the engine driver reports it (m/s, rad/s)."""
+        return self.plant.measured_motion()
+
+    def truth(self) -> TruthReport:
+        """The ground truth at the plant's current time."""
+        s = self.plant.state
+        return TruthReport(self.time, s.X, s.Y, s.theta, s.u, s.v_y, s.omega, list(s.phi),
+                           list(s.mode), list(s.T_bore), list(s.F_N))

@@ -12,6 +12,10 @@
   or unplugged device is reported and the vehicle stopped with zero.
 * ``keyboard``: a terminal teleop: w/x faster/slower, a/d left/right,
   s or space stop, q quit.
+
+Every parameter is declared in :data:`PARAMS` (type, range, unit); the
+dead-man and unplug logic is as_sim.joystick.JoystickTeleop, the keys
+as_sim.joystick.KeyboardTeleop; this module is wiring.
 """
 from __future__ import annotations
 
@@ -21,47 +25,84 @@ import time
 import rospy
 from geometry_msgs.msg import TwistStamped
 
-from as_core.profiles import ProfileError, scenario
+from as_core.profiles import SCENARIOS, ProfileError, scenario
+from fmi_adapter.params import Param, read_params, run_node, warn_unknown
+from fmi_adapter.ros_time import wait_for_ros_time
 
-from .joystick import JoystickError, JoystickReader, TeleopMapping
+from .errors import AsSimError
+from .joystick import JoystickTeleop, KeyboardTeleop, TeleopMapping
+
+MODES = ("profile", "joystick", "keyboard")
+AXES = 255  # the kernel numbers axes and buttons in a byte
+PARAMS: tuple[Param, ...] = (
+    Param("mode", "profile", str, choices=MODES, doc="where the commands come from"),
+    Param("profile", "S_FIELD", str, choices=tuple(SCENARIOS), doc="profile mode: what to play"),
+    Param("rate", 100.0, float, "Hz", 0.0, 1000.0, low_open=True, doc="command rate"),
+    Param("frame_id", "base_link", str, doc="frame of the commands"),
+    Param("start_delay", 1.0, float, "s", 0.0, 3600.0, doc="profile mode: wait before playing"),
+    Param("end_delay", 1.0, float, "s", 0.0, 3600.0, doc="profile mode: standstill after"),
+    Param("exit_when_done", True, bool, doc="profile mode: end the node when played"),
+    Param("device", "/dev/input/js0", str, doc="joystick mode: the device"),
+    Param("enable_button", 0, int, "", 0, AXES, doc="joystick mode: dead-man button"),
+    Param("axis_linear", 1, int, "", 0, AXES, doc="joystick mode: axis of v"),
+    Param("scale_linear", 0.3, float, "m/s", -5.0, 5.0, doc="joystick mode: v at full stick"),
+    Param("axis_angular", 0, int, "", 0, AXES, doc="joystick mode: axis of w"),
+    Param("scale_angular", 0.5, float, "rad/s", -10.0, 10.0,
+          doc="joystick mode: w at full stick"),
+)
 
 
 class ManualInput:
-    def __init__(self):
-        self.rate = float(rospy.get_param("~rate", 100.0))
-        self.frame_id = rospy.get_param("~frame_id", "base_link")
+    """The publisher of ``velDes`` and the three modes' loops.
+
+    Raises:
+        ParameterError: a bad parameter, named.
+        AsSimError: keyboard mode without a terminal.
+    """
+
+    def __init__(self) -> None:
+        warn_unknown([p.name for p in PARAMS])
+        self.cfg = read_params(PARAMS)
+        self.name = rospy.get_name()
+        self.mode = self.cfg["mode"]
+        if self.mode == "keyboard" and not sys.stdin.isatty():
+            raise AsSimError("keyboard mode needs a terminal on stdin")
+        self.rate = self.cfg["rate"]
         self.pub = rospy.Publisher("velDes", TwistStamped, queue_size=20)
 
     def publish(self, v: float, w: float) -> None:
+        """Publish one command, stamped now."""
         msg = TwistStamped()
         msg.header.stamp = rospy.Time.now()
-        msg.header.frame_id = self.frame_id
+        msg.header.frame_id = self.cfg["frame_id"]
         msg.twist.linear.x = v
         msg.twist.angular.z = w
         self.pub.publish(msg)
 
     def stop(self, repeat: int = 5) -> None:
+        """Publish zero `repeat` times at the rate (one may be lost)."""
         for _ in range(repeat):
             self.publish(0.0, 0.0)
             rospy.sleep(1.0 / self.rate)
 
+    def run(self) -> None:
+        """The mode's loop, until done, quit or shutdown."""
+        {"profile": self.run_profile, "joystick": self.run_joystick,
+         "keyboard": self.run_keyboard}[self.mode]()
+
     # ---------------------------------------------------------------- modes
-    def run_profile(self) -> int:
-        name = rospy.get_param("~profile", "S_FIELD")
-        try:
-            profile = scenario(name)
-        except ProfileError as error:
-            rospy.logfatal("%s: %s", rospy.get_name(), error)
-            return 1
-        from fmi_adapter.node import wait_for_ros_time
+    def run_profile(self) -> None:
+        """Play ~profile once a subscriber listens, then stop (and end)."""
+        name = self.cfg["profile"]
+        profile = scenario(name)
         wait_for_ros_time()
         while self.pub.get_num_connections() == 0 and not rospy.is_shutdown():
-            rospy.loginfo_once(f"{rospy.get_name()}: waiting for a subscriber of "
+            rospy.loginfo_once(f"{self.name}: waiting for a subscriber of "
                                f"{self.pub.resolved_name}")
             time.sleep(0.05)
-        rospy.sleep(float(rospy.get_param("~start_delay", 1.0)))
+        rospy.sleep(self.cfg["start_delay"])
         start = rospy.Time.now()
-        rospy.loginfo("%s: playing %s (%.0f s) from t = %.3f s", rospy.get_name(), name,
+        rospy.loginfo("%s: playing %s (%.0f s) from t = %.3f s", self.name, name,
                       profile.duration, start.to_sec())
         rate = rospy.Rate(self.rate)
         while not rospy.is_shutdown():
@@ -74,89 +115,58 @@ class ManualInput:
             except rospy.ROSTimeMovedBackwardsException:
                 pass
         self.stop()
-        rospy.sleep(float(rospy.get_param("~end_delay", 1.0)))  # the standstill is recorded too
-        rospy.loginfo("%s: %s done", rospy.get_name(), name)
-        if bool(rospy.get_param("~exit_when_done", True)):
+        rospy.sleep(self.cfg["end_delay"])  # the standstill is recorded too
+        rospy.loginfo("%s: %s done", self.name, name)
+        if self.cfg["exit_when_done"]:
             rospy.signal_shutdown("profile done")
         else:
             rospy.spin()
-        return 0
 
-    def run_joystick(self) -> int:
-        device = rospy.get_param("~device", "/dev/input/js0")
-        mapping = TeleopMapping(
-            int(rospy.get_param("~enable_button", 0)), int(rospy.get_param("~axis_linear", 1)),
-            float(rospy.get_param("~scale_linear", 0.3)),
-            int(rospy.get_param("~axis_angular", 0)),
-            float(rospy.get_param("~scale_angular", 0.5)))
-        reader = None
-        was_enabled = False
+    def run_joystick(self) -> None:
+        """Teleop from ~device at the rate; see JoystickTeleop."""
+        c = self.cfg
+        teleop = JoystickTeleop(c["device"], TeleopMapping(
+            c["enable_button"], c["axis_linear"], c["scale_linear"], c["axis_angular"],
+            c["scale_angular"]))
         rate = rospy.Rate(self.rate)
-        while not rospy.is_shutdown():
-            try:
-                if reader is None:
-                    reader = JoystickReader(device)
-                    rospy.loginfo("%s: reading %s", rospy.get_name(), device)
-                reader.poll()
-            except JoystickError as error:
-                rospy.logerr_throttle(5.0, f"{rospy.get_name()}: {error}; stopping the vehicle")
-                if reader is not None:
-                    reader.close()
-                    reader = None
-                self.publish(0.0, 0.0)
-                was_enabled = False
+        try:
+            while not rospy.is_shutdown():
+                tick = teleop.tick()
+                if tick.info:
+                    rospy.loginfo("%s: %s", self.name, tick.info)
+                if tick.error:
+                    rospy.logerr_throttle(5.0, f"{self.name}: {tick.error}")
+                if tick.command is not None:
+                    self.publish(*tick.command)
                 rate.sleep()
-                continue
-            command = mapping.command(reader.state)
-            if command is not None:
-                self.publish(*command)
-            elif was_enabled:
-                self.publish(0.0, 0.0)   # dead-man released: stop once
-            was_enabled = command is not None
-            rate.sleep()
-        return 0
+        finally:
+            teleop.close()
 
-    def run_keyboard(self) -> int:
+    def run_keyboard(self) -> None:
+        """Teleop from the terminal's keys; see KeyboardTeleop."""
         import select
         import termios
         import tty
-        if not sys.stdin.isatty():
-            rospy.logfatal("%s: keyboard mode needs a terminal on stdin", rospy.get_name())
-            return 1
-        v = w = 0.0
-        dv, dw = 0.05, 0.1
-        print("w/x: faster/slower, a/d: left/right, s or space: stop, q: quit", flush=True)
+        keys = KeyboardTeleop()
+        print(keys.HELP, flush=True)
         old = termios.tcgetattr(sys.stdin)
         try:
             tty.setcbreak(sys.stdin.fileno())
             while not rospy.is_shutdown():
                 ready, _, _ = select.select([sys.stdin], [], [], 1.0 / self.rate)
                 if ready:
-                    key = sys.stdin.read(1)
-                    if key == "q":
+                    if not keys.key(sys.stdin.read(1)):
                         break
-                    v += {"w": dv, "x": -dv}.get(key, 0.0)
-                    w += {"a": dw, "d": -dw}.get(key, 0.0)
-                    if key in "s ":
-                        v = w = 0.0
-                    print(f"\rv = {v:+.2f} m/s  w = {w:+.2f} rad/s   ", end="", flush=True)
-                self.publish(v, w)
+                    print(f"\rv = {keys.v:+.2f} m/s  w = {keys.w:+.2f} rad/s   ", end="",
+                          flush=True)
+                self.publish(keys.v, keys.w)
         finally:
             termios.tcsetattr(sys.stdin, termios.TCSADRAIN, old)
-            self.stop()
-        return 0
+            if not rospy.is_shutdown():
+                self.stop()
 
 
 def main() -> int:
-    rospy.init_node("manual_input")
-    node = ManualInput()
-    mode = rospy.get_param("~mode", "profile")
-    runs = {"profile": node.run_profile, "joystick": node.run_joystick,
-            "keyboard": node.run_keyboard}
-    if mode not in runs:
-        rospy.logfatal("%s: ~mode %r is not one of %s", rospy.get_name(), mode, ", ".join(runs))
-        return 1
-    try:
-        return runs[mode]()
-    except rospy.ROSInterruptException:
-        return 0
+    """The node's entry point; the exit status (1: bad parameters, one FATAL line)."""
+    return run_node("manual_input", ManualInput, lambda node: node.run(),
+                    errors=(AsSimError, ProfileError))

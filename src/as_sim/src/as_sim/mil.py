@@ -7,23 +7,29 @@ outputs; plant step; filter step.
 """
 from __future__ import annotations
 
+import contextlib
+import json
 import math
+import os
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
+from typing import Any, Iterator
 
 import numpy as np
 
 from as_core.profiles import Profile
 
+from .errors import MilError
 from .params import CASTERS, PlantParams
 from .plant import STATE_DTYPE, Plant
 
+__all__ = ["FILTERS", "MilError", "MilRun", "run_mil", "check_duration", "summary", "flip_times",
+           "csv_rows", "write_csv", "write_json", "plot", "written_atomically", "CSV_COLUMNS"]
+
 FILTERS = ("off", "reference", "fmu")
-
-
-class MilError(ValueError):
-    """A run that cannot be made as asked (unknown filter, missing FMU, ...)."""
+MAX_STEPS = 2_000_000  # a run records every step (~0.45 kB each): about 0.9 GB at most
 
 
 class _NoFilter:
@@ -70,13 +76,23 @@ class _FmuFilter(_NoFilter):
         self.adapter.close()
 
 
-def make_filter(kind: str, profile: Profile, h: float, fmu_path: str | None = None):
+def make_filter(kind: str, profile: Profile, h: float, fmu_path: str | None = None) -> _NoFilter:
+    """The filter of a run: "off", "reference" or "fmu".
+
+    Raises:
+        MilError: an unknown kind, or an FMU that is missing or will not load.
+    """
     if kind == "off":
         return _NoFilter()
     if kind == "reference":
         return _ReferenceFilter(profile.filter_phi_init)
     if kind == "fmu":
-        return _FmuFilter(profile.filter_phi_init, h, fmu_path)
+        from fmi_adapter import FMIAdapterError
+        try:
+            return _FmuFilter(profile.filter_phi_init, h, fmu_path)
+        except FMIAdapterError as error:
+            raise MilError(f"--filter fmu: the Path Filter FMU cannot be used: {error}") \
+                from None
     raise MilError(f"unknown filter {kind!r}; use one of {', '.join(FILTERS)}")
 
 
@@ -97,6 +113,7 @@ class MilRun:
 
     @property
     def real_time_factor(self) -> float:
+        """Simulated seconds per wall second of the run."""
         return (self.t[-1] if len(self.t) else 0.0) / max(self.wall_time, 1e-9)
 
 
@@ -115,14 +132,13 @@ def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "
         progress: draw a progress bar on stderr.
 
     Raises:
-        MilError: an unknown filter or a bad duration.
+        MilError: an unknown filter, a missing FMU or a bad duration.
+        PlantError: the model refused a step.
     """
-    params = (params or PlantParams()).validate()
-    duration = profile.duration if duration is None else float(duration)
-    if not duration > 0.0:
-        raise MilError(f"duration {duration} s must be > 0")
+    params = params or PlantParams()
+    duration = profile.duration if duration is None else duration
+    n = check_duration(duration, params.h)
     h = params.h
-    n = int(round(duration / h))
     plant = Plant(params, seed, caster_angle=profile.caster_angle)
     filt = make_filter(filter, profile, h, fmu_path)
     t = np.empty(n)
@@ -145,29 +161,60 @@ def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "
             state[k] = view[0]
             if bar is not None and k % 500 == 0:
                 bar.update(k)
+        if bar is not None:
+            bar.done()
     finally:
         filt.close()
         if bar is not None:
-            bar.done()
+            bar.end_line()
     wall = time.perf_counter() - started
     t[:] = state["t"]
     return MilRun(profile, params, filter, seed, t, des, cmd, state, wall)
+
+
+def check_duration(duration: float, h: float) -> int:
+    """The number of steps of a run of `duration` s at step `h`.
+
+    Raises:
+        MilError: a duration that is not a number > 0 or too long to record.
+    """
+    try:
+        duration = float(duration)
+    except (TypeError, ValueError):
+        raise MilError(f"--duration {duration!r} is not a number of seconds") from None
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise MilError(f"--duration {duration:g} s is invalid: it must be a number > 0 s")
+    n = int(round(duration / h))
+    if n < 1 or n > MAX_STEPS:
+        raise MilError(f"--duration {duration:g} s at the step h = {h:g} s is {n} steps: a run "
+                       f"records every step and must have 1 to {MAX_STEPS} "
+                       f"(at most {MAX_STEPS * h:g} s at this h)")
+    return n
 
 
 class _Progress:
     def __init__(self, total: int):
         self.total = total
         self.enabled = sys.stderr.isatty()
+        self.open_line = False
 
     def update(self, k: int) -> None:
         if self.enabled:
             frac = k / self.total
             sys.stderr.write(f"\r[{'#' * int(40 * frac):<40}] {100 * frac:5.1f}%")
             sys.stderr.flush()
+            self.open_line = True
 
     def done(self) -> None:
         if self.enabled:
             sys.stderr.write(f"\r[{'#' * 40}] 100.0%\n")
+            self.open_line = False
+
+    def end_line(self) -> None:
+        """After an interrupted run: end the bar's line without claiming 100 %."""
+        if self.enabled and self.open_line:
+            sys.stderr.write("\n")
+            self.open_line = False
 
 
 # ----------------------------------------------------------------- summary
@@ -231,14 +278,42 @@ def csv_rows(run: MilRun, every: float = 0.01) -> np.ndarray:
         s["phi"], s["mode"], s["T_bore"].sum(axis=1)])
 
 
+@contextlib.contextmanager
+def written_atomically(path: str) -> Iterator[str]:
+    """A temporary path in `path`'s folder, renamed to `path` when the block
+    ends without an error and removed otherwise: an interrupted write never
+    leaves a partial file that looks complete."""
+    folder, name = os.path.split(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".part", dir=folder)
+    os.close(fd)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
 def write_csv(run: MilRun, path: str) -> None:
+    """The run as CSV (CSV_COLUMNS, one row per 10 ms), written atomically."""
     rows = csv_rows(run)
     fmt = ["%.3f"] + ["%.9g"] * 15 + ["%d"] * 4 + ["%.9g"]
-    np.savetxt(path, rows, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt=fmt)
+    with written_atomically(path) as tmp:
+        np.savetxt(tmp, rows, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
+                   fmt=fmt)
+
+
+def write_json(data: Any, path: str) -> None:
+    """`data` as indented JSON, written atomically."""
+    with written_atomically(path) as tmp:
+        with open(tmp, "w", encoding="utf-8") as f:
+            json.dump(data, f, indent=2)
 
 
 def plot(run: MilRun, path: str) -> None:
-    """Fig. 6/7/10 layout: desired vs simulated motion on top, casters and torques below."""
+    """The Fig. 6/7/10-style plot of the run, written atomically (format from the
+    extension): desired vs simulated motion on top, casters and torques below."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -268,5 +343,8 @@ def plot(run: MilRun, path: str) -> None:
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        with written_atomically(path) as tmp:
+            fig.savefig(tmp, dpi=110, format=os.path.splitext(path)[1][1:] or "png")
+    finally:
+        plt.close(fig)

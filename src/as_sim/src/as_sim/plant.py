@@ -15,17 +15,20 @@ from ctypes import POINTER, Structure, byref, c_double, c_int
 
 import numpy as np
 
+from .errors import PlantError
 from .params import PlantParams
+
+__all__ = ["Plant", "PlantError", "normal_forces", "library", "c_params", "STATE_DTYPE"]
 
 N_CASTERS, N_ROWS, N_SUPPORTS = 4, 8, 6
 VELOCITY, TORQUE = 0, 1
-
-
-class PlantError(RuntimeError):
-    """The compiled model is missing or refuses its input."""
+# plant_step's return codes (plant.h)
+PLANT_OK, PLANT_BAD_COMMAND, PLANT_NO_SUPPORT = 0, 1, 2
 
 
 class CParams(Structure):
+    """plant.h's PlantParams, field by field."""
+
     _fields_ = [(name, c_double) for name in (
         "m", "k_z", "x_G", "y_G", "f_D", "g0", "gauge", "r_w", "J_w", "b_w",
         "mu_A", "mu_S", "s_adh", "v_adh_min", "s_slide", "v_slide_min",
@@ -37,6 +40,8 @@ class CParams(Structure):
 
 
 class CState(Structure):
+    """plant.h's PlantState, field by field."""
+
     _fields_ = [(name, c_double) for name in ("t", "X", "Y", "theta", "Vx", "Vy", "omega")] + [
         ("Omega", c_double * 2), ("iota", c_double * 2), ("phi", c_double * N_CASTERS),
         ("sliding", c_int * 2), ("p", c_double * N_ROWS), ("xi", c_double * N_CASTERS),
@@ -69,12 +74,21 @@ def _find_library() -> str:
 _LIB = None
 
 
-def library():
+def library() -> ctypes.CDLL:
+    """The compiled model, loaded once (see _find_library for where it is looked for).
+
+    Raises:
+        PlantError: the library is not built or cannot be loaded.
+    """
     global _LIB
     if _LIB is None:
-        lib = ctypes.CDLL(_find_library())
+        path = _find_library()
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError as error:
+            raise PlantError(f"cannot load the vehicle model {path}: {error}") from None
         lib.plant_step.argtypes = [POINTER(CParams), POINTER(CState), c_int, c_double, c_double]
-        lib.plant_step.restype = None
+        lib.plant_step.restype = c_int
         lib.plant_normal_forces.argtypes = [POINTER(CParams), POINTER(c_double * N_CASTERS),
                                             POINTER(c_double * N_SUPPORTS)]
         lib.plant_normal_forces.restype = c_int
@@ -83,6 +97,7 @@ def library():
 
 
 def c_params(p: PlantParams) -> CParams:
+    """`p` as the C structure."""
     cp = CParams()
     for name, _ in CParams._fields_:
         value = getattr(p, name)
@@ -97,9 +112,16 @@ def normal_forces(params: PlantParams, phi) -> np.ndarray:
     """Static normal forces (L, R, LF, RF, LB, RB) for caster angles phi (§4.4)."""
     out = (c_double * N_SUPPORTS)()
     angles = (c_double * N_CASTERS)(*phi)
-    if library().plant_normal_forces(byref(c_params(params)), byref(angles), byref(out)) == 0:
-        raise PlantError("the normal forces have no solution: the supports cannot carry the CoG")
+    cp = c_params(params)
+    if library().plant_normal_forces(byref(cp), byref(angles), byref(out)) == 0:
+        raise _no_support(cp)
     return np.array(out)
+
+
+def _no_support(cp: CParams) -> PlantError:
+    return PlantError(f"the normal forces have no solution: the centre of gravity x_G = "
+                      f"{cp.x_G:g}, y_G = {cp.y_G:g} m is outside the polygon of the supports "
+                      "(a support would have to pull)")
 
 
 class Plant:
@@ -113,7 +135,7 @@ class Plant:
 
     def __init__(self, params: PlantParams | None = None, seed: int = 1,
                  caster_angle: float = 0.0):
-        self.params = (params or PlantParams()).validate()
+        self.params = params or PlantParams()
         self._lib = library()
         self._cparams = c_params(self.params)
         self._pref = byref(self._cparams)
@@ -129,8 +151,14 @@ class Plant:
         self.normal_forces_now()
 
     def normal_forces_now(self) -> np.ndarray:
+        """The normal forces (L, R, LF, RF, LB, RB) at the current caster angles, N.
+
+        Raises:
+            PlantError: the supports cannot carry the centre of gravity.
+        """
         angles = (c_double * N_CASTERS)(*self.state.phi)
-        self._lib.plant_normal_forces(self._pref, byref(angles), byref(self.state.F_N))
+        if self._lib.plant_normal_forces(self._pref, byref(angles), byref(self.state.F_N)) == 0:
+            raise _no_support(self._cparams)
         return np.array(self.state.F_N)
 
     def _draw_noise(self) -> None:
@@ -141,24 +169,43 @@ class Plant:
         self._steps += 1
 
     def step(self, v_cmd: float, w_cmd: float) -> None:
-        """One step h with the velocity command (v, w) held, through the engine driver."""
+        """One step h with the velocity command (v, w) held, through the engine driver.
+
+        Raises:
+            PlantError: a non-finite command, or a centre of gravity the
+                supports cannot carry (the state is left as it was).
+        """
         if not (math.isfinite(v_cmd) and math.isfinite(w_cmd)):
             raise PlantError(f"refused a non-finite command (v={v_cmd}, w={w_cmd})")
         self._draw_noise()
-        self._step(self._pref, self._sref, VELOCITY, v_cmd, w_cmd)
+        if self._step(self._pref, self._sref, VELOCITY, v_cmd, w_cmd) != PLANT_OK:
+            raise self._refusal("command", v_cmd, w_cmd)
 
     def step_torque(self, T_L: float, T_R: float) -> None:
-        """One step h with the wheel torques applied directly (no controller)."""
+        """One step h with the wheel torques applied directly (no controller).
+
+        Raises:
+            PlantError: as `step`.
+        """
         self._draw_noise()
-        self._step(self._pref, self._sref, TORQUE, T_L, T_R)
+        if self._step(self._pref, self._sref, TORQUE, T_L, T_R) != PLANT_OK:
+            raise self._refusal("torques", T_L, T_R)
+
+    def _refusal(self, what: str, a: float, b: float) -> PlantError:
+        # the C step checks its command and the normal-force solve itself
+        if not (math.isfinite(a) and math.isfinite(b)):
+            return PlantError(f"refused non-finite {what} ({a}, {b})")
+        return _no_support(self._cparams)
 
     # ------------------------------------------------------------ readings
     @property
     def t(self) -> float:
+        """The plant's time, s (zero at the start)."""
         return self.state.t
 
     @property
     def caster_angles(self) -> np.ndarray:
+        """The caster angles LF, RF, LB, RB, rad."""
         return np.array(self.state.phi)
 
     def measured_motion(self) -> tuple[float, float]:
@@ -168,6 +215,7 @@ class Plant:
                                        self.params.gauge, self.params.r_w)
 
     def kinetic_energy(self) -> float:
+        """Body and wheel kinetic energy, J."""
         s, p = self.state, self.params
         return 0.5 * (p.m * (s.Vx ** 2 + s.Vy ** 2) + p.I_z * s.omega ** 2
                       + p.J_w * (s.Omega[0] ** 2 + s.Omega[1] ** 2))

@@ -1,0 +1,34 @@
+"""The one error base of as_sim, so that a caller (the MiL CLI, the nodes)
+catches every refusal of the package with one clause.
+
+Node parameters read through ``fmi_adapter.params`` raise that package's
+``ParameterError``; everything as_sim itself refuses derives from
+:class:`AsSimError`.
+"""
+from __future__ import annotations
+
+
+class AsSimError(Exception):
+    """Base of every error as_sim raises; the message names what was refused."""
+
+
+class PlantParameterError(AsSimError, ValueError):
+    """An unknown plant parameter or a value outside its physical range;
+    the message names the parameter, the value and the allowed range."""
+
+
+class PlantError(AsSimError, RuntimeError):
+    """The compiled model is missing or refuses its input or state."""
+
+
+class CommandError(AsSimError, ValueError):
+    """A velocity command the simulator refuses (NaN or infinite)."""
+
+
+class MilError(AsSimError, ValueError):
+    """A model-in-the-loop run that cannot be made as asked (unknown filter,
+    missing FMU, a duration too long to record)."""
+
+
+class JoystickError(AsSimError, OSError):
+    """The joystick device is missing, unplugged or not a joystick; the message names it."""
