@@ -86,8 +86,7 @@ def parser() -> argparse.ArgumentParser:
                    help=f"total mass, kg ({plant_spec('m').allowed()})")
     p.add_argument("--filter", choices=FILTERS, default="off")
     p.add_argument("--fmu", help="the Path Filter FMU for --filter fmu (default: the built one)")
-    p.add_argument("--seed", type=_number(lambda s: 0 <= s < 2 ** 32,
-                                          "an integer in [0, 2^32)", int),
+    p.add_argument("--seed", type=_number(lambda s: s >= 0, "an integer >= 0", int),
                    default=1, help="seed of the micro-slip noise")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a plant parameter (repeatable)")

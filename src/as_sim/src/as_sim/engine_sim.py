@@ -30,7 +30,7 @@ NODE_PARAMS: tuple[Param, ...] = (
     Param("rate", 100.0, float, "Hz", 0.0, 1000.0, low_open=True, doc="engine data rate"),
     Param("cmd_timeout", 0.5, float, "s", 0.0, 3600.0, low_open=True,
           doc="an older command stops the vehicle"),
-    Param("seed", 1, int, "", 0, 2 ** 32 - 1, doc="micro-slip noise seed"),
+    Param("seed", 1, int, "", 0, None, doc="micro-slip noise seed"),
     Param("caster_angle", 0.0, float, "rad", -math.pi, math.pi, doc="initial caster angle"),
     Param("publish_clock", False, bool, doc="be the clock master"),
     Param("clock_period", 0.005, float, "s", 0.0, 1.0, low_open=True,
@@ -163,7 +163,8 @@ class EngineSimulator:
         self.command = (0.0, 0.0)
         self.command_time: float | None = None
         self.timed_out = False
-        self._timeout_told = False
+        self._stale = 0            # timeouts since the last notice
+        self._told_at: float | None = None
         self._reports = 0  # reports made so far; the next is due at (n + 1) / rate
 
     @property
@@ -184,7 +185,6 @@ class EngineSimulator:
         self.command = (v, w)
         self.command_time = now
         self.timed_out = False
-        self._timeout_told = False
 
     def advance_to(self, now: float, on_report: Callable[[], None] | None = None,
                    max_steps: int | None = None) -> int:
@@ -221,16 +221,26 @@ class EngineSimulator:
         if self.command_time is not None and \
                 self.time - self.command_time > self.cmd_timeout:
             v = w = 0.0
-            self.timed_out = True
+            if not self.timed_out:
+                self.timed_out = True
+                self._stale += 1
         self.plant.step(v, w)
 
-    def timeout_notice(self) -> str | None:
-        """Once per stale command (until the next command): the message that
-        the vehicle was stopped; None otherwise."""
-        if self.timed_out and not self._timeout_told:
-            self._timeout_told = True
-            return f"no command for {self.cmd_timeout:.2f} s: stopping"
-        return None
+    def timeout_notice(self, now: float, every: float = 5.0) -> str | None:
+        """The message that the vehicle was stopped for a stale command, or None.
+
+        The first timeout is told at once; later ones at most every `every`
+        seconds of `now` (any clock: the node passes wall time), counted, so
+        that a publisher slower than the timeout does not flood the log.
+        """
+        if self._stale == 0 or (self._told_at is not None and now - self._told_at < every):
+            return None
+        count, self._stale, first = self._stale, 0, self._told_at is None
+        self._told_at = now
+        message = f"no command for {self.cmd_timeout:.2f} s: stopping"
+        if not first:
+            message += f" (again: {count} time{'s' if count > 1 else ''} since the last message)"
+        return message
 
     def report(self) -> EngineReport:
         """The engine driver's report at the plant's current time."""

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 
 import rospy
 from geometry_msgs.msg import TwistStamped
@@ -101,7 +102,7 @@ class EngineSimNode:
 
     # ----------------------------------------------------------- publishing
     def _publish(self) -> None:
-        notice = self.sim.timeout_notice()
+        notice = self.sim.timeout_notice(time.monotonic())
         if notice:
             rospy.logwarn("%s: %s", self.name, notice)
         r = self.sim.report()
