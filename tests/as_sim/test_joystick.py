@@ -6,7 +6,8 @@ import os
 import pytest
 
 from as_sim.joystick import (JS_EVENT_AXIS, JS_EVENT_BUTTON, JS_EVENT_INIT, JoystickError,
-                             JoystickReader, JsEvent, TeleopMapping)
+                             JoystickReader, JoystickSettingError, JoystickState, JoystickTeleop,
+                             JsEvent, KeyboardTeleop, TeleopMapping)
 
 
 def fake_device(tmp_path, events):
@@ -68,3 +69,79 @@ def test_missing_and_unplugged_devices_are_named(tmp_path):
     with pytest.raises(JoystickError, match="js0 was unplugged"):
         reader.poll(1.0)
     reader.close()
+
+
+# ------------------------------------------------------------ the teleop logic, no master
+
+def test_teleop_dead_man_stop_once_and_unplugging(tmp_path):
+    path = tmp_path / "js0"
+    os.mkfifo(path)
+    teleop = JoystickTeleop(str(path), TeleopMapping(0, 1, 0.3, 0, 0.5))
+    first = teleop.tick()                                  # opens the device, nothing yet
+    assert first.info == f"reading {path}" and first.command is None and first.error is None
+    writer = os.open(path, os.O_WRONLY)
+    try:
+        os.write(writer, JsEvent(1, -32767, JS_EVENT_AXIS, 1).pack())
+        assert teleop.tick(1.0).command is None            # stick forward, button released
+        os.write(writer, JsEvent(2, 1, JS_EVENT_BUTTON, 0).pack())
+        assert teleop.tick(1.0).command == pytest.approx((0.3, 0.0))
+        os.write(writer, JsEvent(3, 0, JS_EVENT_BUTTON, 0).pack())
+        assert teleop.tick(1.0).command == (0.0, 0.0)      # released: one stop ...
+        assert teleop.tick(0.0).command is None            # ... and then silence
+        os.write(writer, JsEvent(4, 1, JS_EVENT_BUTTON, 0).pack())
+        assert teleop.tick(1.0).command == pytest.approx((0.3, 0.0))
+    finally:
+        os.close(writer)                                   # unplugged while held
+    gone = teleop.tick(1.0)
+    assert gone.command == (0.0, 0.0)
+    assert gone.error == f"joystick {path} was unplugged; stopping the vehicle"
+    assert teleop.reader is None
+
+
+def test_teleop_without_a_device_stops_on_every_tick():
+    teleop = JoystickTeleop("/no/js9", TeleopMapping())
+    for _ in range(3):
+        tick = teleop.tick()
+        assert tick.command == (0.0, 0.0)
+        assert tick.error == "joystick /no/js9: No such file or directory; stopping the vehicle"
+
+
+class FakeReader:
+    """A device that says it has 2 axes and 4 buttons."""
+
+    def __init__(self, device):
+        self.state = JoystickState()
+
+    def counts(self):
+        return 2, 4
+
+    def poll(self, timeout=0.0):
+        return 0
+
+    def close(self):
+        pass
+
+
+@pytest.mark.parametrize("mapping, words", [
+    (TeleopMapping(axis_linear=2), "~axis_linear = 2: joystick js has 2 axes"),
+    (TeleopMapping(axis_angular=5), "~axis_angular = 5: joystick js has 2 axes"),
+    (TeleopMapping(enable_button=4), r"~enable_button = 4: joystick js has 4 buttons \(0 to 3\)"),
+])
+def test_axes_and_buttons_the_device_lacks_are_named(mapping, words):
+    teleop = JoystickTeleop("js", mapping, open_reader=FakeReader)
+    with pytest.raises(JoystickSettingError, match=words):
+        teleop.tick()
+    assert JoystickTeleop("js", TeleopMapping(), open_reader=FakeReader).tick().command is None
+
+
+def test_keyboard_keys():
+    keys = KeyboardTeleop(dv=0.05, dw=0.1)
+    for key in "wwad":
+        assert keys.key(key)
+    assert (keys.v, keys.w) == pytest.approx((0.1, 0.0))
+    keys.key("x")
+    keys.key("a")
+    assert (keys.v, keys.w) == pytest.approx((0.05, 0.1))
+    keys.key(" ")
+    assert (keys.v, keys.w) == (0.0, 0.0)
+    assert keys.key("q") is False

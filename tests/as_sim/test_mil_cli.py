@@ -1,10 +1,19 @@
-"""The offline MiL runner as a user calls it."""
+"""The offline MiL runner as a user calls it, bad input and Ctrl-C included."""
+from __future__ import annotations
+
 import csv
 import json
+import os
+import pty
+import select
+import signal
 import subprocess
 
+import pytest
+
 from as_sim.cli import main
-from as_sim.mil import CSV_COLUMNS
+from as_sim.mil import CSV_COLUMNS, written_atomically
+from rosharness import wait_for
 
 
 def test_cli_writes_csv_json_and_plot(tmp_path, capsys):
@@ -27,7 +36,6 @@ def test_cli_writes_csv_json_and_plot(tmp_path, capsys):
 def test_cli_names_a_bad_parameter(capsys):
     assert main(["--set", "mass_kg=3"]) == 2
     assert "unknown plant parameter 'mass_kg'" in capsys.readouterr().err
-    assert main(["--scenario", "S_NONE"]) == 2
 
 
 def test_rosrun_mil_lists_the_parameters():
@@ -40,3 +48,121 @@ def test_the_console_script_is_on_path():
     out = subprocess.run(["as_sim_mil", "--scenario", "S_BF", "--mass", "200", "--filter",
                           "reference"], capture_output=True, text=True, check=True).stdout
     assert out.startswith("S_BF 200 kg filter=reference seed=1: no turn commanded")
+
+
+# ------------------------------------------------------------ bad input: one line, the option named
+
+USAGE = 2
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--seed", "-1"], "argument --seed: -1 is invalid: it must be an integer >= 0"),
+    (["--seed", "abc"], "argument --seed: 'abc' is not an integer >= 0"),
+    (["--mass", "0"], r"argument --mass: '0' is invalid: it must be a number in (0, 2000] kg"),
+    (["--mass", "nan"], "argument --mass: 'nan' is invalid"),
+    (["--duration", "-1"], "argument --duration: -1 is invalid: it must be a number of seconds"),
+    (["--duration", "1e9"], "--duration 1e+09 s at the step h = 0.001 s is 1000000000000 steps"),
+    (["--set", "x_G=1.5"], "argument --set: plant parameters x_G = 1.5, y_G = 0 m: the centre "
+                           "of gravity must lie inside the support polygon"),
+    (["--set", "nosuch=1"], "argument --set: unknown plant parameter 'nosuch'"),
+    (["--set", "m=abc"], "argument --set: plant parameter m = 'abc' is invalid: it must be a "
+                         "number in (0, 2000] kg"),
+    (["--set", "h"], "argument --set: 'h': expected NAME=VALUE"),
+    (["--csv", "/no/such/dir/run.csv"], "argument --csv: the folder /no/such/dir does not exist"),
+    (["--plot", "/no/such/dir/run.png"], "argument --plot: the folder /no/such/dir does not"),
+    (["--json", "/no/such/dir/run.json"], "argument --json: the folder /no/such/dir does not"),
+    (["--plot", "{tmp}/run.xyz"], "argument --plot: {tmp}/run.xyz: the extension 'xyz' is not"),
+    (["--json", "{tmp}"], "argument --json: {tmp} is a directory"),
+    (["--scenario", "S_NONE"], "argument --scenario: invalid choice: 'S_NONE'"),
+    (["--filter", "fmi"], "argument --filter: invalid choice: 'fmi'"),
+    (["--scenario", "S_REV", "--direction", "1"], "S_REV"),
+])
+def test_a_usage_error_is_one_line_naming_the_option(argv, words, tmp_path, capsys):
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    assert main(argv) == USAGE
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("mil: error: ")
+    assert words.replace("{tmp}", str(tmp_path)) in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_missing_fmu_is_a_run_error(capsys, tmp_path):
+    assert main(["--filter", "fmu", "--fmu", str(tmp_path / "none.fmu")]) == 1
+    err = capsys.readouterr().err
+    assert err == f"mil: --filter fmu: the Path Filter FMU cannot be used: FMU file not found: " \
+                  f"{tmp_path / 'none.fmu'}\n"
+
+
+def test_without_a_built_fmu_rosrun_mil_says_so(tmp_path):
+    # a workspace without the build: nothing on CMAKE_PREFIX_PATH has PathFilter.fmu
+    env = dict(os.environ, CMAKE_PREFIX_PATH=str(tmp_path))
+    done = subprocess.run(["as_sim_mil", "--filter", "fmu", "--duration", "0.1"], env=env,
+                          capture_output=True, text=True)
+    assert done.returncode == 1
+    assert done.stderr.startswith("mil: --filter fmu: the Path Filter FMU cannot be used: "
+                                  "PathFilter.fmu is not in any workspace")
+    assert "Traceback" not in done.stderr and done.stderr.count("\n") == 1
+
+
+def test_an_unwritable_output_is_a_run_error(tmp_path, capsys, monkeypatch):
+    import as_sim.cli as cli
+
+    def refuse(run, path):
+        raise PermissionError(13, "Permission denied", path)
+    monkeypatch.setattr(cli, "write_csv", refuse)
+    assert main(["--duration", "0.1", "--csv", str(tmp_path / "run.csv")]) == 1
+    assert capsys.readouterr().err == f"mil: cannot write {tmp_path / 'run.csv'}: " \
+                                      "Permission denied\n"
+
+
+# ------------------------------------------------------------ interrupted runs and writes
+
+def test_ctrl_c_mid_run_is_one_line_exit_130_and_no_output(tmp_path):
+    master, slave = pty.openpty()          # a terminal, so the progress bar shows the run began
+    argv = ["as_sim_mil", "--duration", "200", "--set", "pgs_tolerance=0", "--set",
+            "pgs_sweeps=1000", "--csv", str(tmp_path / "run.csv"), "--json",
+            str(tmp_path / "run.json"), "--plot", str(tmp_path / "run.png")]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=slave, start_new_session=True)
+    os.close(slave)
+    seen = b""
+    try:
+        def progress():
+            nonlocal seen
+            if select.select([master], [], [], 0.1)[0]:
+                seen += os.read(master, 4096)
+            return b"[" in seen
+        wait_for(progress, 60.0, interval=0.0, what="the progress bar")
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(30) == 130
+        while select.select([master], [], [], 0.2)[0]:
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:                # the terminal's other side has closed
+                break
+            if not chunk:
+                break
+            seen += chunk
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        os.close(master)
+    text = seen.decode(errors="replace")
+    assert "Traceback" not in text and "100.0%" not in text
+    assert text.rstrip().splitlines()[-1] == "mil: interrupted; no output written"
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("fault", [RuntimeError, KeyboardInterrupt])
+def test_an_interrupted_write_leaves_no_file(tmp_path, fault):
+    target = tmp_path / "summary.json"
+    with pytest.raises(fault):
+        with written_atomically(str(target)) as tmp:
+            with open(tmp, "w") as f:
+                f.write('{"half": ')
+            raise fault()
+    assert list(tmp_path.iterdir()) == []
+    with written_atomically(str(target)) as tmp:
+        with open(tmp, "w") as f:
+            f.write("{}")
+    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+    assert target.read_text() == "{}"

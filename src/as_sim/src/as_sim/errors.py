@@ -31,4 +31,11 @@ class MilError(AsSimError, ValueError):
 
 
 class JoystickError(AsSimError, OSError):
-    """The joystick device is missing, unplugged or not a joystick; the message names it."""
+    """The joystick device is missing, unplugged or not a joystick; the message names it.
+
+    Args:
+        errno: the OS error number; strerror: the message (naming the device).
+    """
+
+    def __str__(self) -> str:
+        return self.strerror or super().__str__()  # without OSError's "[Errno n]" prefix

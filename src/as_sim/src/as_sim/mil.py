@@ -201,9 +201,9 @@ class _Progress:
     def update(self, k: int) -> None:
         if self.enabled:
             frac = k / self.total
+            self.open_line = True  # first: an interrupt may come while the bar is written
             sys.stderr.write(f"\r[{'#' * int(40 * frac):<40}] {100 * frac:5.1f}%")
             sys.stderr.flush()
-            self.open_line = True
 
     def done(self) -> None:
         if self.enabled:

@@ -146,7 +146,8 @@ class PlantParams:
         changes = {}
         for name, value in values.items():
             if name not in known:
-                close = difflib.get_close_matches(name, known, n=3)
+                same_but_case = [k for k in known if k.lower() == name.lower()]
+                close = same_but_case or difflib.get_close_matches(name, known, n=3)
                 hint = f"; did you mean {', '.join(close)}?" if close else ""
                 raise PlantParameterError(f"unknown plant parameter {name!r}{hint}")
             changes[name] = _checked(known[name], _from_text(value))
