@@ -3,15 +3,21 @@ from __future__ import annotations
 
 import math
 import os
-import time
+import re
 
 import pytest
 import rospy
 from geometry_msgs.msg import TwistStamped
+from rosgraph_msgs.msg import Clock
 
 from as_sim.joystick import JS_EVENT_AXIS, JS_EVENT_BUTTON, JsEvent
 from as_sim.msg import EngineData
-from rosharness import Collector, Node, wait_for
+from rosharness import Collector, Node, publish_until, wait_for
+
+
+def node_name(prefix, args):
+    """A node name of its own per case: private parameters stay on the master."""
+    return prefix + "_" + re.sub(r"\W", "_", "".join(args)).strip("_")
 
 
 def command(v, w):
@@ -24,25 +30,79 @@ def command(v, w):
 def test_engine_sim_drives_reports_and_stops_on_a_stale_command(ros_master):
     node = Node(ros_master, ["rosrun", "as_sim", "engine_sim_node", "__name:=es", "_mass:=150",
                              "velDes:=/es/cmd", "engine_data:=/es/engine_data"])
+    rpm = 0.3 / 0.1 * 20 * 60 / (2 * math.pi)   # 3 rad/s at the wheel, 20:1
     with node, Collector("/es/engine_data", EngineData) as out:
         pub = rospy.Publisher("/es/cmd", TwistStamped, queue_size=10)
         wait_for(lambda: pub.get_num_connections() > 0, 20.0, what="engine_sim subscribing")
         out.wait_connected()
-        for _ in range(100):                       # 2 s of 0.3 m/s at 50 Hz
-            pub.publish(command(0.3, 0.0))
-            time.sleep(0.02)
+        # 0.3 m/s at 50 Hz until the wheels turn at it
+        publish_until(pub, lambda: command(0.3, 0.0),
+                      lambda: out.messages and abs(out.messages[-1][1].speed_left - rpm)
+                      < 0.05 * rpm, 20.0, "the wheels at 0.3 m/s", period=0.02)
         last = out.messages[-1][1]
-        rpm = 0.3 / 0.1 * 20 * 60 / (2 * math.pi)  # 3 rad/s at the wheel, 20:1
-        assert last.speed_left == pytest.approx(rpm, rel=0.05)
         assert last.current_left > 0.0 and last.header.frame_id == "base_link"
         n = len(out.messages)
         pub.publish(command(float("nan"), 0.0))
         wait_for(lambda: "refused a non-finite command" in node.output(), 10.0, what="warning")
-        time.sleep(1.5)                            # no command for longer than 0.5 s
-        assert abs(out.messages[-1][1].speed_left) < 0.05 * rpm
-        assert "no command for 0.50 s: stopping" in node.output()
-        rates = [t for t, _ in out.messages[n:]]
-        assert (len(rates) - 1) / (rates[-1] - rates[0]) == pytest.approx(100.0, rel=0.15)
+        # no command for longer than 0.5 s: the node says so and the wheels stop
+        wait_for(lambda: "no command for 0.50 s: stopping" in node.output(), 10.0,
+                 what="the timeout")
+        wait_for(lambda: abs(out.messages[-1][1].speed_left) < 0.05 * rpm, 10.0,
+                 what="the wheels stopped")
+        stamps = [m.header.stamp.to_sec() for _, m in out.messages[n:]]
+        assert (len(stamps) - 1) / (stamps[-1] - stamps[0]) == pytest.approx(100.0, rel=0.15)
+
+
+def test_as_clock_master_time_waits_for_a_command_publisher(ros_master):
+    node = Node(ros_master, ["rosrun", "as_sim", "engine_sim_node", "__name:=esc",
+                             "_publish_clock:=true", "_real_time_factor:=5",
+                             "velDes:=/esc/cmd", "engine_data:=/esc/engine_data"])
+    with node, Collector("/clock", Clock) as clock:
+        clock.wait_connected()
+        wait_for(lambda: len(clock.messages) >= 5, 20.0, what="/clock held")
+        assert {m.clock.to_sec() for _, m in clock.messages} == {1.0}
+        pub = rospy.Publisher("/esc/cmd", TwistStamped, queue_size=10)
+        try:
+            wait_for(lambda: clock.messages[-1][1].clock.to_sec() > 2.0, 20.0,
+                     what="time running once a publisher is connected")
+            times = [m.clock.to_sec() for _, m in clock.messages]
+            steps = {round(b - a, 6) for a, b in zip(times, times[1:]) if b > a}
+            assert steps == {0.005}                     # ~clock_period of simulated time
+        finally:
+            pub.unregister()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["_rate:=0"], "parameter /bad/rate = 0 is invalid: it must be a number in (0, 1000] Hz"),
+    (["_cmd_timeout:=-1"], "parameter /bad/cmd_timeout = -1 is invalid"),
+    (["_seed:=abc"], "parameter /bad/seed = 'abc' is invalid: it must be an integer >= 0"),
+    (["_x_G:=1.5"], "plant parameters x_G = 1.5, y_G = 0 m: the centre of gravity must lie"),
+])
+def test_engine_sim_refuses_a_bad_parameter_in_one_line(ros_master, args, words):
+    name = node_name("bad", args)
+    node = Node(ros_master, ["rosrun", "as_sim", "engine_sim_node", f"__name:={name}"] + args)
+    with node:
+        assert node.wait(30) == 1
+        out = node.output()
+    assert words.replace("/bad/", f"/{name}/") in out
+    assert "[FATAL]" in out and out.count("[FATAL]") == 1 and "Traceback" not in out
+
+
+@pytest.mark.parametrize("args, words", [
+    (["_mode:=joy"], "parameter /{name}/mode = 'joy' is invalid: it must be one of 'profile', "
+                     "'joystick', 'keyboard'"),
+    (["_profile:=S_NONE"], "parameter /{name}/profile = 'S_NONE' is invalid: it must be one of "
+                           "'S_FIELD', 'S_TURN', 'S_REV', 'S_BF'"),
+    (["_rate:=-1"], "parameter /{name}/rate = -1 is invalid"),
+])
+def test_manual_input_refuses_a_bad_parameter_in_one_line(ros_master, args, words):
+    name = node_name("mi", args)
+    node = Node(ros_master, ["rosrun", "as_sim", "manual_input_node", f"__name:={name}"] + args)
+    with node:
+        assert node.wait(30) == 1
+        out = node.output()
+    assert words.format(name=name) in out
+    assert out.count("[FATAL]") == 1 and "Traceback" not in out
 
 
 def test_manual_input_joystick_with_dead_man_and_unplugging(ros_master, tmp_path):
@@ -54,15 +114,16 @@ def test_manual_input_joystick_with_dead_man_and_unplugging(ros_master, tmp_path
         out.wait_connected()
         writer = os.open(device, os.O_WRONLY)      # blocks until the node has opened it
         os.write(writer, JsEvent(1, -32767, JS_EVENT_AXIS, 1).pack())
-        time.sleep(0.3)
-        assert not out.messages                   # the dead-man button is released
         os.write(writer, JsEvent(2, 1, JS_EVENT_BUTTON, 0).pack())
         wait_for(lambda: out.messages, 10.0, what="a command")
-        assert out.messages[-1][1].twist.linear.x == pytest.approx(0.3)
+        # the wiring: the mapped command goes out (the dead-man logic itself, with
+        # a release in between, is tested without a master in test_joystick.py)
+        assert out.messages[0][1].twist.linear.x == pytest.approx(0.3)
         os.close(writer)                           # unplugged
         wait_for(lambda: "was unplugged; stopping the vehicle" in node.output(), 10.0,
                  what="the message")
         wait_for(lambda: out.messages[-1][1].twist.linear.x == 0.0, 5.0, what="a stop")
+        assert "[Errno" not in node.output()
 
 
 def test_manual_input_without_a_device_says_so_and_publishes_zero(ros_master):
