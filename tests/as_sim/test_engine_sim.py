@@ -133,8 +133,8 @@ def test_defaults_and_the_mass_alias():
 @pytest.mark.parametrize("given, words", [
     ({"rate": 0}, r"~rate = 0 is invalid: it must be a number in \(0, 1000\] Hz"),
     ({"rate": -10}, "~rate = -10 is invalid"),
-    ({"rate": 600, "h": 0.002}, "~rate = 600.0 is invalid: it must be at most the plant's step "
-                                "rate 1/h = 500 Hz"),
+    ({"rate": 600, "h": 0.002}, ("~rate = 600.0 is invalid: it must be at most the plant's step "
+                                "rate 1/h = 500 Hz")),
     ({"cmd_timeout": -1}, r"~cmd_timeout = -1 is invalid: it must be a number in \(0, 3600\] s"),
     ({"seed": "abc"}, "~seed = 'abc' is invalid: it must be an integer >= 0"),
     ({"seed": 1.5}, "~seed = 1.5 is invalid"),
@@ -142,10 +142,10 @@ def test_defaults_and_the_mass_alias():
     ({"mass": -5}, "~mass = -5 is invalid"),
     ({"mass": 150, "m": 200}, "~mass = 150.0 is invalid: it must be unset or equal to ~m = 200.0"),
     ({"clock_period": 0}, "~clock_period = 0 is invalid"),
-    ({"clock_period": 0.0005}, "~clock_period = 0.0005 is invalid: it must be at least the "
-                               "plant step h = 0.001 s"),
-    ({"real_time_factor": -1}, r"~real_time_factor = -1 is invalid: it must be a number in "
-                               r"\[0, 1000\]"),
+    ({"clock_period": 0.0005}, ("~clock_period = 0.0005 is invalid: it must be at least the "
+                               "plant step h = 0.001 s")),
+    ({"real_time_factor": -1}, (r"~real_time_factor = -1 is invalid: it must be a number in "
+                               r"\[0, 1000\]")),
     ({"caster_angle": math.nan}, "~caster_angle = nan is invalid"),
     ({"publish_clock": "maybe"}, "~publish_clock = 'maybe' is invalid: it must be true or false"),
     ({"wait_for_command_publisher": -1}, "~wait_for_command_publisher = -1 is invalid"),

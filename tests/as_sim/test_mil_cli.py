@@ -28,7 +28,8 @@ def test_cli_writes_csv_json_and_plot(tmp_path, capsys):
         rows = list(csv.reader(f))
     assert rows[0][:len(CSV_COLUMNS)] == CSV_COLUMNS
     assert len(rows) == 1 + 1300                     # one row per 10 ms over 13 s
-    summary = json.loads(open(f"{out}.json").read())
+    with open(f"{out}.json") as f:
+        summary = json.load(f)
     assert summary["turned"] is True and summary["mass_kg"] == 150
     assert (tmp_path / "run.png").stat().st_size > 10_000
 
@@ -62,11 +63,11 @@ USAGE = 2
     (["--mass", "nan"], "argument --mass: 'nan' is invalid"),
     (["--duration", "-1"], "argument --duration: -1 is invalid: it must be a number of seconds"),
     (["--duration", "1e9"], "--duration 1e+09 s at the step h = 0.001 s is 1000000000000 steps"),
-    (["--set", "x_G=1.5"], "argument --set: plant parameters x_G = 1.5, y_G = 0 m: the centre "
-                           "of gravity must lie inside the support polygon"),
+    (["--set", "x_G=1.5"], ("argument --set: plant parameters x_G = 1.5, y_G = 0 m: the centre "
+                           "of gravity must lie inside the support polygon")),
     (["--set", "nosuch=1"], "argument --set: unknown plant parameter 'nosuch'"),
-    (["--set", "m=abc"], "argument --set: plant parameter m = 'abc' is invalid: it must be a "
-                         "number in (0, 2000] kg"),
+    (["--set", "m=abc"], ("argument --set: plant parameter m = 'abc' is invalid: it must be a "
+                         "number in (0, 2000] kg")),
     (["--set", "h"], "argument --set: 'h': expected NAME=VALUE"),
     (["--csv", "/no/such/dir/run.csv"], "argument --csv: the folder /no/such/dir does not exist"),
     (["--plot", "/no/such/dir/run.png"], "argument --plot: the folder /no/such/dir does not"),
@@ -97,7 +98,7 @@ def test_without_a_built_fmu_rosrun_mil_says_so(tmp_path):
     # a workspace without the build: nothing on CMAKE_PREFIX_PATH has PathFilter.fmu
     env = dict(os.environ, CMAKE_PREFIX_PATH=str(tmp_path))
     done = subprocess.run(["as_sim_mil", "--filter", "fmu", "--duration", "0.1"], env=env,
-                          capture_output=True, text=True)
+                          capture_output=True, text=True, check=False)
     assert done.returncode == 1
     assert done.stderr.startswith("mil: --filter fmu: the Path Filter FMU cannot be used: "
                                   "PathFilter.fmu is not in any workspace")
@@ -105,7 +106,7 @@ def test_without_a_built_fmu_rosrun_mil_says_so(tmp_path):
 
 
 def test_an_unwritable_output_is_a_run_error(tmp_path, capsys, monkeypatch):
-    import as_sim.cli as cli
+    from as_sim import cli
 
     def refuse(run, path):
         raise PermissionError(13, "Permission denied", path)
@@ -155,14 +156,12 @@ def test_ctrl_c_mid_run_is_one_line_exit_130_and_no_output(tmp_path):
 @pytest.mark.parametrize("fault", [RuntimeError, KeyboardInterrupt])
 def test_an_interrupted_write_leaves_no_file(tmp_path, fault):
     target = tmp_path / "summary.json"
-    with pytest.raises(fault):
-        with written_atomically(str(target)) as tmp:
-            with open(tmp, "w") as f:
-                f.write('{"half": ')
-            raise fault()
-    assert list(tmp_path.iterdir()) == []
-    with written_atomically(str(target)) as tmp:
+    with pytest.raises(fault), written_atomically(str(target)) as tmp:
         with open(tmp, "w") as f:
-            f.write("{}")
+            f.write('{"half": ')
+        raise fault()
+    assert list(tmp_path.iterdir()) == []
+    with written_atomically(str(target)) as tmp, open(tmp, "w") as f:
+        f.write("{}")
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
     assert target.read_text() == "{}"

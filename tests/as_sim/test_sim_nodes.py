@@ -13,6 +13,7 @@ from rosgraph_msgs.msg import Clock
 from as_sim.joystick import JS_EVENT_AXIS, JS_EVENT_BUTTON, JsEvent
 from as_sim.msg import EngineData
 from rosharness import Collector, Node, publish_until, wait_for
+import itertools
 
 
 def node_name(prefix, args):
@@ -66,38 +67,31 @@ def test_as_clock_master_time_waits_for_a_command_publisher(ros_master):
             wait_for(lambda: clock.messages[-1][1].clock.to_sec() > 2.0, 20.0,
                      what="time running once a publisher is connected")
             times = [m.clock.to_sec() for _, m in clock.messages]
-            steps = {round(b - a, 6) for a, b in zip(times, times[1:]) if b > a}
+            steps = {round(b - a, 6) for a, b in itertools.pairwise(times) if b > a}
             assert steps == {0.005}                     # ~clock_period of simulated time
         finally:
             pub.unregister()
 
 
-@pytest.mark.parametrize("args, words", [
-    (["_rate:=0"], "parameter /bad/rate = 0 is invalid: it must be a number in (0, 1000] Hz"),
-    (["_cmd_timeout:=-1"], "parameter /bad/cmd_timeout = -1 is invalid"),
-    (["_seed:=abc"], "parameter /bad/seed = 'abc' is invalid: it must be an integer >= 0"),
-    (["_x_G:=1.5"], "plant parameters x_G = 1.5, y_G = 0 m: the centre of gravity must lie"),
+@pytest.mark.parametrize("node_type, args, words", [
+    ("engine_sim_node", ["_rate:=0"],
+     "parameter /{name}/rate = 0 is invalid: it must be a number in (0, 1000] Hz"),
+    ("engine_sim_node", ["_cmd_timeout:=-1"], "parameter /{name}/cmd_timeout = -1 is invalid"),
+    ("engine_sim_node", ["_seed:=abc"],
+     "parameter /{name}/seed = 'abc' is invalid: it must be an integer >= 0"),
+    ("engine_sim_node", ["_x_G:=1.5"],
+     "plant parameters x_G = 1.5, y_G = 0 m: the centre of gravity must lie"),
+    ("manual_input_node", ["_mode:=joy"],
+     ("parameter /{name}/mode = 'joy' is invalid: it must be one of 'profile', 'joystick', "
+     "'keyboard'")),
+    ("manual_input_node", ["_profile:=S_NONE"],
+     ("parameter /{name}/profile = 'S_NONE' is invalid: it must be one of 'S_FIELD', "
+     "'S_TURN', 'S_REV', 'S_BF'")),
+    ("manual_input_node", ["_rate:=-1"], "parameter /{name}/rate = -1 is invalid"),
 ])
-def test_engine_sim_refuses_a_bad_parameter_in_one_line(ros_master, args, words):
-    name = node_name("bad", args)
-    node = Node(ros_master, ["rosrun", "as_sim", "engine_sim_node", f"__name:={name}"] + args)
-    with node:
-        assert node.wait(30) == 1
-        out = node.output()
-    assert words.replace("/bad/", f"/{name}/") in out
-    assert "[FATAL]" in out and out.count("[FATAL]") == 1 and "Traceback" not in out
-
-
-@pytest.mark.parametrize("args, words", [
-    (["_mode:=joy"], "parameter /{name}/mode = 'joy' is invalid: it must be one of 'profile', "
-                     "'joystick', 'keyboard'"),
-    (["_profile:=S_NONE"], "parameter /{name}/profile = 'S_NONE' is invalid: it must be one of "
-                           "'S_FIELD', 'S_TURN', 'S_REV', 'S_BF'"),
-    (["_rate:=-1"], "parameter /{name}/rate = -1 is invalid"),
-])
-def test_manual_input_refuses_a_bad_parameter_in_one_line(ros_master, args, words):
-    name = node_name("mi", args)
-    node = Node(ros_master, ["rosrun", "as_sim", "manual_input_node", f"__name:={name}"] + args)
+def test_a_bad_parameter_ends_the_node_with_one_fatal_line(ros_master, node_type, args, words):
+    name = node_name(node_type.split("_")[0], args)
+    node = Node(ros_master, ["rosrun", "as_sim", node_type, f"__name:={name}"] + args)
     with node:
         assert node.wait(30) == 1
         out = node.output()

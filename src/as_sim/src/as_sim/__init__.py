@@ -4,5 +4,5 @@ from .errors import (AsSimError, CommandError, JoystickError, MilError, PlantErr
 from .params import ParameterError, PlantParams
 from .plant import Plant
 
-__all__ = ["Plant", "PlantParams", "AsSimError", "PlantParameterError", "ParameterError",
-           "PlantError", "CommandError", "MilError", "JoystickError"]
+__all__ = ["AsSimError", "CommandError", "JoystickError", "MilError", "ParameterError", "Plant",
+           "PlantError", "PlantParameterError", "PlantParams"]

@@ -11,7 +11,8 @@ import argparse
 import math
 import os
 import sys
-from typing import Any, Callable, NoReturn
+from collections.abc import Callable
+from typing import Any, NoReturn
 
 from as_core.profiles import SCENARIOS, ProfileError, scenario
 

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 from fmi_adapter.params import Param, ParameterError
 
@@ -198,13 +199,13 @@ class EngineSimulator:
                 responsive falls behind instead; see `behind`).
         """
         h = self.plant.params.h
-        n = max(0, int(math.floor((now - self.time) / h + 1e-9)))
+        n = max(0, math.floor((now - self.time) / h + 1e-9))
         if max_steps is not None:
             n = min(n, max_steps)
         for _ in range(n):
             self._step()
             if on_report is not None and self.report_due():
-                self._reports = int(math.floor(self.plant.t * self.rate + 1e-6))
+                self._reports = math.floor(self.plant.t * self.rate + 1e-6)
                 on_report()
         return n
 

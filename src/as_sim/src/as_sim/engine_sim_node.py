@@ -147,7 +147,7 @@ class EngineSimNode:
             self.clock.run()
             return
         period = 1.0 / self.config.rate
-        self.max_steps = max(1, int(math.ceil(CATCH_UP_TICKS * period / self.config.params.h)))
+        self.max_steps = max(1, math.ceil(CATCH_UP_TICKS * period / self.config.params.h))
         rospy.Timer(rospy.Duration.from_sec(period), self._on_timer)
         rospy.spin()
 

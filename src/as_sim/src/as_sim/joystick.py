@@ -12,12 +12,21 @@ import os
 import select
 import struct
 from dataclasses import dataclass, field
-from typing import Callable
+from collections.abc import Callable
 
 from .errors import JoystickError
 
-__all__ = ["JoystickError", "JoystickSettingError", "JoystickReader", "JoystickState", "JoystickTeleop", "JsEvent",
-           "KeyboardTeleop", "TeleopMapping", "TeleopTick"]
+__all__ = [
+    "JoystickError",
+    "JoystickReader",
+    "JoystickSettingError",
+    "JoystickState",
+    "JoystickTeleop",
+    "JsEvent",
+    "KeyboardTeleop",
+    "TeleopMapping",
+    "TeleopTick",
+]
 
 EVENT = struct.Struct("<IhBB")
 JS_EVENT_BUTTON, JS_EVENT_AXIS, JS_EVENT_INIT = 0x01, 0x02, 0x80

@@ -15,7 +15,8 @@ import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
-from typing import Any, Iterator
+from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
 
@@ -25,15 +26,12 @@ from .errors import MilError
 from .params import CASTERS, PlantParams
 from .plant import STATE_DTYPE, Plant
 
-__all__ = ["FILTERS", "MilError", "MilRun", "run_mil", "check_duration", "summary", "flip_times",
-           "csv_rows", "write_csv", "write_json", "plot", "written_atomically", "CSV_COLUMNS"]
-
 FILTERS = ("off", "reference", "fmu")
 MAX_STEPS = 2_000_000  # a run records every step (~0.45 kB each): about 0.9 GB at most
 
 
 class _NoFilter:
-    def outputs(self, t: float, v: float, w: float):
+    def outputs(self, t: float, v: float, w: float) -> tuple[float, float]:
         return v, w
 
     def step(self, h: float) -> None:
@@ -48,11 +46,11 @@ class _ReferenceFilter(_NoFilter):
         from path_filter import PathFilter
         self.filter = PathFilter(phi_hat_init=phi_hat_init)
 
-    def outputs(self, t, v, w):
+    def outputs(self, t: float, v: float, w: float) -> tuple[float, float]:
         self.filter.set_inputs(v, w)
         return self.filter.outputs()
 
-    def step(self, h):
+    def step(self, h: float) -> None:
         self.filter.do_step(h)
 
 
@@ -66,13 +64,13 @@ class _FmuFilter(_NoFilter):
         self.adapter.set_initial_value("phi_hat_init", phi_hat_init)
         self.adapter.exit_initialization_mode(0.0)
 
-    def outputs(self, t, v, w):
+    def outputs(self, t: float, v: float, w: float) -> tuple[float, float]:
         # held inputs from t on; stepping to t applies them: outputs are g(x(t), u(t))
         self.adapter.set_input_values(t, {"v_des": v, "w_des": w})
         self.adapter.do_steps_until(t)
         return self.adapter.get_output_value("v_fil"), self.adapter.get_output_value("w_fil")
 
-    def close(self):
+    def close(self) -> None:
         self.adapter.close()
 
 
@@ -184,7 +182,7 @@ def check_duration(duration: float, h: float) -> int:
         raise MilError(f"--duration {duration!r} is not a number of seconds") from None
     if not (math.isfinite(duration) and duration > 0.0):
         raise MilError(f"--duration {duration:g} s is invalid: it must be a number > 0 s")
-    n = int(round(duration / h))
+    n = round(duration / h)
     if n < 1 or n > MAX_STEPS:
         raise MilError(f"--duration {duration:g} s at the step h = {h:g} s is {n} steps: a run "
                        f"records every step and must have 1 to {MAX_STEPS} "
@@ -270,7 +268,7 @@ CSV_COLUMNS = ["t", "v_des", "w_des", "v_cmd", "w_cmd", "v", "w", "theta", "T_L"
 
 def csv_rows(run: MilRun, every: float = 0.01) -> np.ndarray:
     """The run in CSV_COLUMNS order, one row per `every` seconds."""
-    stride = max(1, int(round(every / run.params.h)))
+    stride = max(1, round(every / run.params.h))
     idx = np.arange(stride - 1, len(run.t), stride)
     s = run.state[idx]
     return np.column_stack([
@@ -306,9 +304,8 @@ def write_csv(run: MilRun, path: str) -> None:
 
 def write_json(data: Any, path: str) -> None:
     """`data` as indented JSON, written atomically."""
-    with written_atomically(path) as tmp:
-        with open(tmp, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=2)
+    with written_atomically(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        json.dump(data, f, indent=2)
 
 
 def plot(run: MilRun, path: str) -> None:

@@ -17,7 +17,8 @@ import dataclasses
 import difflib
 import math
 from dataclasses import dataclass, fields
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from fmi_adapter.params import Param, ParameterError as _NodeParameterError, check_value
 
@@ -29,6 +30,7 @@ ParameterError = PlantParameterError
 CASTERS = ("LF", "RF", "LB", "RB")
 SUPPORTS = ("L", "R", "LF", "RF", "LB", "RB")
 CASTER_RANGE = 2.0  # m: a swivel axis further than this from the reference point is a typo
+Point = tuple[float, float]  # (x, y) in the AS frame, m
 
 
 def _p(default: Any, unit: str, low: float | None = None, high: float | None = None,
@@ -210,7 +212,7 @@ class PlantParams:
                     "the driven axle")
         self._check_centre_of_gravity()
 
-    def support_polygon(self) -> list[tuple[float, float]]:
+    def support_polygon(self) -> list[Point]:
         """The convex hull (counter-clockwise) of the driven-wheel contacts and
         the caster swivel axes, m."""
         points = [(0.0, 0.5 * self.gauge), (0.0, -0.5 * self.gauge)]
@@ -289,16 +291,16 @@ def _checked(f: dataclasses.Field, value: Any) -> Any:
                                   f"be {error.allowed}") from None
 
 
-def _convex_hull(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
+def _convex_hull(points: list[Point]) -> list[Point]:
     """Andrew's monotone chain, counter-clockwise, without collinear points."""
     pts = sorted(set(points))
     if len(pts) < 3:
         return pts
 
-    def cross(o, a, b):
+    def cross(o: Point, a: Point, b: Point) -> float:
         return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    lower: list = []
-    upper: list = []
+    lower: list[Point] = []
+    upper: list[Point] = []
     for chain, seq in ((lower, pts), (upper, reversed(pts))):
         for p in seq:
             while len(chain) >= 2 and cross(chain[-2], chain[-1], p) <= 0:
@@ -307,13 +309,13 @@ def _convex_hull(points: list[tuple[float, float]]) -> list[tuple[float, float]]
     return lower[:-1] + upper[:-1]
 
 
-def _edge_distance(a, b, p) -> float:
+def _edge_distance(a: Point, b: Point, p: Point) -> float:
     """Signed distance of p from the edge a->b of a counter-clockwise polygon (> 0 inside)."""
     ex, ey = b[0] - a[0], b[1] - a[1]
     return (ex * (p[1] - a[1]) - ey * (p[0] - a[0])) / math.hypot(ex, ey)
 
 
-def _x_interval(hull, y: float, margin: float) -> tuple[float, float] | None:
+def _x_interval(hull: list[Point], y: float, margin: float) -> tuple[float, float] | None:
     """The open x interval at height y that lies more than `margin` inside `hull`."""
     low, high = -math.inf, math.inf
     for a, b in zip(hull, hull[1:] + hull[:1]):

@@ -12,13 +12,15 @@ import ctypes
 import math
 import os
 from ctypes import POINTER, Structure, byref, c_double, c_int
+from collections.abc import Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 
 from .errors import PlantError
 from .params import PlantParams
 
-__all__ = ["Plant", "PlantError", "normal_forces", "library", "c_params", "STATE_DTYPE"]
+__all__ = ["STATE_DTYPE", "Plant", "PlantError", "c_params", "library", "normal_forces"]
 
 N_CASTERS, N_ROWS, N_SUPPORTS = 4, 8, 6
 VELOCITY, TORQUE = 0, 1
@@ -26,10 +28,13 @@ VELOCITY, TORQUE = 0, 1
 PLANT_OK, PLANT_BAD_COMMAND, PLANT_NO_SUPPORT = 0, 1, 2
 
 
+_Fields = list[tuple[str, Any]]
+
+
 class CParams(Structure):
     """plant.h's PlantParams, field by field."""
 
-    _fields_ = [(name, c_double) for name in (
+    _fields_: ClassVar[_Fields] = [(name, c_double) for name in (
         "m", "k_z", "x_G", "y_G", "f_D", "g0", "gauge", "r_w", "J_w", "b_w",
         "mu_A", "mu_S", "s_adh", "v_adh_min", "s_slide", "v_slide_min",
         "T_max", "K_p", "K_i", "N_g", "k_t", "I_0")] + [
@@ -42,7 +47,7 @@ class CParams(Structure):
 class CState(Structure):
     """plant.h's PlantState, field by field."""
 
-    _fields_ = [(name, c_double) for name in ("t", "X", "Y", "theta", "Vx", "Vy", "omega")] + [
+    _fields_: ClassVar[_Fields] = [(name, c_double) for name in ("t", "X", "Y", "theta", "Vx", "Vy", "omega")] + [
         ("Omega", c_double * 2), ("iota", c_double * 2), ("phi", c_double * N_CASTERS),
         ("sliding", c_int * 2), ("p", c_double * N_ROWS), ("xi", c_double * N_CASTERS),
         ("u", c_double), ("v_y", c_double), ("T", c_double * 2), ("I", c_double * 2),
@@ -99,7 +104,8 @@ def library() -> ctypes.CDLL:
 def c_params(p: PlantParams) -> CParams:
     """`p` as the C structure."""
     cp = CParams()
-    for name, _ in CParams._fields_:
+    for field in CParams._fields_:
+        name = field[0]
         value = getattr(p, name)
         if name in ("caster_x", "caster_y"):
             getattr(cp, name)[:] = value
@@ -108,7 +114,7 @@ def c_params(p: PlantParams) -> CParams:
     return cp
 
 
-def normal_forces(params: PlantParams, phi) -> np.ndarray:
+def normal_forces(params: PlantParams, phi: Sequence[float]) -> np.ndarray:
     """Static normal forces (L, R, LF, RF, LB, RB) for caster angles phi (§4.4)."""
     out = (c_double * N_SUPPORTS)()
     angles = (c_double * N_CASTERS)(*phi)
@@ -145,7 +151,7 @@ class Plant:
             self.state.phi[i] = caster_angle
         self.view = np.frombuffer(self.state, dtype=STATE_DTYPE, count=1)
         self._rng = np.random.default_rng(seed)
-        self._noise_every = max(1, int(round(self.params.tau_xi / self.params.h)))
+        self._noise_every = max(1, round(self.params.tau_xi / self.params.h))
         self._steps = 0
         self._step = self._lib.plant_step
         self.normal_forces_now()
