@@ -145,3 +145,14 @@ def test_keyboard_keys():
     keys.key(" ")
     assert (keys.v, keys.w) == (0.0, 0.0)
     assert keys.key("q") is False
+
+
+@pytest.mark.parametrize("kind", ["file", "folder"])
+def test_a_file_or_folder_is_not_a_joystick(tmp_path, kind):
+    path = tmp_path / "js0"
+    if kind == "file":
+        path.write_bytes(b"not a joystick")
+    else:
+        path.mkdir()
+    with pytest.raises(JoystickError, match=f"joystick {path} is not a device \\(it is a {kind}\\)"):
+        JoystickReader(str(path))

@@ -10,6 +10,7 @@ import errno
 import fcntl
 import os
 import select
+import stat
 import struct
 from dataclasses import dataclass, field
 from collections.abc import Callable
@@ -92,6 +93,14 @@ class JoystickReader:
             self.fd = os.open(device, os.O_RDONLY | os.O_NONBLOCK)
         except OSError as error:
             raise JoystickError(error.errno, f"joystick {device}: {error.strerror}") from None
+        mode = os.fstat(self.fd).st_mode
+        # a character device (a FIFO stands in for one in tests): a file or a
+        # folder would read as garbage and then as "unplugged"
+        if not (stat.S_ISCHR(mode) or stat.S_ISFIFO(mode)):
+            os.close(self.fd)
+            self.fd = -1
+            raise JoystickError(errno.ENODEV, f"joystick {device} is not a device (it is a "
+                                              f"{'folder' if stat.S_ISDIR(mode) else 'file'})")
         self._buffer = b""
 
     def counts(self) -> tuple[int, int] | None:

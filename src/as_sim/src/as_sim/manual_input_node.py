@@ -101,6 +101,8 @@ class ManualInput:
                                f"{self.pub.resolved_name}")
             time.sleep(0.05)
         rospy.sleep(self.cfg["start_delay"])
+        if rospy.is_shutdown():  # stopped before it began: nothing played, nothing to say
+            return
         start = rospy.Time.now()
         rospy.loginfo("%s: playing %s (%.0f s) from t = %.3f s", self.name, name,
                       profile.duration, start.to_sec())
@@ -114,6 +116,8 @@ class ManualInput:
                 rate.sleep()
             except rospy.ROSTimeMovedBackwardsException:
                 pass
+        if rospy.is_shutdown():  # interrupted: the engine driver's timeout stops the vehicle
+            return
         self.stop()
         rospy.sleep(self.cfg["end_delay"])  # the standstill is recorded too
         rospy.loginfo("%s: %s done", self.name, name)
