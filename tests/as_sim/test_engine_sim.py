@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from as_sim import CommandError, PlantParameterError, PlantParams
+from as_sim import CommandError, PlantParameterError, PlantParams, SettingError
 from as_sim.engine_sim import NODE_PARAMS, EngineSimConfig, EngineSimulator, known_param_names
 from fmi_adapter.params import ParameterError, check_params
 
@@ -109,7 +109,7 @@ def test_truth_and_measured_motion_report_the_plant():
     ({"seed": -1}, "seed = -1 must be an integer >= 0"),
 ])
 def test_the_core_refuses_bad_settings(kwargs, words):
-    with pytest.raises(PlantParameterError, match=words):
+    with pytest.raises(SettingError, match=words):
         EngineSimulator(PlantParams(), start=0.0, **kwargs)
 
 

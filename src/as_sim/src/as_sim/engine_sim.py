@@ -17,7 +17,7 @@ from typing import Any
 
 from fmi_adapter.params import Param, ParameterError
 
-from .errors import CommandError, PlantParameterError
+from .errors import CommandError, SettingError
 from .params import PlantParams, plant_spec
 from .plant import Plant
 
@@ -145,18 +145,18 @@ class EngineSimulator:
         rate: engine-data reports per second of simulated time (> 0, at most 1/h).
 
     Raises:
-        PlantParameterError: a timeout, rate or seed out of range.
+        SettingError: a timeout, rate or seed out of range.
     """
 
     def __init__(self, params: PlantParams, start: float, cmd_timeout: float = 0.5,
                  seed: int = 1, caster_angle: float = 0.0, rate: float = 100.0):
         if not (math.isfinite(cmd_timeout) and cmd_timeout > 0.0):
-            raise PlantParameterError(f"cmd_timeout = {cmd_timeout} s must be > 0")
+            raise SettingError(f"cmd_timeout = {cmd_timeout} s must be > 0")
         if not (math.isfinite(rate) and 0.0 < rate <= 1.0 / params.h * (1.0 + 1e-9)):
-            raise PlantParameterError(f"rate = {rate} Hz must lie in (0, 1/h = "
+            raise SettingError(f"rate = {rate} Hz must lie in (0, 1/h = "
                                       f"{1.0 / params.h:g}]")
         if not (isinstance(seed, int) and seed >= 0):
-            raise PlantParameterError(f"seed = {seed!r} must be an integer >= 0")
+            raise SettingError(f"seed = {seed!r} must be an integer >= 0")
         self.plant = Plant(params, seed, caster_angle)
         self.start = start
         self.cmd_timeout = cmd_timeout

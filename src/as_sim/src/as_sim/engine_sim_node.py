@@ -84,7 +84,9 @@ class EngineSimNode:
                                  CLOCK_START, self.name) if c.publish_clock else None
         self.sub = rospy.Subscriber("velDes", TwistStamped, self._on_command, queue_size=20,
                                     tcp_nodelay=True)
-        self.pacer: Pacer | None = None
+        self.pacer: Pacer | None = None  # real-time mode: judges plant time against ROS time
+        self._tick_time = 0.0             # the ROS time of the current timer tick, s
+        self.max_steps = 1
         rospy.loginfo("%s: %.0f kg, engine data at %g Hz on %s%s", self.name, c.params.m,
                       c.rate, self.engine_pub.resolved_name,
                       ", clock master" if c.publish_clock else "")
@@ -166,8 +168,6 @@ class EngineSimNode:
                 self.pacer = Pacer(1.0, clock=lambda: self._tick_time, sleep=lambda _: None,
                                    report=lambda m: rospy.logwarn("%s: %s", self.name, m))
             self.pacer.pace(self.sim.time)
-
-    _tick_time = 0.0
 
 
 def main() -> int:

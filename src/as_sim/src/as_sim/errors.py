@@ -17,6 +17,10 @@ class PlantParameterError(AsSimError, ValueError):
     the message names the parameter, the value and the allowed range."""
 
 
+class SettingError(AsSimError, ValueError):
+    """A setting of the simulator core (a timeout, a rate, a seed) out of range."""
+
+
 class PlantError(AsSimError, RuntimeError):
     """The compiled model is missing or refuses its input or state."""
 
