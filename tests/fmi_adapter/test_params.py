@@ -40,6 +40,9 @@ def test_valid_values_are_converted_to_the_kind():
     assert check_value(SEED, 3.0) == 3 and isinstance(check_value(SEED, 3.0), int)
     assert check_value(FLAG, "false") is False
     assert check_value(TIMEOUT, 3600) == 3600.0
+    assert check_value(RATE, "1e-5") == 1e-5   # YAML 1.1 reads 1e-5 as a string
+    with pytest.raises(ParameterError):
+        check_value(RATE, "nan")
 
 
 def test_defaults_fill_what_is_not_given():

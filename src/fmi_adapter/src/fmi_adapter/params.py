@@ -85,7 +85,8 @@ class Param:
 def check_value(spec: Param, value: Any, resolved_name: str | None = None) -> Any:
     """`value` converted to `spec`'s kind, or ParameterError.
 
-    Numbers are accepted for float; a float with an integer value for int;
+    Numbers are accepted for float (and numeric text such as "1e-5", which
+    YAML 1.1 reads as a string); a float with an integer value for int;
     only real booleans (or "true"/"false") for bool; NaN and infinities
     never (a timeout of inf is spelled as a large number on purpose).
 
@@ -113,6 +114,12 @@ def check_value(spec: Param, value: Any, resolved_name: str | None = None) -> An
             raise fail
         converted = value
     elif spec.kind is float:
+        if isinstance(value, str):
+            # rosparam reads YAML 1.1, where `1e-5` (no dot) is a string
+            try:
+                value = float(value)
+            except ValueError:
+                raise fail from None
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise fail
         converted = float(value)
