@@ -31,7 +31,7 @@ def engine(t, speeds, currents, torques):
                                       torque_right=torques[1])
 
 
-def command(t):
+def command(t: float) -> tuple[float, float]:
     """forward 0.3 m/s on [1, 3), CW turn on the spot -0.5 rad/s on [4, 6)."""
     if 1.0 <= t < 3.0:
         return 0.3, 0.0
@@ -64,16 +64,32 @@ def currents(t, scale=1.0):
     return (il, ir), (tl, tr)
 
 
+HOLD = 0.5  # s the simulated engine driver holds its last command (cmd_timeout)
+
+
 def write_bag(path, *, scale=1.0, duration=7.0, filtered=True, engine_topic="/engine_data",
-              drop_engine=None, shuffle_commands=False, stamp_offset=0.0, delay=0.2):
+              drop_engine=None, shuffle_commands=False, stamp_offset=0.0, delay=0.2,
+              filter_dies=None, begin=0.0, drop=None):
     """A 100 Hz DevKit bag: /velDes, /velDesFil (a copy), engine data whose
-    wheel speeds follow the command `delay` s late."""
+    wheel speeds follow the command `delay` s late. `duration` < 7 s cuts it
+    (as a Ctrl-C of the recording does); `filter_dies` at that time the Path
+    Filter stops publishing, and HOLD s later the drives stop (zero speeds and
+    currents), as the engine driver does when its command is older than that.
+    `begin` > 0 starts the recording late; `drop` maps a topic to a (from, to)
+    span in which its messages are left out."""
+    spans = dict(drop or {})
+    if drop_engine:
+        spans[engine_topic] = drop_engine
+
+    def dropped(topic, t):
+        return topic in spans and spans[topic][0] <= t < spans[topic][1]
+
     with Writer(path) as writer:
         c_cmd = writer.add_connection("/velDes", "geometry_msgs/msg/TwistStamped", typestore=TS)
         c_fil = writer.add_connection("/velDesFil", "geometry_msgs/msg/TwistStamped",
                                       typestore=TS) if filtered else None
         c_eng = writer.add_connection(engine_topic, "as_sim/msg/EngineData", typestore=TS)
-        times = np.arange(0.0, duration, 0.01).round(6)
+        times = np.arange(round(begin * 100), round(duration * 100)) / 100.0
         order = list(range(len(times)))
         stamps = [t + stamp_offset for t in times]
         if shuffle_commands:
@@ -83,12 +99,16 @@ def write_bag(path, *, scale=1.0, duration=7.0, filtered=True, engine_topic="/en
             ns = int(round(t * 1e9))
             v, w = command(t)
             data = TS.serialize_ros1(twist(stamps[k], v, w), "geometry_msgs/msg/TwistStamped")
-            writer.write(c_cmd, ns, data)
-            if c_fil is not None:
+            if not dropped("/velDes", t):
+                writer.write(c_cmd, ns, data)
+            if c_fil is not None and (filter_dies is None or t < filter_dies) and \
+                    not dropped("/velDesFil", t):
                 writer.write(c_fil, ns, data)
-            if drop_engine and drop_engine[0] <= t < drop_engine[1]:
+            if dropped(engine_topic, t):
                 continue
             i, tq = currents(t, scale)
             speeds = rpm(*command(t - delay))
+            if filter_dies is not None and t >= filter_dies + HOLD:
+                i, tq, speeds = (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
             writer.write(c_eng, ns, TS.serialize_ros1(engine(t + stamp_offset, speeds, i, tq),
                                                       "as_sim/msg/EngineData"))

@@ -6,9 +6,11 @@ import json
 
 import pytest
 
-from devkit_analysis.analysis import Vehicle, find_segments, ratios, run_facts, segment_metrics
-from devkit_analysis.bagio import BagError, read_bag
+from devkit_analysis.analysis import Vehicle, filter_notes, find_segments, ratios, run_facts, \
+    segment_metrics
+from devkit_analysis.bagio import read_bag
 from devkit_analysis.cli import main
+from devkit_analysis.errors import BagError
 from synthetic import write_bag
 
 
@@ -65,15 +67,17 @@ def test_missing_topic_is_named(tmp_path):
     path = tmp_path / "nofil.bag"
     write_bag(path, filtered=False)
     b = read_bag(str(path))
-    assert any("no /velDesFil: taken as a run without the Path Filter" in n for n in b.notes)
     assert run_facts(b)["filter"] is False
+    assert filter_notes(b, run_facts(b)) == [
+        f"{path}: no /velDesFil: taken as a run without the Path Filter"]
 
 
 def test_gaps_and_out_of_order_stamps_are_reported_and_sorted(tmp_path):
     path = tmp_path / "gappy.bag"
     write_bag(path, drop_engine=(2.0, 3.0), shuffle_commands=True)
     b = read_bag(str(path))
-    text = "\n".join(b.problems)
+    assert b.problems == []       # gaps alone leave the numbers standing: notes
+    text = "\n".join(b.notes)
     assert "gappy.bag: /engine_data: 1 gaps longer than 5 times the median period 10.0 ms, " \
            "the longest 1.010 s at t = 1.990 s" in text
     assert "gappy.bag: /velDes: 1 stamps out of order; sorted" in text
@@ -91,9 +95,11 @@ def test_truncated_and_missing_bags(tmp_path, bag):
     cut = tmp_path / "cut.bag"
     data = open(bag, "rb").read()
     cut.write_bytes(data[: len(data) // 2])
-    with pytest.raises(BagError, match=r"cut.bag: cannot be read .*rosbag reindex"):
+    with pytest.raises(BagError, match=rf"cut.bag: is a bag cut short at {len(data) // 2} bytes: "
+                                       r"its index, which began at byte \d+, is missing; "
+                                       r"'rosbag reindex .*cut.bag' rebuilds"):
         read_bag(str(cut))
-    with pytest.raises(BagError, match="nope.bag: no such bag"):
+    with pytest.raises(BagError, match="nope.bag: no such file"):
         read_bag(str(tmp_path / "nope.bag"))
 
 
@@ -103,11 +109,15 @@ def test_cli_analyses_what_it_can_and_names_what_it_cannot(tmp_path, bag, capsys
     cut = tmp_path / "cut.bag"
     cut.write_bytes(open(bag, "rb").read()[:1000])
     out = tmp_path / "out"
-    assert main([bag, str(on), str(cut), "--out", str(out), "--jobs", "2"]) == 0
+    # one bag unreadable, the rest analysed: exit status 1
+    assert main([bag, str(on), str(cut), "--out", str(out), "--jobs", "2"]) == 1
     captured = capsys.readouterr()
-    assert "cut.bag: cannot be read" in captured.err
+    assert "cut.bag: is a bag cut short within its header (1000 bytes): it holds no message" \
+        in captured.err
     doc = json.loads((out / "summary.json").read_text())
-    assert len(doc["runs"]) == 2
+    assert len(doc["runs"]) == 2 and doc["exit_status"] == 1
+    assert doc["unreadable"] == [f"{cut}: is a bag cut short within its header (1000 bytes): "
+                                 f"it holds no message"]
     turn = [r for r in doc["ratios_filter_over_no_filter"] if r["kind"] == "turn_cw"][0]
     assert turn["peak_current_right_A"] == 0.5
     assert (out / "plots" / "fig12_currents_200kg_turn_cw_after_forward.png").stat().st_size > 5000

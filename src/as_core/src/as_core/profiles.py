@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from .motion import motion_kind
+
 
 class ProfileError(ValueError):
     """An unknown profile name or an invalid profile parameter."""
@@ -31,14 +33,6 @@ class Segment:
         if self.ramp <= 0.0:
             return 1.0
         return min(1.0, (t - self.start) / self.ramp, (self.end - t) / self.ramp)
-
-
-def _kind(v: float, w: float) -> str:
-    if v == 0.0:
-        return "turn_cw" if w < 0 else "turn_ccw"
-    if w == 0.0:
-        return "forward" if v > 0 else "backward"
-    return "arc"
 
 
 @dataclass(frozen=True)
@@ -73,7 +67,7 @@ def _segments(spec, ramp: float) -> tuple[Segment, ...]:
     for start, end, v, w in spec:
         if end - start < 2.0 * ramp:
             raise ProfileError(f"segment [{start}, {end}] is shorter than its two {ramp} s ramps")
-        out.append(Segment(start, end, v, w, ramp, _kind(v, w)))
+        out.append(Segment(start, end, v, w, ramp, motion_kind(v, w)))
     for a, b in zip(out, out[1:]):
         if b.start < a.end:
             raise ProfileError(f"segments [{a.start}, {a.end}] and [{b.start}, {b.end}] overlap")

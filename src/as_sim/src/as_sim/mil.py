@@ -7,13 +7,13 @@ outputs; plant step; filter step.
 """
 from __future__ import annotations
 
-import math
 import sys
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from as_core.motion import flip_times
 from as_core.profiles import Profile
 
 from .params import CASTERS, PlantParams
@@ -172,17 +172,6 @@ class _Progress:
 
 # ----------------------------------------------------------------- summary
 
-def flip_times(run: MilRun) -> list[float | None]:
-    """The first time each caster's |phi| passes pi/2 (None: never)."""
-    out = []
-    phi = run.state["phi"]
-    for i in range(len(CASTERS)):
-        start_back = abs(phi[0, i]) > math.pi / 2
-        crossed = np.flatnonzero((np.abs(phi[:, i]) > math.pi / 2) != start_back)
-        out.append(float(run.t[crossed[0]]) if crossed.size else None)
-    return out
-
-
 def summary(run: MilRun) -> dict:
     """The one-line facts of a run: did it turn, yaw reached, peak current, flips."""
     s = run.state
@@ -210,7 +199,7 @@ def summary(run: MilRun) -> dict:
         "peak_current_A": [round(float(current[:, 0].max()), 3),
                            round(float(current[:, 1].max()), 3)],
         "peak_torque_Nm": round(float(np.abs(s["T"]).max()), 3),
-        "flip_times_s": dict(zip(CASTERS, flip_times(run))),
+        "flip_times_s": dict(zip(CASTERS, flip_times(run.t, run.state["phi"]))),
         "final_caster_angles_rad": [round(float(a), 4) for a in s["phi"][-1]],
         "real_time_factor": round(run.real_time_factor, 1),
     }

@@ -3,63 +3,128 @@
 Pure numpy: the measured vehicle state comes from the motor speeds through
 the driven-wheel kinematics (paper §5.1, as_core.kinematics); segments are
 found from the commands on /velDes alone, so a real DevKit bag works too.
+
+A number is given only for a segment the bag holds whole (`check_segment`):
+its start and its end are in the bag, and every topic the run needs speaks
+throughout the segment's window. The topics a run needs are /velDes and the
+engine data, and /velDesFil in a run with the Path Filter. A run is taken as
+filtered when its name says `filter-on` (the DevKit launch names its bags so),
+or, when the name says neither `filter-on` nor `filter-off`, when it holds
+/velDesFil at all: the filter publishes from its first command on, so a filter
+that dies mid-run leaves /velDesFil stopping inside a segment, which makes the
+segment incomplete instead of a run "without the filter".
 """
 from __future__ import annotations
 
 import math
 import re
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
 from as_core.kinematics import body_motion_from_wheels
+from as_core.motion import STILL, flip_times, motion_kind, motion_spans
+from as_sim.params import PlantParams
 
-from .bagio import COMMAND, ENGINE, FILTERED, TRUTH, BagData
+from .bagio import COMMAND, ENGINE, FILTERED, GAP_FACTOR, TRUTH, BagData
+from .errors import VehicleError
 
-ACTIVE = 0.01          # |v| m/s or |w| rad/s above which a command is motion
 CASTERS = ("LF", "RF", "LB", "RB")
+TAIL = 1.0
+"""s after the last segment's return to rest that its window runs on: the
+vehicle stops, and its currents settle, within it."""
+MAX_GAP = 0.25
+"""s: a needed topic silent for longer inside a segment's window (or for longer
+than GAP_FACTOR of its median periods, when that is longer) makes the segment
+incomplete. Half the DevKit engine driver's command hold (its cmd_timeout,
+0.5 s): a shorter silence of the command cannot have stopped the vehicle,
+and a rospy hiccup under load (tens of ms, more in fast simulated time) is
+not mistaken for a dead node."""
+
+_PLANT = PlantParams()
 
 
 @dataclass(frozen=True)
 class Vehicle:
-    """What the analysis needs of the vehicle (the DevKit's values, design note §5)."""
+    """What the analysis needs of the vehicle; the defaults are the simulated
+    DevKit's (as_sim.PlantParams), the command line overrides them for a
+    real vehicle.
 
-    gear: float = 20.0
-    wheel_radius: float = 0.10
-    gauge: float = 0.40
-    torque_limit: float = 8.0
-    torque_per_ampere: float = 0.44
+    Raises:
+        VehicleError: a constant that is not a finite number > 0.
+    """
+
+    gear: float = _PLANT.N_g                      # motor to wheel, N_g
+    wheel_radius: float = _PLANT.r_w              # m
+    gauge: float = _PLANT.gauge                   # m
+    torque_limit: float = _PLANT.T_max            # N m at the wheel
+    torque_per_ampere: float = _PLANT.K_I         # N m at the wheel per motor A
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise VehicleError(f.name, value)
+
+    @property
+    def current_limit(self) -> float:
+        """The motor current at the torque limit, A (the plateau of Fig. 12's peaks)."""
+        return self.torque_limit / self.torque_per_ampere
 
 
 @dataclass
 class Segment:
+    """One motion segment of the commands on /velDes.
+
+    `start` is the first moving command, `end` the first command back at rest,
+    `until` the end of the window the metrics look at (the next segment's
+    start, or `end` + TAIL). `starts_in_bag`/`ends_in_bag` are False when the
+    bag's first (last) command is already (still) moving.
+    """
+
     kind: str            # forward, backward, turn_cw, turn_ccw, arc
     start: float
     end: float
     v: float             # plateau command
     w: float
     after: str = ""      # kind of the segment before, "" for the first
+    until: float = 0.0
+    starts_in_bag: bool = True
+    ends_in_bag: bool = True
+
+    def label(self) -> str:
+        """`kind after kind` for messages."""
+        return self.kind + (f" after {self.after}" if self.after else "")
 
 
 @dataclass
 class SegmentMetrics:
+    """The numbers of one segment; all None when the segment is incomplete."""
+
     run: str
     index: int
     kind: str
     after: str
     start_s: float
-    peak_current_left_A: float
-    peak_current_right_A: float
-    rms_current_A: float
-    time_at_torque_limit_s: float
-    time_to_command_s: float | None
-    oscillation_amplitude: float | None
-    oscillation_decay: float | None
+    complete: bool
+    peak_current_left_A: float | None = None
+    peak_current_right_A: float | None = None
+    rms_current_A: float | None = None
+    time_at_torque_limit_s: float | None = None
+    time_to_command_s: float | None = None
+    oscillation_amplitude: float | None = None
+    oscillation_decay: float | None = None
     flip_times_s: dict = field(default_factory=dict)
+    incomplete: list[str] = field(default_factory=list)
 
 
 def measured_state(bag: BagData, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(t, v, w) of the vehicle from the engine data's motor speeds."""
+    """(t, v, w) of the vehicle from the engine data's motor speeds (rpm).
+
+    Args:
+        bag: a bag with engine data.
+        vehicle: gear, wheel radius and gauge.
+    """
     e = bag.topics[ENGINE]
     to_wheel = 2.0 * math.pi / 60.0 / vehicle.gear
     v, w = body_motion_from_wheels(e["speed_left"] * to_wheel, e["speed_right"] * to_wheel,
@@ -68,94 +133,230 @@ def measured_state(bag: BagData, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarr
 
 
 def find_segments(bag: BagData) -> list[Segment]:
-    """Motion segments from the commands: runs of |v| or |w| above ACTIVE."""
+    """Motion segments from the commands: spans of |v| or |w| above STILL.
+
+    Args:
+        bag: a bag with /velDes.
+    """
     c = bag.topics[COMMAND]
-    active = (np.abs(c["v"]) > ACTIVE) | (np.abs(c["w"]) > ACTIVE)
-    edges = np.flatnonzero(np.diff(active.astype(int)))
-    starts = list(edges[~active[edges]] + 1) if edges.size else []
-    if active.size and active[0]:
-        starts = [0] + starts
-    segments = []
-    for k in starts:
-        stop = k + np.argmax(~active[k:]) if np.any(~active[k:]) else len(active) - 1
-        v = c["v"][k:stop + 1]
-        w = c["w"][k:stop + 1]
-        v_p = v[np.argmax(np.abs(v))]
-        w_p = w[np.argmax(np.abs(w))]
-        if abs(v_p) <= ACTIVE:
-            kind = "turn_cw" if w_p < 0 else "turn_ccw"
-        elif abs(w_p) <= ACTIVE:
-            kind = "forward" if v_p > 0 else "backward"
-        else:
-            kind = "arc"
-        segments.append(Segment(kind, float(c.t[k]), float(c.t[stop]), float(v_p), float(w_p),
-                                segments[-1].kind if segments else ""))
+    segments: list[Segment] = []
+    for first, stop in motion_spans(c["v"], c["w"]):
+        last = min(stop, len(c) - 1)
+        v, w = c["v"][first:last + 1], c["w"][first:last + 1]
+        v_p, w_p = float(v[np.argmax(np.abs(v))]), float(w[np.argmax(np.abs(w))])
+        segments.append(Segment(motion_kind(v_p, w_p, STILL), float(c.t[first]),
+                                float(c.t[last]), v_p, w_p,
+                                segments[-1].kind if segments else "",
+                                starts_in_bag=first > 0, ends_in_bag=stop < len(c)))
+    for seg, following in zip(segments, segments[1:] + [None]):
+        seg.until = following.start if following is not None else seg.end + TAIL
     return segments
 
 
-def _window(t, t0, t1):
+def run_facts(bag: BagData) -> dict:
+    """Mass and filter of a run: from its name where it tells, else (the
+    filter) from whether it holds /velDesFil at all (see the module's doc).
+
+    Args:
+        bag: the run.
+
+    Returns:
+        {"mass_kg": float or None, "filter": bool}
+    """
+    m = re.search(r"(\d+(?:\.\d+)?)kg", bag.name)
+    on = re.search(r"filter-(on|off)", bag.name)
+    filtered = on.group(1) == "on" if on else FILTERED in bag.topics
+    return {"mass_kg": float(m.group(1)) if m else None, "filter": filtered}
+
+
+def filter_notes(bag: BagData, facts: dict) -> list[str]:
+    """Lines saying how the run's filter was told where that is not plain."""
+    has = FILTERED in bag.topics
+    said = re.search(r"filter-(on|off)", bag.name)
+    if said and facts["filter"] and not has:
+        return [f"{bag.path}: named filter-on but holds no {FILTERED}: the Path Filter published "
+                f"nothing, so no segment of it has the filtered command"]
+    if said and not facts["filter"] and has:
+        return [f"{bag.path}: named filter-off but holds {FILTERED}: taken as a run without the "
+                f"Path Filter, as its name says"]
+    if not said and not has:
+        return [f"{bag.path}: no {FILTERED}: taken as a run without the Path Filter"]
+    if not said:
+        return [f"{bag.path}: holds {FILTERED}: taken as a run with the Path Filter"]
+    return []
+
+
+def needed_topics(facts: dict) -> tuple[str, ...]:
+    """The topics a run's segments must have throughout to be analysed."""
+    return (COMMAND, FILTERED, ENGINE) if facts["filter"] else (COMMAND, ENGINE)
+
+
+def silent_spans(t: np.ndarray, t0: float, t1: float, limit: float) -> list[tuple[float, float]]:
+    """The spans of [t0, t1] longer than `limit` in which no message was stamped.
+
+    Args:
+        t: a topic's stamps, sorted.
+        t0, t1: the window, s.
+        limit: the longest silence that is no gap, s.
+
+    Returns:
+        (from, to) of each gap, the window's edges counting as its ends.
+    """
+    inside = t[(t >= t0) & (t <= t1)]
+    points = np.concatenate(([t0], inside, [t1]))
+    gaps = np.flatnonzero(np.diff(points) > limit)
+    return [(float(points[k]), float(points[k + 1])) for k in gaps]
+
+
+def gap_limit(t: np.ndarray, max_gap: float) -> float:
+    """The silence that makes a gap for a topic: max_gap, or GAP_FACTOR of its
+    median period for a slow topic."""
+    period = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    return max(max_gap, GAP_FACTOR * period)
+
+
+def check_segment(bag: BagData, seg: Segment, needed: tuple[str, ...],
+                  max_gap: float = MAX_GAP) -> list[str]:
+    """Why the segment's numbers cannot be given; [] when it is whole.
+
+    Args:
+        bag: the run.
+        seg: one of its segments.
+        needed: the topics it must have throughout its window (needed_topics).
+        max_gap: see MAX_GAP.
+
+    Returns:
+        One reason per missing piece, naming the topic and the time span.
+    """
+    reasons = []
+    if not seg.starts_in_bag:
+        reasons.append(f"{COMMAND} is already moving at its first message ({seg.start:.3f} s): "
+                       f"the segment's start is not in the bag")
+    if not seg.ends_in_bag:
+        reasons.append(f"{COMMAND} is still moving at its last message ({seg.end:.3f} s): the "
+                       f"segment's end is not in the bag")
+    for topic in needed:
+        data = bag.topics.get(topic)
+        if data is None or not len(data):
+            reasons.append(f"{topic}: no message in the whole bag")
+            continue
+        gaps = silent_spans(data.t, seg.start, seg.until, gap_limit(data.t, max_gap))
+        for a, b in gaps:
+            last = " (its last message)" if a >= data.t[-1] else ""
+            reasons.append(f"{topic}: no message from {a:.3f}{last} to {b:.3f} s")
+        if not gaps and not _window(data.t, seg.start, seg.until).any():
+            reasons.append(f"{topic}: no message in the segment's window")
+    return reasons
+
+
+def _window(t: np.ndarray, t0: float, t1: float) -> np.ndarray:
     return (t >= t0) & (t < t1)
 
 
-def segment_metrics(bag: BagData, segments: list[Segment], vehicle: Vehicle) -> list[SegmentMetrics]:
+def _numbers(bag: BagData, seg: Segment, vehicle: Vehicle, measured: tuple) -> dict:
+    """The metrics of one whole segment over [seg.start, seg.until)."""
     e = bag.topics[ENGINE]
-    t_m, v_m, w_m = measured_state(bag, vehicle)
+    t_m, v_m, w_m = measured
+    sel = _window(e.t, seg.start, seg.until)
+    il, ir = e["current_left"][sel], e["current_right"][sel]
+    torque = np.abs(np.column_stack([e["torque_left"][sel], e["torque_right"][sel]]))
+    at_limit = np.any(torque >= vehicle.torque_limit - 1e-6, axis=1)
+    period = float(np.median(np.diff(e.t))) if len(e.t) > 1 else 0.0
+    turning = seg.kind.startswith("turn")
+    target = seg.w if turning else seg.v
+    in_window = _window(t_m, seg.start, seg.until)
+    signal, ts = (w_m if turning else v_m)[in_window], t_m[in_window]
+    reach = np.flatnonzero(np.abs(signal - target) <= 0.1 * abs(target)) \
+        if target else np.array([], dtype=int)
+    amplitude = decay = None
+    if reach.size:
+        excess = signal[reach[0]:] * math.copysign(1.0, target) - abs(target)
+        amplitude = float(max(0.0, excess.max()))
+        peaks = [k for k in range(1, len(excess) - 1)
+                 if excess[k] > excess[k - 1] and excess[k] >= excess[k + 1] and excess[k] > 0]
+        if len(peaks) >= 2:
+            decay = float(excess[peaks[1]] / excess[peaks[0]])
+    flips: dict[str, float | None] = {}
+    if TRUTH in bag.topics:
+        g = bag.topics[TRUTH]
+        gs = _window(g.t, seg.start, seg.until)
+        if gs.any():
+            times = flip_times(g.t[gs], np.column_stack([g[f"phi_{c}"][gs] for c in CASTERS]))
+            flips = {c: (x - seg.start if x is not None else None) for c, x in zip(CASTERS, times)}
+    return dict(
+        peak_current_left_A=float(np.abs(il).max()), peak_current_right_A=float(np.abs(ir).max()),
+        rms_current_A=float(np.sqrt(np.mean((il ** 2 + ir ** 2) / 2.0))),
+        time_at_torque_limit_s=float(at_limit.sum() * period),
+        time_to_command_s=float(ts[reach[0]] - seg.start) if reach.size else None,
+        oscillation_amplitude=amplitude, oscillation_decay=decay, flip_times_s=flips)
+
+
+def segment_metrics(bag: BagData, segments: list[Segment], vehicle: Vehicle,
+                    needed: tuple[str, ...] = (COMMAND, ENGINE),
+                    max_gap: float = MAX_GAP) -> list[SegmentMetrics]:
+    """The metrics of each segment, None for those the bag does not hold whole.
+
+    Args:
+        bag: the run (with /velDes and engine data).
+        segments: its segments (find_segments).
+        vehicle: the vehicle constants.
+        needed: the topics each segment must have throughout (needed_topics).
+        max_gap: see MAX_GAP.
+
+    Returns:
+        One SegmentMetrics per segment, in order; `incomplete` holds one line per
+        reason, naming the bag, the segment, the topic and the time span.
+    """
+    measured = measured_state(bag, vehicle)
     out = []
     for i, seg in enumerate(segments):
-        end = segments[i + 1].start if i + 1 < len(segments) else seg.end + 1.0
-        sel = _window(e.t, seg.start, end)
-        il, ir = e["current_left"][sel], e["current_right"][sel]
-        if not sel.any():
-            continue
-        torque = np.abs(np.column_stack([e["torque_left"][sel], e["torque_right"][sel]]))
-        at_limit = np.any(torque >= vehicle.torque_limit - 1e-6, axis=1)
-        period = float(np.median(np.diff(e.t))) if len(e.t) > 1 else 0.0
-        turning = seg.kind.startswith("turn")
-        target = seg.w if turning else seg.v
-        signal = (w_m if turning else v_m)[_window(t_m, seg.start, end)]
-        ts = t_m[_window(t_m, seg.start, end)]
-        reach = np.flatnonzero(np.abs(signal - target) <= 0.1 * abs(target)) \
-            if target else np.array([])
-        time_to = float(ts[reach[0]] - seg.start) if reach.size else None
-        amplitude = decay = None
-        if reach.size:
-            after = signal[reach[0]:] * math.copysign(1.0, target)
-            excess = after - abs(target)
-            amplitude = float(max(0.0, excess.max()))
-            peaks = [k for k in range(1, len(excess) - 1)
-                     if excess[k] > excess[k - 1] and excess[k] >= excess[k + 1] and excess[k] > 0]
-            if len(peaks) >= 2 and excess[peaks[0]] > 0:
-                decay = float(excess[peaks[1]] / excess[peaks[0]])
-        flips = {}
-        if TRUTH in bag.topics:
-            g = bag.topics[TRUTH]
-            gs = _window(g.t, seg.start, end)
-            for name in CASTERS:
-                phi = g[f"phi_{name}"][gs]
-                if phi.size:
-                    crossed = np.flatnonzero((np.abs(phi) > math.pi / 2) != (abs(phi[0]) > math.pi / 2))
-                    flips[name] = float(g.t[gs][crossed[0]] - seg.start) if crossed.size else None
-        out.append(SegmentMetrics(
-            bag.name, i, seg.kind, seg.after, round(seg.start, 4),
-            float(np.abs(il).max()), float(np.abs(ir).max()),
-            float(np.sqrt(np.mean((il ** 2 + ir ** 2) / 2.0))),
-            float(at_limit.sum() * period), time_to, amplitude, decay, flips))
+        reasons = check_segment(bag, seg, needed, max_gap)
+        m = SegmentMetrics(bag.name, i, seg.kind, seg.after, round(seg.start, 4), not reasons)
+        if reasons:
+            m.incomplete = [f"{bag.path}: segment {i} ({seg.label()}, {seg.start:.3f}-"
+                            f"{seg.until:.3f} s) incomplete, left out: {r}" for r in reasons]
+        else:
+            for key, value in _numbers(bag, seg, vehicle, measured).items():
+                setattr(m, key, value)
+        out.append(m)
     return out
 
 
-def run_facts(bag: BagData) -> dict:
-    """Mass and filter of a run, from its name and topics where they tell."""
-    m = re.search(r"(\d+(?:\.\d+)?)kg", bag.name)
-    on = re.search(r"filter-(on|off)", bag.name)
-    if on:
-        filtered = on.group(1) == "on"
-    elif FILTERED in bag.topics and COMMAND in bag.topics:
-        f, c = bag.topics[FILTERED], bag.topics[COMMAND]
-        n = min(len(f), len(c))
-        filtered = bool(n and np.max(np.abs(f["v"][:n] - c["v"][:n])) > 1e-9)
-    else:
-        filtered = False
-    return {"mass_kg": float(m.group(1)) if m else None, "filter": filtered}
+@dataclass
+class RunAnalysis:
+    """One bag analysed: its facts, segments and their metrics."""
+
+    bag: BagData
+    facts: dict
+    segments: list[Segment]
+    metrics: list[SegmentMetrics]
+
+    @property
+    def complete(self) -> list[SegmentMetrics]:
+        """The metrics of the segments the bag holds whole."""
+        return [m for m in self.metrics if m.complete]
+
+    def problems(self) -> list[str]:
+        """Every line that keeps a number of this run from being given."""
+        return self.bag.problems + [line for m in self.metrics for line in m.incomplete]
+
+
+def analyse_run(bag: BagData, vehicle: Vehicle, max_gap: float = MAX_GAP) -> RunAnalysis:
+    """Facts, segments and metrics of one bag; a bag without /velDes or engine
+    data (see its problems) gets none.
+
+    Args:
+        bag: as read_bag gives it.
+        vehicle: the vehicle constants.
+        max_gap: see MAX_GAP.
+    """
+    facts = run_facts(bag)
+    bag.notes.extend(filter_notes(bag, facts))
+    if COMMAND not in bag.topics or ENGINE not in bag.topics:
+        return RunAnalysis(bag, facts, [], [])
+    segments = find_segments(bag)
+    metrics = segment_metrics(bag, segments, vehicle, needed_topics(facts), max_gap)
+    return RunAnalysis(bag, facts, segments, metrics)
 
 
 METRIC_KEYS = ("peak_current_left_A", "peak_current_right_A", "rms_current_A",
@@ -163,12 +364,17 @@ METRIC_KEYS = ("peak_current_left_A", "peak_current_right_A", "rms_current_A",
 
 
 def ratios(with_filter: list[SegmentMetrics], without: list[SegmentMetrics]) -> list[dict]:
-    """filter / no-filter for each metric of segments that match in order and kind."""
+    """filter / no-filter for each metric of segments that match in order and
+    kind and that both runs hold whole.
+
+    Args:
+        with_filter, without: the metrics of the two runs, in segment order.
+    """
     out = []
     for a, b in zip(with_filter, without):
-        if a.kind != b.kind:
+        if a.kind != b.kind or not (a.complete and b.complete):
             continue
-        row = {"index": a.index, "kind": a.kind, "after": a.after}
+        row: dict = {"index": a.index, "kind": a.kind, "after": a.after}
         for key in METRIC_KEYS:
             x, y = getattr(a, key), getattr(b, key)
             row[key] = round(x / y, 4) if x is not None and y not in (None, 0.0) else None
@@ -177,6 +383,7 @@ def ratios(with_filter: list[SegmentMetrics], without: list[SegmentMetrics]) -> 
 
 
 def as_dict(m: SegmentMetrics) -> dict:
+    """The metrics as a dict for the tables, floats rounded to 5 decimals."""
     d = asdict(m)
     for key, value in d.items():
         if isinstance(value, float):

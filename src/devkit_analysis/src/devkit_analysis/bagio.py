@@ -5,26 +5,33 @@ Works on bags from the real DevKit as well as from the simulator: /velDes,
 names it) are what is read; the simulator's ground truth (/sim_truth) is
 used where present. The package's own message types are registered from
 their .msg files, so that a bag without message definitions reads too.
+
+A file that is no readable bag gets a message saying what it is instead (a
+folder, an empty file, not a bag, a bag cut within its header); only a real
+ROS 1 bag without its index (a recording killed with kill -9, a cut copy) gets
+the hint to run `rosbag reindex`. A `.bag.active` file, once reindexed, reads
+as any bag.
 """
 from __future__ import annotations
 
 import os
 import pathlib
+import re
 import struct
 from dataclasses import dataclass, field
+from typing import Any, Callable
 
 import numpy as np
-from rosbags.highlevel import AnyReader
+from rosbags.rosbag1 import Reader
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys.store import Typestore
+
+from .errors import BagError
 
 COMMAND, FILTERED, ENGINE, TRUTH = "/velDes", "/velDesFil", "/engine_data", "/sim_truth"
 ENGINE_ALIASES = ("/engine_data", "/engine-data")
 GAP_FACTOR = 5.0  # a gap is a period this many times the median one
-
-
-class BagError(Exception):
-    """A bag that cannot be read at all; the message names the bag."""
-
+MAGIC = b"#ROSBAG V2.0\n"
 
 @dataclass
 class TopicData:
@@ -43,6 +50,14 @@ class TopicData:
 
 @dataclass
 class BagData:
+    """The DevKit topics of one bag.
+
+    `problems` are what keeps (part of) the bag from being analysed (a needed
+    topic absent, reading stopped early); `notes` are facts worth a line that
+    leave the numbers standing (short gaps, stamps sorted, how the filter was
+    told).
+    """
+
     path: str
     topics: dict[str, TopicData] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
@@ -50,7 +65,11 @@ class BagData:
 
     @property
     def name(self) -> str:
-        return pathlib.Path(self.path).stem
+        """The bag's file name without .bag (or .bag.active)."""
+        name = pathlib.Path(self.path).name
+        for suffix in (".active", ".bag"):
+            name = name[:-len(suffix)] if name.endswith(suffix) else name
+        return name
 
 
 def _msg_dir() -> pathlib.Path:
@@ -65,10 +84,10 @@ def _msg_dir() -> pathlib.Path:
         raise BagError(f"the as_sim message definitions cannot be found: {error}") from None
 
 
-_TYPESTORE = None
+_TYPESTORE: Typestore | None = None
 
 
-def typestore():
+def typestore() -> Typestore:
     """ROS 1 Noetic's types plus as_sim's, from their .msg files."""
     global _TYPESTORE
     if _TYPESTORE is None:
@@ -81,7 +100,7 @@ def typestore():
     return _TYPESTORE
 
 
-def _fields(msgtype: str, msg) -> tuple:
+def _fields(msgtype: str, msg: Any) -> tuple:
     if msgtype == "geometry_msgs/msg/TwistStamped":
         return msg.twist.linear.x, msg.twist.angular.z
     if msgtype == "as_sim/msg/EngineData":
@@ -105,14 +124,14 @@ _FAST = {
 }
 
 
-def _fast_decoder(msgtype: str, digest: str):
+def _fast_decoder(msgtype: str, digest: str) -> Callable[[bytes], tuple] | None:
     """A function raw -> (stamp seconds, fields...), or None to deserialise."""
     if msgtype not in _FAST or typestore().generate_msgdef(msgtype)[1] != digest:
         return None
     body, pick = _FAST[msgtype]
     header, unpack = _HEADER.unpack_from, body.unpack_from
 
-    def decode(raw):
+    def decode(raw: bytes) -> tuple:
         _, sec, nsec, n = header(raw, 0)
         return (sec + nsec * 1e-9, *pick(unpack(raw, 16 + n)))
     return decode
@@ -128,11 +147,16 @@ FIELD_NAMES = {
 }
 
 
-def _check_times(bag: BagData, topic: str, t: np.ndarray, values: np.ndarray):
-    """Sort out-of-order stamps and report them and any gaps, naming bag and topic."""
+def _check_times(bag: BagData, topic: str, t: np.ndarray,
+                 values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sort out-of-order stamps and note them and any gaps, naming bag and topic.
+
+    A gap is noted here only; whether it costs a segment its numbers is the
+    analysis' call (analysis.silent_spans), against the segment's window.
+    """
     if len(t) > 1 and np.any(np.diff(t) < 0):
         n = int(np.sum(np.diff(t) < 0))
-        bag.problems.append(f"{bag.path}: {topic}: {n} stamps out of order; sorted")
+        bag.notes.append(f"{bag.path}: {topic}: {n} stamps out of order; sorted")
         order = np.argsort(t, kind="stable")
         t, values = t[order], values[order]
     if len(t) > 10:
@@ -141,36 +165,144 @@ def _check_times(bag: BagData, topic: str, t: np.ndarray, values: np.ndarray):
         gaps = np.flatnonzero(dt > GAP_FACTOR * max(median, 1e-6))
         if gaps.size:
             worst = gaps[np.argmax(dt[gaps])]
-            bag.problems.append(
+            bag.notes.append(
                 f"{bag.path}: {topic}: {gaps.size} gaps longer than {GAP_FACTOR:g} times the "
                 f"median period {median * 1e3:.1f} ms, the longest {dt[worst]:.3f} s at "
                 f"t = {t[worst]:.3f} s")
     return t, values
 
 
-def read_bag(path: str, time_source: str = "header", progress=None) -> BagData:
+def _record_fields(head: bytes, pos: int) -> tuple[dict[str, bytes], int] | None:
+    """The header fields of the bag record at `pos` and the offset after the
+    record, or None when `head` ends inside it (ROS bag format 2.0: a u32
+    header length, fields of u32 length + b"name=value", a u32 data length)."""
+    if pos + 4 > len(head):
+        return None
+    (length,) = struct.unpack_from("<I", head, pos)
+    end = pos + 4 + length
+    if end + 4 > len(head):
+        return None
+    fields, k = {}, pos + 4
+    while k + 4 <= end:
+        (n,) = struct.unpack_from("<I", head, k)
+        name, _, value = head[k + 4:k + 4 + n].partition(b"=")
+        fields[name.decode("latin-1")] = value
+        k += 4 + n
+    (data_length,) = struct.unpack_from("<I", head, end)
+    return fields, end + 4 + data_length
+
+
+def _reindex_hint(path: str) -> str:
+    return f"'rosbag reindex {path}' rebuilds the index from its complete chunks"
+
+
+def _reindexed_copy(path: str) -> str | None:
+    """The bag that `rosbag reindex` made from `path` when `path` is the backup
+    it keeps (x.orig.bag of x.bag, x.bag.orig.active of x.bag.active)."""
+    for backup, original in ((".orig.bag", ".bag"), (".bag.orig.active", ".bag.active")):
+        if path.endswith(backup):
+            candidate = path[:-len(backup)] + original
+            if os.path.isfile(candidate):
+                return candidate
+    return None
+
+
+def check_bag_file(path: str) -> None:
+    """Refuse, with what it is instead, a file that cannot be read as a bag.
+
+    Args:
+        path: the file given as a bag.
+
+    Raises:
+        BagError: a missing path, a folder (a ROS 2 bag among them), an empty
+            file, a file that is no ROS 1 bag, a bag cut within its header (no
+            message in it), or an unindexed bag (a recording that did not end
+            cleanly, a cut copy; the only case with the `rosbag reindex` hint).
+    """
+    p = pathlib.Path(path)
+    if not p.exists():
+        raise BagError(f"{path}: no such file")
+    if p.is_dir():
+        if (p / "metadata.yaml").exists():
+            raise BagError(f"{path}: is a ROS 2 bag (a folder with metadata.yaml); only ROS 1 "
+                           f"bags are read")
+        raise BagError(f"{path}: is a folder, not a bag; for the bags in it give {path}/*.bag")
+    size = p.stat().st_size
+    if size == 0:
+        raise BagError(f"{path}: is empty (0 bytes): nothing was recorded into it")
+    try:
+        with open(p, "rb") as f:
+            head = f.read(8192)
+    except OSError as error:
+        raise BagError(f"{path}: cannot be opened: {error.strerror}") from None
+    if not head.startswith(MAGIC):
+        if MAGIC.startswith(head):
+            raise BagError(f"{path}: is a bag cut short within its first line ({size} bytes): "
+                           f"it holds no message")
+        version = re.match(rb"#ROSBAG V(\d+)\.(\d+)\n", head)
+        if version:
+            raise BagError(f"{path}: is a bag of format version {version[1].decode()}."
+                           f"{version[2].decode()}; only version 2.0 (ROS 1) is read")
+        raise BagError(f"{path}: is not a ROS 1 bag (it does not begin with '#ROSBAG V2.0')")
+    record = _record_fields(head, len(MAGIC))
+    if record is None or record[1] > size or "index_pos" not in record[0]:
+        raise BagError(f"{path}: is a bag cut short within its header ({size} bytes): it "
+                       f"holds no message")
+    index_pos = int.from_bytes(record[0]["index_pos"][:8], "little")
+    if index_pos == 0 or index_pos >= size:
+        reindexed = _reindexed_copy(path)
+        if reindexed:
+            raise BagError(f"{path}: is the unindexed original that rosbag reindex keeps; read "
+                           f"the reindexed {reindexed}")
+    if index_pos == 0:
+        active = " (if rosbag record is still writing it, wait until it ends)" \
+            if path.endswith(".active") else ""
+        raise BagError(f"{path}: is a bag without its index{active}: its recording did not "
+                       f"end cleanly (rosbag record killed, the machine stopped, or a cut copy); "
+                       + _reindex_hint(path))
+    if index_pos >= size:
+        raise BagError(f"{path}: is a bag cut short at {size} bytes: its index, which began at "
+                       f"byte {index_pos}, is missing; " + _reindex_hint(path))
+
+
+def _bag_typestore(reader: Reader) -> Typestore:
+    """Our types, overridden by the definitions the bag itself carries (a real
+    DevKit's EngineData may differ from ours); used where the direct decoders
+    do not apply."""
+    types: dict[str, Any] = dict(typestore().fielddefs)
+    for conn in reader.connections:
+        if conn.msgdef.data:
+            types.update(get_types_from_msg(conn.msgdef.data, conn.msgtype))
+    store = get_typestore(Stores.EMPTY)
+    store.register(types)
+    return store
+
+
+def read_bag(path: str, time_source: str = "header",
+             progress: Callable[[float], None] | None = None) -> BagData:
     """Read the DevKit topics of one bag.
 
     Args:
-        path: the .bag file.
+        path: the .bag file (or a reindexed .bag.active).
         time_source: "header" (header stamps where set, else record time) or "record".
         progress: called with the fraction read, now and then.
 
     Raises:
-        BagError: the bag cannot be opened at all (missing, not a bag, no index).
+        BagError: the bag cannot be opened at all (see check_bag_file; a damaged
+            index gets the reindex hint too), or an unknown time source.
     """
     if time_source not in ("header", "record"):
         raise BagError(f"time source {time_source!r}: use 'header' or 'record'")
     bag = BagData(os.fspath(path))
-    if not os.path.exists(bag.path):
-        raise BagError(f"{bag.path}: no such bag")
+    check_bag_file(bag.path)
     wanted = {COMMAND, FILTERED, TRUTH, *ENGINE_ALIASES}
+    reader = Reader(pathlib.Path(bag.path))
     try:
-        reader = AnyReader([pathlib.Path(bag.path)], default_typestore=typestore())
         reader.open()
+        store = _bag_typestore(reader)
     except Exception as error:
-        raise BagError(f"{bag.path}: cannot be read ({error}); if it is a truncated "
-                       f"recording, 'rosbag reindex' repairs it") from None
+        raise BagError(f"{bag.path}: its index cannot be read ({error}); "
+                       + _reindex_hint(bag.path)) from None
     try:
         conns = [c for c in reader.connections if c.topic in wanted]
         rows: dict[str, list] = {c.topic: [] for c in conns}
@@ -184,7 +316,7 @@ def read_bag(path: str, time_source: str = "header", progress=None) -> BagData:
                 if decode is not None:
                     row = decode(raw)
                 else:
-                    msg = reader.deserialize(raw, conn.msgtype)
+                    msg = store.deserialize_ros1(raw, conn.msgtype)
                     stamp = msg.header.stamp
                     row = (stamp.sec + stamp.nanosec * 1e-9, *_fields(conn.msgtype, msg))
                 if time_source == "record" or row[0] == 0.0:
@@ -206,11 +338,13 @@ def read_bag(path: str, time_source: str = "header", progress=None) -> BagData:
         t, values = _check_times(bag, topic, arr[:, 0], arr[:, 1:])
         name = ENGINE if topic in ENGINE_ALIASES else topic
         bag.topics[name] = TopicData(name, t, dict(zip(FIELD_NAMES[types[topic]], values.T)))
+    if not bag.topics:
+        bag.problems.append(f"{bag.path}: holds no message of /velDes, /velDesFil, /engine_data "
+                            f"or /sim_truth: nothing to analyse")
+        return bag
     for topic, label in ((COMMAND, "the commands"), (ENGINE, "the engine data")):
         if topic not in bag.topics:
             bag.problems.append(f"{bag.path}: no {topic}" +
                                 (" (nor /engine-data)" if topic == ENGINE else "") +
                                 f": without {label} this bag cannot be analysed")
-    if FILTERED not in bag.topics:
-        bag.notes.append(f"{bag.path}: no {FILTERED}: taken as a run without the Path Filter")
     return bag

@@ -8,108 +8,274 @@ time at the torque limit, the time to reach the commanded motion, the
 oscillation after break-away and (with ground truth) the caster flip times,
 and the filter / no-filter ratios; writes tables (CSV, Markdown), per-topic
 CSVs, summary.json and the Fig. 12 / Fig. 13 plots into --out.
+
+A segment is analysed only when the bag holds it whole: its start and end,
+and /velDes, the engine data and (in a run with the filter) /velDesFil
+throughout its window with no silence longer than --max-gap. Any other
+segment is marked incomplete, with a line naming the bag, the topic and the
+time span, and is left out of the ratios and the plots.
 """
 from __future__ import annotations
 
 import argparse
+import glob
 import multiprocessing
 import os
 import pathlib
+import signal
 import sys
+from dataclasses import fields
+from typing import NoReturn
 
-from .analysis import Vehicle, as_dict, find_segments, ratios, run_facts, segment_metrics
-from .bagio import BagError, read_bag
+from .analysis import MAX_GAP, RunAnalysis, Vehicle, analyse_run, as_dict, ratios
+from .bagio import read_bag
+from .errors import AnalysisError, UsageError, VehicleError
 from .report import TABLE_KEYS, markdown, plot_currents, plot_state, write_json, write_table, \
     write_topics
 
+EXIT_STATUS = """exit status:
+  0  every bag read and every segment analysed whole
+  1  some bag unreadable or without a needed topic, or some segment incomplete
+     (each named on stderr); the rest is analysed
+  2  nothing analysable (no whole segment in any bag), or a bad command line
+  130 interrupted (Ctrl-C)"""
+
+PROG = "analyze_bags"
+RATIO_KEYS = ("mass_kg", "with", "without", "index", "kind", "after",
+              "peak_current_left_A", "peak_current_right_A", "rms_current_A",
+              "time_at_torque_limit_s", "time_to_command_s", "oscillation_amplitude")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        """One line and exit status 2 instead of argparse's usage block."""
+        self.exit(2, f"{PROG}: {message} (see {PROG} --help)\n")
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (value > 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r}: it must be a finite number > 0")
+    return value
+
+
+def _jobs(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: it must be 1 or more")
+    return value
+
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="analyze_bags", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("bags", nargs="+", help="ROS 1 bags (simulated or from the real DevKit)")
-    p.add_argument("--out", default="analysis", help="output folder")
+    """The command line of analyze_bags."""
+    p = _Parser(prog=PROG, description=__doc__, epilog=EXIT_STATUS,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    d = Vehicle()
+    p.add_argument("bags", nargs="+",
+                   help="ROS 1 bags (simulated or from the real DevKit; a quoted glob works too)")
+    p.add_argument("--out", default="analysis", help="output folder (created if missing)")
     p.add_argument("--time", choices=("header", "record"), default="header",
                    help="time base: header stamps where set (default) or record time")
-    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+    p.add_argument("--jobs", type=_jobs, default=os.cpu_count() or 1,
                    help="bags analysed in parallel")
-    p.add_argument("--gear", type=float, default=Vehicle.gear, help="motor to wheel gear ratio")
-    p.add_argument("--wheel-radius", type=float, default=Vehicle.wheel_radius, help="m")
-    p.add_argument("--gauge", type=float, default=Vehicle.gauge, help="m")
-    p.add_argument("--torque-limit", type=float, default=Vehicle.torque_limit, help="N m")
+    p.add_argument("--max-gap", type=_positive, default=MAX_GAP,
+                   help=f"s: a needed topic silent for longer inside a segment makes it "
+                        f"incomplete (default {MAX_GAP:g})")
+    p.add_argument("--gear", type=float, default=d.gear, help="motor to wheel gear ratio")
+    p.add_argument("--wheel-radius", type=float, default=d.wheel_radius, help="m")
+    p.add_argument("--gauge", type=float, default=d.gauge, help="m")
+    p.add_argument("--torque-limit", type=float, default=d.torque_limit,
+                   help="N m at the wheel")
+    p.add_argument("--torque-per-ampere", type=float, default=d.torque_per_ampere,
+                   help="N m at the wheel per motor ampere (the current limit of Fig. 12)")
     return p
 
 
-def analyse_one(job) -> dict:
-    path, time_source, vehicle, out = job
+def expand(paths: list[str]) -> list[str]:
+    """The bags named: each path as given, or what a (quoted) glob matches.
+
+    Raises:
+        UsageError: a path that does not exist, a glob that matches nothing.
+    """
+    out = []
+    for path in paths:
+        if os.path.lexists(path):
+            out.append(path)
+        elif any(c in path for c in "*?["):
+            matched = sorted(glob.glob(path))
+            if not matched:
+                raise UsageError(f"{path}: matches no file")
+            out.extend(matched)
+        else:
+            raise UsageError(f"{path}: no such file")
+    return out
+
+
+def output_folder(path: str) -> pathlib.Path:
+    """--out, created with its plots/ and topics/ folders.
+
+    Raises:
+        UsageError: it is a file, or it cannot be created.
+    """
+    out = pathlib.Path(path)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {path}: is a file; give a folder (it is created if missing)")
+    try:
+        for sub in ("plots", "topics"):
+            (out / sub).mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UsageError(f"--out {path}: cannot be created: {error.strerror}") from None
+    return out
+
+
+def vehicle_of(args: argparse.Namespace) -> Vehicle:
+    """The Vehicle of the command line's constants.
+
+    Raises:
+        UsageError: a constant that is not a finite number > 0, named by its option.
+    """
+    try:
+        return Vehicle(**{f.name: getattr(args, f.name) for f in fields(Vehicle)})
+    except VehicleError as error:
+        raise UsageError(f"--{error.name.replace('_', '-')} {error.value!r}: it must be a "
+                         f"finite number > 0") from None
+
+
+def analyse_one(job: tuple) -> RunAnalysis | str:
+    """One bag read and analysed, its topics written as CSV; or the line that
+    says why it could not be read."""
+    path, time_source, vehicle, max_gap, out = job
     show = sys.stderr.isatty()
 
-    def progress(fraction):
+    def progress(fraction: float) -> None:
         if show:
             sys.stderr.write(f"\r{pathlib.Path(path).name}: {100 * fraction:5.1f}%")
             sys.stderr.flush()
     try:
-        bag = read_bag(path, time_source, progress)
-    except BagError as error:
-        return {"path": path, "error": str(error)}
-    result = {"path": path, "bag": bag, "facts": run_facts(bag), "segments": [], "metrics": []}
-    if "/velDes" in bag.topics and "/engine_data" in bag.topics:
-        result["segments"] = find_segments(bag)
-        result["metrics"] = segment_metrics(bag, result["segments"], vehicle)
-    write_topics(bag, out / "topics")
-    return result
+        run = analyse_run(read_bag(path, time_source, progress), vehicle, max_gap)
+        write_topics(run.bag, out / "topics")
+    except AnalysisError as error:
+        return str(error)
+    except OSError as error:
+        return f"{path}: cannot write its topics into {out / 'topics'}: {error.strerror}"
+    return run
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
-    out = pathlib.Path(args.out)
-    (out / "plots").mkdir(parents=True, exist_ok=True)
-    vehicle = Vehicle(args.gear, args.wheel_radius, args.gauge, args.torque_limit)
-    jobs = [(path, args.time, vehicle, out) for path in args.bags]
-    if args.jobs > 1 and len(jobs) > 1:
-        with multiprocessing.Pool(min(args.jobs, len(jobs))) as pool:
-            results = pool.map(analyse_one, jobs)
-    else:
-        results = [analyse_one(job) for job in jobs]
-    failed = [r for r in results if "error" in r]
-    runs = [r for r in results if "error" not in r]
-    for r in failed:
-        print(f"analyze_bags: {r['error']}", file=sys.stderr)
+def _quiet_worker() -> None:
+    # Ctrl-C is the parent's to handle: workers that get it too would each
+    # print a traceback
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def analyse_all(jobs: list[tuple], n_jobs: int) -> list[RunAnalysis | str]:
+    """analyse_one over the jobs, in parallel processes where it pays."""
+    if n_jobs > 1 and len(jobs) > 1:
+        with multiprocessing.Pool(min(n_jobs, len(jobs)), initializer=_quiet_worker) as pool:
+            return pool.map(analyse_one, jobs)
+    return [analyse_one(job) for job in jobs]
+
+
+def pair_ratios(runs: list[RunAnalysis]) -> tuple[dict, list[dict], list[str]]:
+    """Runs paired by mass (with / without the filter), the ratio rows of each
+    pair, and a line for every run left unpaired because another took its place."""
+    pairs: dict = {}
+    notes = []
     for r in runs:
-        for line in r["bag"].problems:
-            print(f"analyze_bags: {line}", file=sys.stderr)
-    rows = [as_dict(m) for r in runs for m in r["metrics"]]
-    write_table(rows, TABLE_KEYS, out / "summary")
+        side = "on" if r.facts["filter"] else "off"
+        pair = pairs.setdefault(r.facts["mass_kg"], {})
+        if side in pair:
+            notes.append(f"{r.bag.path}: a second run {'with' if side == 'on' else 'without'} "
+                         f"the filter at this mass; the ratios use {pair[side].bag.path}")
+            continue
+        pair[side] = r
+    rows = []
+    for mass, pair in pairs.items():
+        if "on" in pair and "off" in pair:
+            for row in ratios(pair["on"].metrics, pair["off"].metrics):
+                rows.append({"mass_kg": mass, "with": pair["on"].bag.name,
+                             "without": pair["off"].bag.name, **row})
+    return pairs, rows, notes
 
-    # pair runs with and without the filter, by mass where the names tell it
-    ratio_rows, plots, pairs = [], [], {}
-    for r in runs:
-        pairs.setdefault(r["facts"]["mass_kg"], {}).setdefault(
-            "on" if r["facts"]["filter"] else "off", r)
+
+def draw_plots(pairs: dict, vehicle: Vehicle, folder: pathlib.Path) -> list[str]:
+    """Fig. 12 and Fig. 13 for each segment kind of each pair."""
+    plots = []
     for mass, pair in pairs.items():
         tag = f"{mass:g}kg" if mass is not None else "run"
-        if "on" in pair and "off" in pair:
-            for row in ratios(pair["on"]["metrics"], pair["off"]["metrics"]):
-                ratio_rows.append({"mass_kg": mass, "with": pair["on"]["bag"].name,
-                                   "without": pair["off"]["bag"].name, **row})
-        kinds = {(s.kind, s.after) for r in pair.values() for s in r["segments"]}
+        kinds = {(s.kind, s.after) for r in pair.values() for s in r.segments}
         for kind, after in sorted(kinds):
             name = kind + (f"_after_{after}" if after else "")
             for fig, draw in (("fig12_currents", plot_currents), ("fig13_state", plot_state)):
-                path = out / "plots" / f"{fig}_{tag}_{name}.png"
-                extra = (vehicle,) if draw is plot_state else ()
-                if draw(pair, kind, path, *extra, after=after):
+                path = folder / f"{fig}_{tag}_{name}.png"
+                if draw(pair, kind, path, vehicle, after=after):
                     plots.append(str(path))
-    ratio_keys = ("mass_kg", "with", "without", "index", "kind", "after",
-                  "peak_current_left_A", "peak_current_right_A", "rms_current_A",
-                  "time_at_torque_limit_s", "time_to_command_s", "oscillation_amplitude")
-    write_table(ratio_rows, ratio_keys, out / "ratios")
-    write_json(out / "summary.json", runs, ratio_rows, plots)
+    return plots
+
+
+def exit_status(runs: list[RunAnalysis], failed: list[str]) -> int:
+    """0 all whole, 1 some problem, 2 no whole segment anywhere (EXIT_STATUS)."""
+    if not any(r.complete for r in runs):
+        return 2
+    return 1 if failed or any(r.problems() for r in runs) else 0
+
+
+def run(args: argparse.Namespace) -> int:
+    """The analysis the command line asks for; the exit status.
+
+    Raises:
+        AnalysisError: a bad command line or an output that cannot be written.
+    """
+    vehicle = vehicle_of(args)
+    bags = expand(args.bags)
+    out = output_folder(args.out)
+    results = analyse_all([(p, args.time, vehicle, args.max_gap, out) for p in bags], args.jobs)
     if sys.stderr.isatty():
-        sys.stderr.write("\n")
+        sys.stderr.write("\r")
+    failed = [r for r in results if isinstance(r, str)]
+    runs = [r for r in results if not isinstance(r, str)]
+    pairs, ratio_rows, pair_notes = pair_ratios(runs)
+    for line in failed + [p for r in runs for p in r.problems()]:
+        print(f"{PROG}: {line}", file=sys.stderr)
+    for line in [n for r in runs for n in r.bag.notes] + pair_notes:
+        print(f"{PROG}: note: {line}", file=sys.stderr)
+    rows = [as_dict(m) for r in runs for m in r.metrics]
+    status = exit_status(runs, failed)
+    try:
+        write_table(rows, TABLE_KEYS, out / "summary")
+        write_table(ratio_rows, RATIO_KEYS, out / "ratios")
+        plots = draw_plots(pairs, vehicle, out / "plots")
+        write_json(out / "summary.json", runs, failed, ratio_rows, plots, status)
+    except OSError as error:
+        raise AnalysisError(f"cannot write into --out {out}: {error.strerror}") from None
     print(markdown(rows, TABLE_KEYS))
     if ratio_rows:
         print("Ratios, filter / no filter:\n")
-        print(markdown(ratio_rows, ratio_keys))
+        print(markdown(ratio_rows, RATIO_KEYS))
     print(f"tables: {out}/summary.md, {out}/ratios.md, {out}/summary.json; "
           f"plots: {out}/plots/ ({len(plots)})")
-    return 1 if failed and not runs else 0
+    whole = sum(len(r.complete) for r in runs)
+    total = sum(len(r.metrics) for r in runs)
+    print(f"{PROG}: {len(bags)} bags, {len(failed)} unreadable; {total} segments, {whole} whole, "
+          f"{total - whole} incomplete; exit status {status}"
+          + (" (nothing analysable)" if status == 2 else ""), file=sys.stderr)
+    return status
+
+
+def main(argv: list[str] | None = None) -> int:
+    """analyze_bags' entry point: the exit status (see EXIT_STATUS)."""
+    args = parser().parse_args(argv)
+    try:
+        return run(args)
+    except AnalysisError as error:
+        print(f"{PROG}: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted; the tables in --out {args.out} are not (all) written",
+              file=sys.stderr)
+        return 130

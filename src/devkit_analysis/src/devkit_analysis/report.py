@@ -4,39 +4,47 @@ from __future__ import annotations
 import csv
 import json
 import pathlib
+from typing import Any, Iterable, Iterator
 
 import numpy as np
 
-from .analysis import METRIC_KEYS, as_dict, measured_state
-from .bagio import COMMAND, ENGINE, FILTERED
+from .analysis import METRIC_KEYS, RunAnalysis, Vehicle, as_dict, measured_state
+from .bagio import COMMAND, ENGINE, FILTERED, BagData
 
-TABLE_KEYS = ("run", "index", "kind", "after", "start_s") + METRIC_KEYS + ("oscillation_decay",)
+TABLE_KEYS = ("run", "index", "kind", "after", "start_s", "complete") + METRIC_KEYS + \
+    ("oscillation_decay",)
 
 
-def _fmt(value) -> str:
+def _fmt(value: Any) -> str:
     if value is None:
         return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
     if isinstance(value, float):
         return f"{value:.3f}"
     return str(value)
 
 
-def markdown(rows: list[dict], keys) -> str:
+def markdown(rows: list[dict], keys: Iterable[str]) -> str:
+    """A Markdown table of `rows`, one column per key ("–" for None)."""
+    keys = list(keys)
     lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     lines += ["| " + " | ".join(_fmt(r.get(k)) for k in keys) + " |" for r in rows]
     return "\n".join(lines) + "\n"
 
 
-def write_table(rows: list[dict], keys, stem: pathlib.Path) -> None:
+def write_table(rows: list[dict], keys: Iterable[str], stem: pathlib.Path) -> None:
+    """`stem`.csv and `stem`.md of `rows`."""
+    keys = list(keys)
     with open(f"{stem}.csv", "w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=list(keys), extrasaction="ignore")
+        writer = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
         writer.writeheader()
         for r in rows:
             writer.writerow({k: r.get(k) for k in keys})
     pathlib.Path(f"{stem}.md").write_text(markdown(rows, keys), encoding="utf-8")
 
 
-def write_topics(bag, out: pathlib.Path) -> None:
+def write_topics(bag: BagData, out: pathlib.Path) -> None:
     """Every topic of the bag as its own CSV: t and the fields."""
     out.mkdir(parents=True, exist_ok=True)
     for name, topic in bag.topics.items():
@@ -46,23 +54,25 @@ def write_topics(bag, out: pathlib.Path) -> None:
                    header=",".join(["t"] + list(topic.fields)), fmt="%.9g")
 
 
-def _plt():
+def _plt() -> Any:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
 
 
-def _segment_start(run, kind, after=None):
-    for seg in run["segments"]:
-        if seg.kind == kind and (after is None or seg.after == after):
+def _segment_start(run: RunAnalysis, kind: str, after: str | None = None) -> float | None:
+    """The start of the run's first whole segment of that kind (after that kind)."""
+    for seg, m in zip(run.segments, run.metrics):
+        if m.complete and seg.kind == kind and (after is None or seg.after == after):
             return seg.start
     return None
 
 
-def _aligned(pair: dict, kind: str, after):
+def _aligned(pair: dict[str, RunAnalysis], kind: str,
+             after: str | None) -> Iterator[tuple[str, str, RunAnalysis, float]]:
     """(label, line style, run, segment start) of each run of the pair that has
-    the segment: without the filter dashed, with it solid."""
+    the segment whole: without the filter dashed, with it solid."""
     for label, style in (("off", "--"), ("on", "-")):
         run = pair.get(label)
         t0 = _segment_start(run, kind, after) if run else None
@@ -70,14 +80,20 @@ def _aligned(pair: dict, kind: str, after):
             yield label, style, run, t0
 
 
-def plot_currents(pair: dict, kind: str, path: pathlib.Path, after=None) -> bool:
+def plot_currents(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
+                  vehicle: Vehicle, after: str | None = None) -> bool:
     """Fig. 12: left and right motor currents around a segment's start,
-    dashed without the filter, solid with it."""
+    dashed without the filter, solid with it; grey the current at the torque
+    limit (where the drives saturate).
+
+    Returns:
+        False (and no file) when neither run has the segment whole.
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     drawn = False
     for label, style, run, t0 in _aligned(pair, kind, after):
-        e = run["bag"].topics[ENGINE]
+        e = run.bag.topics[ENGINE]
         sel = (e.t >= t0 - 0.5) & (e.t <= t0 + 3.0)
         ax.plot(e.t[sel] - t0, e["current_left"][sel], "C0" + style,
                 label=f"left, filter {label}")
@@ -87,6 +103,9 @@ def plot_currents(pair: dict, kind: str, path: pathlib.Path, after=None) -> bool
     if not drawn:
         plt.close(fig)
         return False
+    for sign in (1.0, -1.0):
+        ax.axhline(sign * vehicle.current_limit, color="0.6", lw=0.8,
+                   label="torque limit" if sign > 0 else None)
     ax.set_xlabel(f"time from the start of the {kind.replace('_', ' ')}" +
                   (f" after {after}" if after else "") + ", s")
     ax.set_ylabel("motor current, A")
@@ -99,13 +118,18 @@ def plot_currents(pair: dict, kind: str, path: pathlib.Path, after=None) -> bool
     return True
 
 
-def plot_state(pair: dict, kind: str, path: pathlib.Path, vehicle, after=None) -> bool:
-    """Fig. 13: desired, filtered and measured v and w around a segment's start."""
+def plot_state(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
+               vehicle: Vehicle, after: str | None = None) -> bool:
+    """Fig. 13: desired, filtered and measured v and w around a segment's start.
+
+    Returns:
+        False (and no file) when neither run has the segment whole.
+    """
     plt = _plt()
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     drawn = False
     for label, style, run, t0 in _aligned(pair, kind, after):
-        bag = run["bag"]
+        bag = run.bag
         t_m, v_m, w_m = measured_state(bag, vehicle)
         for ax, key, meas in ((axes[0], "v", v_m), (axes[1], "w", w_m)):
             c = bag.topics[COMMAND]
@@ -136,12 +160,17 @@ def plot_state(pair: dict, kind: str, path: pathlib.Path, vehicle, after=None) -
     return True
 
 
-def write_json(path: pathlib.Path, runs: list[dict], ratio_rows: list[dict], plots: list[str]):
+def write_json(path: pathlib.Path, runs: list[RunAnalysis], failed: list[str],
+               ratio_rows: list[dict], plots: list[str], exit_status: int) -> None:
+    """summary.json: per run its facts, problems, notes, message counts and
+    segments; the bags that could not be read; the ratios; the plots."""
     doc = {
-        "runs": [{"bag": r["bag"].path, **r["facts"], "problems": r["bag"].problems,
-                  "notes": r["bag"].notes,
-                  "messages": {k: len(v) for k, v in r["bag"].topics.items()},
-                  "segments": [as_dict(m) for m in r["metrics"]]} for r in runs],
+        "exit_status": exit_status,
+        "runs": [{"bag": r.bag.path, **r.facts, "problems": r.problems(),
+                  "notes": r.bag.notes,
+                  "messages": {k: len(v) for k, v in r.bag.topics.items()},
+                  "segments": [as_dict(m) for m in r.metrics]} for r in runs],
+        "unreadable": failed,
         "ratios_filter_over_no_filter": ratio_rows,
         "plots": plots,
     }
