@@ -249,7 +249,12 @@ def check_bag_file(path: str) -> None:
         raise BagError(f"{path}: is a bag cut short within its header ({size} bytes): it "
                        f"holds no message")
     index_pos = int.from_bytes(record[0]["index_pos"][:8], "little")
-    if index_pos == 0 or index_pos >= size:
+    counts = [int.from_bytes(record[0].get(k, b"")[:4], "little")
+              for k in ("conn_count", "chunk_count")]
+    # an index at the very end of the file is an empty one (a bag reindexed
+    # from a recording that kept no whole chunk); beyond the end, a cut
+    cut = index_pos > size or (index_pos == size and any(counts))
+    if index_pos == 0 or cut:
         reindexed = _reindexed_copy(path)
         if reindexed:
             raise BagError(f"{path}: is the unindexed original that rosbag reindex keeps; read "
@@ -260,7 +265,7 @@ def check_bag_file(path: str) -> None:
         raise BagError(f"{path}: is a bag without its index{active}: its recording did not "
                        f"end cleanly (rosbag record killed, the machine stopped, or a cut copy); "
                        + _reindex_hint(path))
-    if index_pos >= size:
+    if cut:
         raise BagError(f"{path}: is a bag cut short at {size} bytes: its index, which began at "
                        f"byte {index_pos}, is missing; " + _reindex_hint(path))
 

@@ -1,0 +1,255 @@
+"""Files that are not whole bags, and command lines a careless user types:
+each gets its own message, one line, and the documented exit status; the
+`rosbag reindex` hint only where reindexing helps, and a reindexed bag (a
+.bag.active among them) reads."""
+from __future__ import annotations
+
+import glob
+import os
+import shutil
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+from devkit_analysis.analysis import Vehicle, analyse_run
+from devkit_analysis.bagio import read_bag
+from devkit_analysis.cli import main
+from devkit_analysis.errors import BagError
+from rosharness import Node, wait_for
+from synthetic import write_bag
+
+REFERENCE_ON = sorted(glob.glob(str(ROOT / "bags/reference/*filter-on*.bag")))[0]
+REINDEX = "rosbag reindex"
+
+
+def reindex(path) -> None:
+    subprocess.run(["rosbag", "reindex", str(path)], check=True, capture_output=True, timeout=120)
+
+
+def refusal(path) -> str:
+    with pytest.raises(BagError) as caught:
+        read_bag(str(path))
+    return str(caught.value)
+
+
+def unindexed(path) -> None:
+    """Make `path` what rosbag record leaves when killed: its chunks, no index
+    (index_pos 0 in the header, the index records cut off)."""
+    data = bytearray(open(path, "rb").read())
+    k = data.index(b"index_pos=") + len(b"index_pos=")
+    index_pos = int.from_bytes(data[k:k + 8], "little")
+    data[k:k + 8] = bytes(8)
+    open(path, "wb").write(data[:index_pos])
+
+
+def test_each_non_bag_gets_its_own_message(tmp_path):
+    (tmp_path / "empty.bag").write_bytes(b"")
+    (tmp_path / "notes.bag").write_text("a text file\n")
+    (tmp_path / "folder.bag").mkdir()
+    (tmp_path / "ros2").mkdir()
+    (tmp_path / "ros2" / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n")
+    (tmp_path / "v1.bag").write_bytes(b"#ROSBAG V1.2\n" + bytes(100))
+    expected = {
+        "empty.bag": "is empty (0 bytes): nothing was recorded into it",
+        "notes.bag": "is not a ROS 1 bag (it does not begin with '#ROSBAG V2.0')",
+        "folder.bag": f"is a folder, not a bag; for the bags in it give {tmp_path}/folder.bag/*.bag",
+        "ros2": "is a ROS 2 bag (a folder with metadata.yaml); only ROS 1 bags are read",
+        "v1.bag": "is a bag of format version 1.2; only version 2.0 (ROS 1) is read",
+        "missing.bag": "no such file",
+    }
+    for name, message in expected.items():
+        text = refusal(tmp_path / name)
+        assert text == f"{tmp_path / name}: {message}"
+        assert REINDEX not in text
+
+
+@pytest.mark.parametrize("size, message", [
+    (0, "is empty (0 bytes): nothing was recorded into it"),
+    (10, "is a bag cut short within its first line (10 bytes): it holds no message"),
+    (2000, "is a bag cut short within its header (2000 bytes): it holds no message"),
+])
+def test_a_reference_bag_cut_before_its_first_chunk(tmp_path, size, message):
+    cut = tmp_path / "cut.bag"
+    shutil.copy(REFERENCE_ON, cut)
+    subprocess.run(["truncate", "-s", str(size), str(cut)], check=True)
+    assert refusal(cut) == f"{cut}: {message}"
+
+
+@pytest.fixture(scope="module")
+def reference_run():
+    return analyse_run(read_bag(REFERENCE_ON), Vehicle())
+
+
+@pytest.mark.parametrize("size, whole", [(300_000, 0), (700_000, 2), (1_000_000, 4)])
+def test_a_reference_bag_cut_in_its_chunks(tmp_path, reference_run, size, whole):
+    """Cut with truncate: the hint to reindex; reindexed, the segments before
+    the cut have the numbers of the whole bag, the one at the cut is incomplete,
+    the ones after are not there. The bag's lz4 chunks (rosbag record's 768 kB)
+    end at 14.69 s and 27.975 s, so a cut at 700 kB keeps 2 whole segments
+    of the 5, one at 1 MB keeps 4, one at 300 kB (inside the first chunk) none."""
+    cut = tmp_path / "devkit_200kg_filter-on_cut.bag"
+    shutil.copy(REFERENCE_ON, cut)
+    subprocess.run(["truncate", "-s", str(size), str(cut)], check=True)
+    text = refusal(cut)
+    assert text.startswith(f"{cut}: is a bag cut short at {size} bytes: its index, which began "
+                           f"at byte ")
+    assert text.endswith(f"'rosbag reindex {cut}' rebuilds the index from its complete chunks")
+    reindex(cut)
+    run = analyse_run(read_bag(str(cut)), Vehicle())
+    assert [m.complete for m in run.metrics] == [True] * whole + ([False] if whole else [])
+    for m, full in zip(run.complete, reference_run.metrics):
+        assert (m.kind, m.peak_current_left_A, m.rms_current_A) == \
+            (full.kind, full.peak_current_left_A, full.rms_current_A)
+    if whole:
+        assert "/velDes is still moving at its last message" in run.metrics[-1].incomplete[0]
+    else:
+        assert run.bag.problems == [f"{cut}: holds no message of /velDes, /velDesFil, "
+                                    f"/engine_data or /sim_truth: nothing to analyse"]
+    # the copy rosbag reindex keeps is named for what it is
+    assert refusal(tmp_path / "devkit_200kg_filter-on_cut.orig.bag").endswith(
+        f"is the unindexed original that rosbag reindex keeps; read the reindexed {cut}")
+
+
+def test_an_unindexed_bag_active_reads_once_reindexed(tmp_path, reference_run, capsys):
+    """The reference bag as rosbag record leaves it when killed between two
+    chunks: the chunks (with their connection records), no index, .bag.active."""
+    active = tmp_path / "devkit_200kg_filter-on_x.bag.active"
+    shutil.copy(REFERENCE_ON, active)
+    unindexed(active)
+    text = refusal(active)
+    assert text == (f"{active}: is a bag without its index (if rosbag record is still writing "
+                    f"it, wait until it ends): its recording did not end cleanly (rosbag record "
+                    f"killed, the machine stopped, or a cut copy); 'rosbag reindex {active}' "
+                    f"rebuilds the index from its complete chunks")
+    assert main([str(active), "--out", str(tmp_path / "o")]) == 2
+    assert text in capsys.readouterr().err
+    reindex(active)
+    run = analyse_run(read_bag(str(active)), Vehicle())
+    assert run.bag.name == "devkit_200kg_filter-on_x" and run.facts["filter"] is True
+    assert [m.complete for m in run.metrics] == [True] * 5
+    assert [(m.kind, m.peak_current_left_A) for m in run.metrics] == \
+        [(m.kind, m.peak_current_left_A) for m in reference_run.metrics]
+    assert main([str(active), "--out", str(tmp_path / "o")]) == 0
+
+
+def test_rosbag_record_killed_with_kill_9(ros_master, tmp_path):
+    """A real .bag.active: rosbag record (1 kB chunks) killed with SIGKILL while
+    the test publishes a constant command; reindexed, it holds that command."""
+    import rospy
+    from geometry_msgs.msg import TwistStamped
+    pub = rospy.Publisher("/velDes", TwistStamped, queue_size=10)
+    stem = tmp_path / "killed"
+    with Node(ros_master, ["rosbag", "record", "--chunksize=1", "-O", f"{stem}.bag",
+                           "/velDes"]) as rec:
+        active = f"{stem}.bag.active"
+
+        def recorded_some():
+            msg = TwistStamped()
+            msg.header.stamp = rospy.Time.now()
+            msg.twist.linear.x = 0.25
+            pub.publish(msg)
+            rospy.sleep(0.01)
+            return os.path.exists(active) and os.path.getsize(active) > 20_000
+        wait_for(recorded_some, 60.0, interval=0.0, what="rosbag record to write 20 kB")
+        os.killpg(rec.process.pid, signal.SIGKILL)
+        rec.process.wait(10)
+    pub.unregister()
+    assert REINDEX in refusal(active)
+    reindex(active)
+    bag = read_bag(active)
+    v = bag.topics["/velDes"]["v"]
+    assert len(v) > 10 and np.all(v == 0.25)
+    assert bag.problems == [f"{active}: no /engine_data (nor /engine-data): without the engine "
+                            f"data this bag cannot be analysed"]
+
+
+# ------------------------------------------------------------------ command line
+
+@pytest.fixture
+def good(tmp_path):
+    path = tmp_path / "devkit_200kg_filter-off_g.bag"
+    write_bag(path, filtered=False)
+    return str(path)
+
+
+def status_of(argv: list[str]) -> int:
+    """main's exit status, whether it returns it or argparse exits with it."""
+    try:
+        return main(argv)
+    except SystemExit as done:
+        return int(done.code)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--gear", "0"], "--gear 0.0: it must be a finite number > 0"),
+    (["--gear", "-20"], "--gear -20.0: it must be a finite number > 0"),
+    (["--wheel-radius", "nan"], "--wheel-radius nan: it must be a finite number > 0"),
+    (["--gauge", "inf"], "--gauge inf: it must be a finite number > 0"),
+    (["--torque-per-ampere", "0"], "--torque-per-ampere 0.0: it must be a finite number > 0"),
+    (["--gear", "abc"], "argument --gear: invalid float value: 'abc' (see analyze_bags --help)"),
+    (["--jobs", "0"], "argument --jobs: '0': it must be 1 or more (see analyze_bags --help)"),
+    (["--max-gap", "-1"], "argument --max-gap: '-1': it must be a finite number > 0 "
+                          "(see analyze_bags --help)"),
+    (["--time", "wall"], "argument --time: invalid choice: 'wall' (choose from 'header', "
+                         "'record') (see analyze_bags --help)"),
+])
+def test_bad_options_are_one_line_and_exit_2(tmp_path, good, capsys, argv, message):
+    status = status_of([good, "--out", str(tmp_path / "o"), *argv])
+    assert status == 2 and capsys.readouterr().err == f"analyze_bags: {message}\n"
+    assert not (tmp_path / "o").exists()       # refused before anything is written
+
+
+def test_bad_paths_are_one_line_and_exit_2(tmp_path, good, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    cases = [
+        ([good, "--out", str(afile)],
+         f"--out {afile}: is a file; give a folder (it is created if missing)"),
+        ([good, "--out", str(afile / "sub")], f"--out {afile / 'sub'}: cannot be created: "),
+        ([str(tmp_path / "nope.bag"), "--out", str(tmp_path / "o")],
+         f"{tmp_path / 'nope.bag'}: no such file"),
+        ([str(tmp_path / "*.nothing"), "--out", str(tmp_path / "o")],
+         f"{tmp_path / '*.nothing'}: matches no file"),
+    ]
+    for argv, message in cases:
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"analyze_bags: {message}") and err.count("\n") == 1, err
+
+
+def test_a_quoted_glob_is_expanded(tmp_path, good, capsys):
+    assert main([str(tmp_path / "*.bag"), "--out", str(tmp_path / "o")]) == 0
+    assert "1 bags, 0 unreadable; 2 segments, 2 whole" in capsys.readouterr().err
+
+
+def test_the_exit_status_is_in_the_help():
+    done = subprocess.run([str(ROOT / "devel/lib/devkit_analysis/analyze_bags"), "--help"],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0
+    assert "exit status:\n  0  every bag read and every segment analysed whole" in done.stdout
+    assert "  2  nothing analysable" in done.stdout
+
+
+def test_ctrl_c_mid_run_is_one_line(tmp_path):
+    """SIGINT while the workers read: exit 130 and one line, no traceback."""
+    for k in range(24):
+        shutil.copy(REFERENCE_ON, tmp_path / f"devkit_{100 + k}kg_filter-on_{k}.bag")
+    out = tmp_path / "o"
+    process = subprocess.Popen([sys.executable, str(ROOT / "devel/lib/devkit_analysis/"
+                                                         "analyze_bags"),
+                                *sorted(glob.glob(str(tmp_path / "*.bag"))), "--out", str(out),
+                                "--jobs", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)
+    try:
+        wait_for(lambda: list((out / "topics").glob("*.csv")), 60.0, what="a first bag read")
+        os.killpg(process.pid, signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+    assert process.returncode == 130, err
+    assert err == f"analyze_bags: interrupted; the tables in --out {out} are not (all) written\n"
