@@ -221,9 +221,21 @@ def test_bad_paths_are_one_line_and_exit_2(tmp_path, good, capsys):
         assert err.startswith(f"analyze_bags: {message}") and err.count("\n") == 1, err
 
 
-def test_a_quoted_glob_is_expanded(tmp_path, good, capsys):
-    assert main([str(tmp_path / "*.bag"), "--out", str(tmp_path / "o")]) == 0
+def test_a_quoted_glob_is_expanded_and_a_bag_counts_once(tmp_path, good, capsys):
+    assert main([str(tmp_path / "*.bag"), good, "--out", str(tmp_path / "o")]) == 0
     assert "1 bags, 0 unreadable; 2 segments, 2 whole" in capsys.readouterr().err
+
+
+def test_no_arguments_and_a_run_without_motion(tmp_path, capsys):
+    assert status_of([]) == 2
+    assert capsys.readouterr().err == ("analyze_bags: the following arguments are required: bags "
+                                       "(see analyze_bags --help)\n")
+    still = tmp_path / "still.bag"
+    write_bag(still, duration=0.9, filtered=False)        # the commands start at 1 s
+    assert main([str(still), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert f"note: {still}: /velDes never asks for motion (|v| and |w| at most 0.01): no " \
+           f"segment" in err and "exit status 2 (nothing analysable)" in err
 
 
 def test_the_exit_status_is_in_the_help():

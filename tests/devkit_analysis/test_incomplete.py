@@ -41,9 +41,18 @@ def test_a_filter_killed_mid_turn_leaves_the_turn_out(tmp_path):
     assert not turn.complete and turn.peak_current_left_A is None and turn.rms_current_A is None
     assert turn.incomplete == [
         f"{path}: segment 1 (turn_cw after forward, 4.000-7.000 s) incomplete, left out: "
-        f"/velDesFil: no message from 4.490 (its last message) to 7.000 s"]
+        f"/velDesFil: no message from 4.490 to 7.000 s (its last message is at 4.490 s)"]
     off = analysed(tmp_path / "devkit_200kg_filter-off_b.bag", filtered=False)
     assert [r["kind"] for r in ratios(run.metrics, off.metrics)] == ["forward"]
+
+
+def test_a_filter_killed_before_a_segment_and_one_started_late(tmp_path):
+    early = analysed(tmp_path / "devkit_200kg_filter-on_early.bag", filter_dies=2.0)
+    assert early.metrics[1].incomplete[0].endswith(
+        "/velDesFil: no message from 4.000 to 7.000 s (its last message is at 1.990 s)")
+    late = analysed(tmp_path / "devkit_200kg_filter-on_late.bag", drop={"/velDesFil": (0, 4.2)})
+    assert late.metrics[0].incomplete[0].endswith(
+        "/velDesFil: no message from 1.000 to 4.000 s (its first message is at 4.200 s)")
 
 
 def test_a_filter_that_never_published_makes_every_segment_incomplete(tmp_path):
@@ -71,16 +80,16 @@ def test_a_recording_stopped_mid_turn(tmp_path):
     assert run.metrics[1].incomplete == [
         head + "/velDes is still moving at its last message (4.990 s): the segment's end is "
                "not in the bag",
-        head + "/velDes: no message from 4.990 (its last message) to 5.990 s",
-        head + "/engine_data: no message from 4.990 (its last message) to 5.990 s"]
+        head + "/velDes: no message from 4.990 to 5.990 s (its last message is at 4.990 s)",
+        head + "/engine_data: no message from 4.990 to 5.990 s (its last message is at 4.990 s)"]
 
 
 def test_a_recording_cut_after_the_turn_ended_but_before_its_window_did(tmp_path):
     run = analysed(tmp_path / "r.bag", duration=6.5, filtered=False)
     # the turn is back at rest at 6.0 s; its window runs to 7.0; the bag ends at 6.49
     assert not run.metrics[1].complete
-    assert run.metrics[1].incomplete[0].endswith("/velDes: no message from 6.490 (its last "
-                                                 "message) to 7.000 s")
+    assert run.metrics[1].incomplete[0].endswith("/velDes: no message from 6.490 to 7.000 s (its "
+                                                 "last message is at 6.490 s)")
     # a silence shorter than MAX_GAP at the window's end is within the tolerance
     near = analysed(tmp_path / "s.bag", duration=7.0 - MAX_GAP + 0.05, filtered=False)
     assert near.metrics[1].complete
@@ -139,8 +148,8 @@ def test_exit_1_when_a_segment_is_incomplete_and_it_is_left_out(tmp_path, pair, 
     status, out, err = cli(capsys, pair[0], killed, "--out", tmp_path / "o", "--jobs", 1)
     assert status == 1
     assert f"analyze_bags: {killed}: segment 1 (turn_cw after forward, 4.000-7.000 s) " \
-           f"incomplete, left out: /velDesFil: no message from 4.490 (its last message) to " \
-           f"7.000 s" in err
+           f"incomplete, left out: /velDesFil: no message from 4.490 to 7.000 s (its last " \
+           f"message is at 4.490 s)" in err
     doc = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert doc["exit_status"] == 1
     assert [(r["kind"], r["peak_current_left_A"]) for r in doc["ratios_filter_over_no_filter"]] \
@@ -148,7 +157,12 @@ def test_exit_1_when_a_segment_is_incomplete_and_it_is_left_out(tmp_path, pair, 
     on = [r for r in doc["runs"] if r["filter"]][0]
     assert [s["complete"] for s in on["segments"]] == [True, False]
     assert on["segments"][1]["peak_current_left_A"] is None
-    assert "| no | – | – |" in (tmp_path / "o" / "summary.md").read_text()
+    summary = (tmp_path / "o" / "summary.md").read_text()
+    assert "| no | – | – |" in summary
+    assert summary.endswith(f"\nNot analysed (no number given, left out of the ratios):\n\n- "
+                            f"{killed}: segment 1 (turn_cw after forward, 4.000-7.000 s) "
+                            f"incomplete, left out: /velDesFil: no message from 4.490 to 7.000 "
+                            f"s (its last message is at 4.490 s)\n")
     # no Fig. 12 of the turn from the killed run: only the run without the filter draws it
     assert (tmp_path / "o" / "plots" / "fig12_currents_200kg_turn_cw_after_forward.png").exists()
 

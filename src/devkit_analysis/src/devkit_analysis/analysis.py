@@ -242,8 +242,9 @@ def check_segment(bag: BagData, seg: Segment, needed: tuple[str, ...],
             continue
         gaps = silent_spans(data.t, seg.start, seg.until, gap_limit(data.t, max_gap))
         for a, b in gaps:
-            last = " (its last message)" if a >= data.t[-1] else ""
-            reasons.append(f"{topic}: no message from {a:.3f}{last} to {b:.3f} s")
+            edge = f" (its last message is at {data.t[-1]:.3f} s)" if a >= data.t[-1] else \
+                f" (its first message is at {data.t[0]:.3f} s)" if b <= data.t[0] else ""
+            reasons.append(f"{topic}: no message from {a:.3f} to {b:.3f} s{edge}")
         if not gaps and not _window(data.t, seg.start, seg.until).any():
             reasons.append(f"{topic}: no message in the segment's window")
     return reasons
@@ -355,6 +356,9 @@ def analyse_run(bag: BagData, vehicle: Vehicle, max_gap: float = MAX_GAP) -> Run
     if COMMAND not in bag.topics or ENGINE not in bag.topics:
         return RunAnalysis(bag, facts, [], [])
     segments = find_segments(bag)
+    if not segments:
+        bag.notes.append(f"{bag.path}: {COMMAND} never asks for motion (|v| and |w| at most "
+                         f"{STILL:g}): no segment")
     metrics = segment_metrics(bag, segments, vehicle, needed_topics(facts), max_gap)
     return RunAnalysis(bag, facts, segments, metrics)
 

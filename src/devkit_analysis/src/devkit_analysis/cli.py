@@ -98,12 +98,13 @@ def parser() -> argparse.ArgumentParser:
 
 
 def expand(paths: list[str]) -> list[str]:
-    """The bags named: each path as given, or what a (quoted) glob matches.
+    """The bags named: each path as given, or what a (quoted) glob matches;
+    a bag named twice (by two globs, say) counts once.
 
     Raises:
         UsageError: a path that does not exist, a glob that matches nothing.
     """
-    out = []
+    out: list[str] = []
     for path in paths:
         if os.path.lexists(path):
             out.append(path)
@@ -114,7 +115,16 @@ def expand(paths: list[str]) -> list[str]:
             out.extend(matched)
         else:
             raise UsageError(f"{path}: no such file")
-    return out
+    # the same bag twice would be two runs of one recording (and two workers
+    # writing the same topic CSVs)
+    seen: set[str] = set()
+    unique = []
+    for path in out:
+        real = os.path.realpath(path)
+        if real not in seen:
+            seen.add(real)
+            unique.append(path)
+    return unique
 
 
 def output_folder(path: str) -> pathlib.Path:
@@ -248,6 +258,11 @@ def run(args: argparse.Namespace) -> int:
     status = exit_status(runs, failed)
     try:
         write_table(rows, TABLE_KEYS, out / "summary")
+        left_out = failed + [p for r in runs for p in r.problems()]
+        if left_out:
+            with open(out / "summary.md", "a", encoding="utf-8") as f:
+                f.write("\nNot analysed (no number given, left out of the ratios):\n\n" +
+                        "".join(f"- {line}\n" for line in left_out))
         write_table(ratio_rows, RATIO_KEYS, out / "ratios")
         plots = draw_plots(pairs, vehicle, out / "plots")
         write_json(out / "summary.json", runs, failed, ratio_rows, plots, status)
