@@ -31,7 +31,7 @@ def make_bag(path: pathlib.Path, seconds: float) -> int:
         # benchmark measures reading, not writing
         for k in range(int(seconds * 100)):
             t = k * 0.01
-            ns = int(round(t * 1e9))
+            ns = round(t * 1e9)
             data = TS.serialize_ros1(twist(t, 0.3, -0.1), "geometry_msgs/msg/TwistStamped")
             for c in conns:
                 w.write(c, ns, data)

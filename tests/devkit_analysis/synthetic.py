@@ -13,9 +13,9 @@ T = TS.types
 
 
 def header(t: float, frame: str = "base_link"):
-    sec = int(math.floor(t))
+    sec = math.floor(t)
     return T["std_msgs/msg/Header"](seq=0, stamp=T["builtin_interfaces/msg/Time"](
-        sec=sec, nanosec=int(round((t - sec) * 1e9))), frame_id=frame)
+        sec=sec, nanosec=round((t - sec) * 1e9)), frame_id=frame)
 
 
 def twist(t, v, w):
@@ -96,7 +96,7 @@ def write_bag(path, *, scale=1.0, duration=7.0, filtered=True, engine_topic="/en
             stamps[100], stamps[101] = stamps[101], stamps[100]
         for k in order:
             t = float(times[k])
-            ns = int(round(t * 1e9))
+            ns = round(t * 1e9)
             v, w = command(t)
             data = TS.serialize_ros1(twist(stamps[k], v, w), "geometry_msgs/msg/TwistStamped")
             if not dropped("/velDes", t):

@@ -3,6 +3,7 @@ bad bags give messages that name the bag and the topic."""
 from __future__ import annotations
 
 import json
+import pathlib
 
 import pytest
 
@@ -93,7 +94,7 @@ def test_header_stamps_or_record_time(tmp_path):
 
 def test_truncated_and_missing_bags(tmp_path, bag):
     cut = tmp_path / "cut.bag"
-    data = open(bag, "rb").read()
+    data = pathlib.Path(bag).read_bytes()
     cut.write_bytes(data[: len(data) // 2])
     with pytest.raises(BagError, match=rf"cut.bag: is a bag cut short at {len(data) // 2} bytes: "
                                        r"its index, which began at byte \d+, is missing; "
@@ -107,7 +108,7 @@ def test_cli_analyses_what_it_can_and_names_what_it_cannot(tmp_path, bag, capsys
     on = tmp_path / "devkit_200kg_filter-on_y.bag"
     write_bag(on, scale=0.5)
     cut = tmp_path / "cut.bag"
-    cut.write_bytes(open(bag, "rb").read()[:1000])
+    cut.write_bytes(pathlib.Path(bag).read_bytes()[:1000])
     out = tmp_path / "out"
     # one bag unreadable, the rest analysed: exit status 1
     assert main([bag, str(on), str(cut), "--out", str(out), "--jobs", "2"]) == 1
@@ -116,9 +117,9 @@ def test_cli_analyses_what_it_can_and_names_what_it_cannot(tmp_path, bag, capsys
         in captured.err
     doc = json.loads((out / "summary.json").read_text())
     assert len(doc["runs"]) == 2 and doc["exit_status"] == 1
-    assert doc["unreadable"] == [f"{cut}: is a bag cut short within its header (1000 bytes): "
-                                 f"it holds no message"]
-    turn = [r for r in doc["ratios_filter_over_no_filter"] if r["kind"] == "turn_cw"][0]
+    assert doc["unreadable"] == [(f"{cut}: is a bag cut short within its header (1000 bytes): "
+                                  f"it holds no message")]
+    turn = next(r for r in doc["ratios_filter_over_no_filter"] if r["kind"] == "turn_cw")
     assert turn["peak_current_right_A"] == 0.5
     assert (out / "plots" / "fig12_currents_200kg_turn_cw_after_forward.png").stat().st_size > 5000
     assert (out / "summary.md").read_text().startswith("| run |")
@@ -133,7 +134,7 @@ def test_direct_decoding_equals_rosbags_deserialisation(monkeypatch):
 
     from conftest import ROOT
     from devkit_analysis import bagio
-    path = sorted(glob.glob(str(ROOT / "bags/reference/*filter-on*.bag")))[0]
+    path = min(glob.glob(str(ROOT / "bags/reference/*filter-on*.bag")))
     fast = read_bag(path)
     monkeypatch.setattr(bagio, "_fast_decoder", lambda msgtype, digest: None)
     slow = read_bag(path)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import glob
 import os
+import pathlib
 import shutil
 import signal
 import subprocess
@@ -22,7 +23,7 @@ from devkit_analysis.errors import BagError
 from rosharness import Node, wait_for
 from synthetic import write_bag
 
-REFERENCE_ON = sorted(glob.glob(str(ROOT / "bags/reference/*filter-on*.bag")))[0]
+REFERENCE_ON = min(glob.glob(str(ROOT / "bags/reference/*filter-on*.bag")))
 REINDEX = "rosbag reindex"
 
 
@@ -39,11 +40,11 @@ def refusal(path) -> str:
 def unindexed(path) -> None:
     """Make `path` what rosbag record leaves when killed: its chunks, no index
     (index_pos 0 in the header, the index records cut off)."""
-    data = bytearray(open(path, "rb").read())
+    data = bytearray(pathlib.Path(path).read_bytes())
     k = data.index(b"index_pos=") + len(b"index_pos=")
     index_pos = int.from_bytes(data[k:k + 8], "little")
     data[k:k + 8] = bytes(8)
-    open(path, "wb").write(data[:index_pos])
+    pathlib.Path(path).write_bytes(data[:index_pos])
 
 
 def test_each_non_bag_gets_its_own_message(tmp_path):
@@ -107,8 +108,8 @@ def test_a_reference_bag_cut_in_its_chunks(tmp_path, reference_run, size, whole)
     if whole:
         assert "/velDes is still moving at its last message" in run.metrics[-1].incomplete[0]
     else:
-        assert run.bag.problems == [f"{cut}: holds no message of /velDes, /velDesFil, "
-                                    f"/engine_data or /sim_truth: nothing to analyse"]
+        assert run.bag.problems == [(f"{cut}: holds no message of /velDes, /velDesFil, "
+                                     f"/engine_data or /sim_truth: nothing to analyse")]
     # the copy rosbag reindex keeps is named for what it is
     assert refusal(tmp_path / "devkit_200kg_filter-on_cut.orig.bag").endswith(
         f"is the unindexed original that rosbag reindex keeps; read the reindexed {cut}")
@@ -163,8 +164,8 @@ def test_rosbag_record_killed_with_kill_9(ros_master, tmp_path):
     bag = read_bag(active)
     v = bag.topics["/velDes"]["v"]
     assert len(v) > 10 and np.all(v == 0.25)
-    assert bag.problems == [f"{active}: no /engine_data (nor /engine-data): without the engine "
-                            f"data this bag cannot be analysed"]
+    assert bag.problems == [(f"{active}: no /engine_data (nor /engine-data): without the "
+                             f"engine data this bag cannot be analysed")]
 
 
 # ------------------------------------------------------------------ command line
@@ -192,10 +193,10 @@ def status_of(argv: list[str]) -> int:
     (["--torque-per-ampere", "0"], "--torque-per-ampere 0.0: it must be a finite number > 0"),
     (["--gear", "abc"], "argument --gear: invalid float value: 'abc' (see analyze_bags --help)"),
     (["--jobs", "0"], "argument --jobs: '0': it must be 1 or more (see analyze_bags --help)"),
-    (["--max-gap", "-1"], "argument --max-gap: '-1': it must be a finite number > 0 "
-                          "(see analyze_bags --help)"),
-    (["--time", "wall"], "argument --time: invalid choice: 'wall' (choose from 'header', "
-                         "'record') (see analyze_bags --help)"),
+    (["--max-gap", "-1"], ("argument --max-gap: '-1': it must be a finite number > 0 "
+                           "(see analyze_bags --help)")),
+    (["--time", "wall"], ("argument --time: invalid choice: 'wall' (choose from 'header', "
+                          "'record') (see analyze_bags --help)")),
 ])
 def test_bad_options_are_one_line_and_exit_2(tmp_path, good, capsys, argv, message):
     status = status_of([good, "--out", str(tmp_path / "o"), *argv])
@@ -240,7 +241,7 @@ def test_no_arguments_and_a_run_without_motion(tmp_path, capsys):
 
 def test_the_exit_status_is_in_the_help():
     done = subprocess.run([str(ROOT / "devel/lib/devkit_analysis/analyze_bags"), "--help"],
-                          capture_output=True, text=True, timeout=60)
+                          capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 0
     assert "exit status:\n  0  every bag read and every segment analysed whole" in done.stdout
     assert "  2  nothing analysable" in done.stdout

@@ -40,8 +40,8 @@ def test_a_filter_killed_mid_turn_leaves_the_turn_out(tmp_path):
     assert forward.complete and forward.peak_current_left_A == 2.0   # the trace's 2 A
     assert not turn.complete and turn.peak_current_left_A is None and turn.rms_current_A is None
     assert turn.incomplete == [
-        f"{path}: segment 1 (turn_cw after forward, 4.000-7.000 s) incomplete, left out: "
-        f"/velDesFil: no message from 4.490 to 7.000 s (its last message is at 4.490 s)"]
+        (f"{path}: segment 1 (turn_cw after forward, 4.000-7.000 s) incomplete, left out: "
+         f"/velDesFil: no message from 4.490 to 7.000 s (its last message is at 4.490 s)")]
     off = analysed(tmp_path / "devkit_200kg_filter-off_b.bag", filtered=False)
     assert [r["kind"] for r in ratios(run.metrics, off.metrics)] == ["forward"]
 
@@ -137,7 +137,7 @@ def cli(capsys, *argv):
 
 
 def test_exit_0_when_every_segment_is_whole(tmp_path, pair, capsys):
-    status, out, err = cli(capsys, *pair, "--out", tmp_path / "o", "--jobs", 1)
+    status, _out, err = cli(capsys, *pair, "--out", tmp_path / "o", "--jobs", 1)
     assert status == 0
     assert "10 segments" not in err and "4 segments, 4 whole, 0 incomplete; exit status 0" in err
 
@@ -145,7 +145,7 @@ def test_exit_0_when_every_segment_is_whole(tmp_path, pair, capsys):
 def test_exit_1_when_a_segment_is_incomplete_and_it_is_left_out(tmp_path, pair, capsys):
     killed = tmp_path / "devkit_200kg_filter-on_killed.bag"
     write_bag(killed, scale=0.5, filter_dies=4.5)
-    status, out, err = cli(capsys, pair[0], killed, "--out", tmp_path / "o", "--jobs", 1)
+    status, _out, err = cli(capsys, pair[0], killed, "--out", tmp_path / "o", "--jobs", 1)
     assert status == 1
     assert f"analyze_bags: {killed}: segment 1 (turn_cw after forward, 4.000-7.000 s) " \
            f"incomplete, left out: /velDesFil: no message from 4.490 to 7.000 s (its last " \
@@ -154,7 +154,7 @@ def test_exit_1_when_a_segment_is_incomplete_and_it_is_left_out(tmp_path, pair, 
     assert doc["exit_status"] == 1
     assert [(r["kind"], r["peak_current_left_A"]) for r in doc["ratios_filter_over_no_filter"]] \
         == [("forward", 0.5)]
-    on = [r for r in doc["runs"] if r["filter"]][0]
+    on = next(r for r in doc["runs"] if r["filter"])
     assert [s["complete"] for s in on["segments"]] == [True, False]
     assert on["segments"][1]["peak_current_left_A"] is None
     summary = (tmp_path / "o" / "summary.md").read_text()
@@ -170,7 +170,7 @@ def test_exit_1_when_a_segment_is_incomplete_and_it_is_left_out(tmp_path, pair, 
 def test_exit_2_when_a_bag_lacks_the_engine_data_and_nothing_is_analysed(tmp_path, capsys):
     path = tmp_path / "noengine.bag"
     write_bag(path, engine_topic="/other")
-    status, out, err = cli(capsys, path, "--out", tmp_path / "o")
+    status, _out, err = cli(capsys, path, "--out", tmp_path / "o")
     assert status == 2
     assert f"{path}: no /engine_data (nor /engine-data): without the engine data this bag " \
            f"cannot be analysed" in err
@@ -186,6 +186,6 @@ def test_exit_2_when_every_segment_is_incomplete(tmp_path, capsys):
 def test_exit_1_when_one_bag_is_unreadable(tmp_path, pair, capsys):
     empty = tmp_path / "empty.bag"
     empty.write_bytes(b"")
-    status, out, err = cli(capsys, *pair, empty, "--out", tmp_path / "o", "--jobs", 2)
+    status, _out, err = cli(capsys, *pair, empty, "--out", tmp_path / "o", "--jobs", 2)
     assert status == 1
     assert f"analyze_bags: {empty}: is empty (0 bytes): nothing was recorded into it" in err

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import asdict, dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
@@ -127,9 +128,11 @@ def measured_state(bag: BagData, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarr
     """
     e = bag.topics[ENGINE]
     to_wheel = 2.0 * math.pi / 60.0 / vehicle.gear
-    v, w = body_motion_from_wheels(e["speed_left"] * to_wheel, e["speed_right"] * to_wheel,
-                                   vehicle.gauge, vehicle.wheel_radius)
-    return e.t, v, w
+    # the kinematics are written for floats and hold for arrays element-wise
+    left: Any = e["speed_left"] * to_wheel
+    right: Any = e["speed_right"] * to_wheel
+    v, w = body_motion_from_wheels(left, right, vehicle.gauge, vehicle.wheel_radius)
+    return e.t, np.asarray(v), np.asarray(w)
 
 
 def find_segments(bag: BagData) -> list[Segment]:
@@ -170,15 +173,20 @@ def run_facts(bag: BagData) -> dict:
 
 
 def filter_notes(bag: BagData, facts: dict) -> list[str]:
-    """Lines saying how the run's filter was told where that is not plain."""
+    """Lines saying how the run's filter was told where that is not plain.
+
+    Args:
+        bag: the run.
+        facts: its run_facts.
+    """
     has = FILTERED in bag.topics
     said = re.search(r"filter-(on|off)", bag.name)
     if said and facts["filter"] and not has:
-        return [f"{bag.path}: named filter-on but holds no {FILTERED}: the Path Filter published "
-                f"nothing, so no segment of it has the filtered command"]
+        return [(f"{bag.path}: named filter-on but holds no {FILTERED}: the Path Filter "
+                 f"published nothing, so no segment of it has the filtered command")]
     if said and not facts["filter"] and has:
-        return [f"{bag.path}: named filter-off but holds {FILTERED}: taken as a run without the "
-                f"Path Filter, as its name says"]
+        return [(f"{bag.path}: named filter-off but holds {FILTERED}: taken as a run without "
+                 f"the Path Filter, as its name says")]
     if not said and not has:
         return [f"{bag.path}: no {FILTERED}: taken as a run without the Path Filter"]
     if not said:
@@ -187,7 +195,11 @@ def filter_notes(bag: BagData, facts: dict) -> list[str]:
 
 
 def needed_topics(facts: dict) -> tuple[str, ...]:
-    """The topics a run's segments must have throughout to be analysed."""
+    """The topics a run's segments must have throughout to be analysed.
+
+    Args:
+        facts: the run's run_facts.
+    """
     return (COMMAND, FILTERED, ENGINE) if facts["filter"] else (COMMAND, ENGINE)
 
 
@@ -210,7 +222,12 @@ def silent_spans(t: np.ndarray, t0: float, t1: float, limit: float) -> list[tupl
 
 def gap_limit(t: np.ndarray, max_gap: float) -> float:
     """The silence that makes a gap for a topic: max_gap, or GAP_FACTOR of its
-    median period for a slow topic."""
+    median period for a slow topic.
+
+    Args:
+        t: the topic's stamps, sorted.
+        max_gap: see MAX_GAP.
+    """
     period = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     return max(max_gap, GAP_FACTOR * period)
 
@@ -284,12 +301,12 @@ def _numbers(bag: BagData, seg: Segment, vehicle: Vehicle, measured: tuple) -> d
         if gs.any():
             times = flip_times(g.t[gs], np.column_stack([g[f"phi_{c}"][gs] for c in CASTERS]))
             flips = {c: (x - seg.start if x is not None else None) for c, x in zip(CASTERS, times)}
-    return dict(
-        peak_current_left_A=float(np.abs(il).max()), peak_current_right_A=float(np.abs(ir).max()),
-        rms_current_A=float(np.sqrt(np.mean((il ** 2 + ir ** 2) / 2.0))),
-        time_at_torque_limit_s=float(at_limit.sum() * period),
-        time_to_command_s=float(ts[reach[0]] - seg.start) if reach.size else None,
-        oscillation_amplitude=amplitude, oscillation_decay=decay, flip_times_s=flips)
+    return {
+        "peak_current_left_A": float(np.abs(il).max()), "peak_current_right_A": float(np.abs(ir).max()),
+        "rms_current_A": float(np.sqrt(np.mean((il ** 2 + ir ** 2) / 2.0))),
+        "time_at_torque_limit_s": float(at_limit.sum() * period),
+        "time_to_command_s": float(ts[reach[0]] - seg.start) if reach.size else None,
+        "oscillation_amplitude": amplitude, "oscillation_decay": decay, "flip_times_s": flips}
 
 
 def segment_metrics(bag: BagData, segments: list[Segment], vehicle: Vehicle,
@@ -387,7 +404,11 @@ def ratios(with_filter: list[SegmentMetrics], without: list[SegmentMetrics]) -> 
 
 
 def as_dict(m: SegmentMetrics) -> dict:
-    """The metrics as a dict for the tables, floats rounded to 5 decimals."""
+    """The metrics as a dict for the tables, floats rounded to 5 decimals.
+
+    Args:
+        m: one segment's metrics.
+    """
     d = asdict(m)
     for key, value in d.items():
         if isinstance(value, float):

@@ -19,7 +19,8 @@ import pathlib
 import re
 import struct
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 from rosbags.rosbag1 import Reader
@@ -68,7 +69,7 @@ class BagData:
         """The bag's file name without .bag (or .bag.active)."""
         name = pathlib.Path(self.path).name
         for suffix in (".active", ".bag"):
-            name = name[:-len(suffix)] if name.endswith(suffix) else name
+            name = name.removesuffix(suffix)
         return name
 
 
@@ -80,7 +81,7 @@ def _msg_dir() -> pathlib.Path:
     try:
         import rospkg
         return pathlib.Path(rospkg.RosPack().get_path("as_sim")) / "msg"
-    except Exception as error:  # pragma: no cover
+    except Exception as error:  # noqa: BLE001  # pragma: no cover  (rospkg's many kinds)
         raise BagError(f"the as_sim message definitions cannot be found: {error}") from None
 
 
@@ -305,7 +306,9 @@ def read_bag(path: str, time_source: str = "header",
     try:
         reader.open()
         store = _bag_typestore(reader)
-    except Exception as error:
+    # a damaged index or message definition surfaces as any of rosbags',
+    # struct's or the decompressors' errors: each means this bag cannot be read
+    except Exception as error:  # noqa: BLE001
         raise BagError(f"{bag.path}: its index cannot be read ({error}); "
                        + _reindex_hint(bag.path)) from None
     try:
@@ -321,7 +324,7 @@ def read_bag(path: str, time_source: str = "header",
                 if decode is not None:
                     row = decode(raw)
                 else:
-                    msg = store.deserialize_ros1(raw, conn.msgtype)
+                    msg: Any = store.deserialize_ros1(raw, conn.msgtype)
                     stamp = msg.header.stamp
                     row = (stamp.sec + stamp.nanosec * 1e-9, *_fields(conn.msgtype, msg))
                 if time_source == "record" or row[0] == 0.0:
@@ -330,7 +333,9 @@ def read_bag(path: str, time_source: str = "header",
                 done += 1
                 if progress is not None and done % 20000 == 0:
                     progress(done / total)
-        except Exception as error:
+        # a damaged chunk (bad lz4, a short record) stops the reading: what came
+        # before stands, and the segments it cuts are marked incomplete
+        except Exception as error:  # noqa: BLE001
             counts = ", ".join(f"{k} {len(v)}" for k, v in rows.items())
             bag.problems.append(f"{bag.path}: reading stopped early ({error}); kept what was "
                                 f"read: {counts} messages")

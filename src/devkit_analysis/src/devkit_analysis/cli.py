@@ -48,7 +48,11 @@ RATIO_KEYS = ("mass_kg", "with", "without", "index", "kind", "after",
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
-        """One line and exit status 2 instead of argparse's usage block."""
+        """One line and exit status 2 instead of argparse's usage block.
+
+        Args:
+            message: argparse's words for what is wrong.
+        """
         self.exit(2, f"{PROG}: {message} (see {PROG} --help)\n")
 
 
@@ -101,6 +105,9 @@ def expand(paths: list[str]) -> list[str]:
     """The bags named: each path as given, or what a (quoted) glob matches;
     a bag named twice (by two globs, say) counts once.
 
+    Args:
+        paths: the command line's bag arguments.
+
     Raises:
         UsageError: a path that does not exist, a glob that matches nothing.
     """
@@ -130,6 +137,9 @@ def expand(paths: list[str]) -> list[str]:
 def output_folder(path: str) -> pathlib.Path:
     """--out, created with its plots/ and topics/ folders.
 
+    Args:
+        path: the --out argument.
+
     Raises:
         UsageError: it is a file, or it cannot be created.
     """
@@ -147,6 +157,9 @@ def output_folder(path: str) -> pathlib.Path:
 def vehicle_of(args: argparse.Namespace) -> Vehicle:
     """The Vehicle of the command line's constants.
 
+    Args:
+        args: the parsed command line (one attribute per Vehicle field).
+
     Raises:
         UsageError: a constant that is not a finite number > 0, named by its option.
     """
@@ -159,7 +172,11 @@ def vehicle_of(args: argparse.Namespace) -> Vehicle:
 
 def analyse_one(job: tuple) -> RunAnalysis | str:
     """One bag read and analysed, its topics written as CSV; or the line that
-    says why it could not be read."""
+    says why it could not be read.
+
+    Args:
+        job: (bag path, time source, Vehicle, max gap in s, output folder).
+    """
     path, time_source, vehicle, max_gap, out = job
     show = sys.stderr.isatty()
 
@@ -184,7 +201,12 @@ def _quiet_worker() -> None:
 
 
 def analyse_all(jobs: list[tuple], n_jobs: int) -> list[RunAnalysis | str]:
-    """analyse_one over the jobs, in parallel processes where it pays."""
+    """analyse_one over the jobs, in parallel processes where it pays.
+
+    Args:
+        jobs: one analyse_one job per bag.
+        n_jobs: how many processes at the most.
+    """
     if n_jobs > 1 and len(jobs) > 1:
         with multiprocessing.Pool(min(n_jobs, len(jobs)), initializer=_quiet_worker) as pool:
             return pool.map(analyse_one, jobs)
@@ -193,7 +215,11 @@ def analyse_all(jobs: list[tuple], n_jobs: int) -> list[RunAnalysis | str]:
 
 def pair_ratios(runs: list[RunAnalysis]) -> tuple[dict, list[dict], list[str]]:
     """Runs paired by mass (with / without the filter), the ratio rows of each
-    pair, and a line for every run left unpaired because another took its place."""
+    pair, and a line for every run left unpaired because another took its place.
+
+    Args:
+        runs: the analysed runs.
+    """
     pairs: dict = {}
     notes = []
     for r in runs:
@@ -214,7 +240,16 @@ def pair_ratios(runs: list[RunAnalysis]) -> tuple[dict, list[dict], list[str]]:
 
 
 def draw_plots(pairs: dict, vehicle: Vehicle, folder: pathlib.Path) -> list[str]:
-    """Fig. 12 and Fig. 13 for each segment kind of each pair."""
+    """Fig. 12 and Fig. 13 for each segment kind of each pair.
+
+    Args:
+        pairs: {mass: {"on": run, "off": run}} as pair_ratios gives them.
+        vehicle: the vehicle constants (current limit, kinematics).
+        folder: where the PNGs go.
+
+    Returns:
+        The paths written.
+    """
     plots = []
     for mass, pair in pairs.items():
         tag = f"{mass:g}kg" if mass is not None else "run"
@@ -229,7 +264,12 @@ def draw_plots(pairs: dict, vehicle: Vehicle, folder: pathlib.Path) -> list[str]
 
 
 def exit_status(runs: list[RunAnalysis], failed: list[str]) -> int:
-    """0 all whole, 1 some problem, 2 no whole segment anywhere (EXIT_STATUS)."""
+    """0 all whole, 1 some problem, 2 no whole segment anywhere (EXIT_STATUS).
+
+    Args:
+        runs: the analysed runs.
+        failed: the lines of the bags that could not be read.
+    """
     if not any(r.complete for r in runs):
         return 2
     return 1 if failed or any(r.problems() for r in runs) else 0
@@ -237,6 +277,9 @@ def exit_status(runs: list[RunAnalysis], failed: list[str]) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """The analysis the command line asks for; the exit status.
+
+    Args:
+        args: the parsed command line.
 
     Raises:
         AnalysisError: a bad command line or an output that cannot be written.
@@ -283,7 +326,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """analyze_bags' entry point: the exit status (see EXIT_STATUS)."""
+    """analyze_bags' entry point: the exit status (see EXIT_STATUS).
+
+    Args:
+        argv: the arguments; None for sys.argv.
+    """
     args = parser().parse_args(argv)
     try:
         return run(args)

@@ -4,7 +4,8 @@ from __future__ import annotations
 import csv
 import json
 import pathlib
-from typing import Any, Iterable, Iterator
+from typing import Any
+from collections.abc import Iterable, Iterator
 
 import numpy as np
 
@@ -26,7 +27,12 @@ def _fmt(value: Any) -> str:
 
 
 def markdown(rows: list[dict], keys: Iterable[str]) -> str:
-    """A Markdown table of `rows`, one column per key ("–" for None)."""
+    """A Markdown table of `rows`, one column per key ("–" for None).
+
+    Args:
+        rows: the table's rows, as dicts.
+        keys: the columns, in order.
+    """
     keys = list(keys)
     lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     lines += ["| " + " | ".join(_fmt(r.get(k)) for k in keys) + " |" for r in rows]
@@ -34,7 +40,16 @@ def markdown(rows: list[dict], keys: Iterable[str]) -> str:
 
 
 def write_table(rows: list[dict], keys: Iterable[str], stem: pathlib.Path) -> None:
-    """`stem`.csv and `stem`.md of `rows`."""
+    """`stem`.csv and `stem`.md of `rows`.
+
+    Args:
+        rows: the table's rows, as dicts.
+        keys: the columns, in order.
+        stem: the path without suffix.
+
+    Raises:
+        OSError: the files cannot be written.
+    """
     keys = list(keys)
     with open(f"{stem}.csv", "w", newline="", encoding="utf-8") as f:
         writer = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
@@ -45,7 +60,15 @@ def write_table(rows: list[dict], keys: Iterable[str], stem: pathlib.Path) -> No
 
 
 def write_topics(bag: BagData, out: pathlib.Path) -> None:
-    """Every topic of the bag as its own CSV: t and the fields."""
+    """Every topic of the bag as its own CSV: t and the fields.
+
+    Args:
+        bag: the bag read.
+        out: the folder (created if missing).
+
+    Raises:
+        OSError: the files cannot be written.
+    """
     out.mkdir(parents=True, exist_ok=True)
     for name, topic in bag.topics.items():
         path = out / f"{bag.name}{name.replace('/', '_')}.csv"
@@ -75,8 +98,8 @@ def _aligned(pair: dict[str, RunAnalysis], kind: str,
     the segment whole: without the filter dashed, with it solid."""
     for label, style in (("off", "--"), ("on", "-")):
         run = pair.get(label)
-        t0 = _segment_start(run, kind, after) if run else None
-        if t0 is not None:
+        t0 = _segment_start(run, kind, after) if run is not None else None
+        if run is not None and t0 is not None:
             yield label, style, run, t0
 
 
@@ -85,6 +108,12 @@ def plot_currents(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
     """Fig. 12: left and right motor currents around a segment's start,
     dashed without the filter, solid with it; grey the current at the torque
     limit (where the drives saturate).
+
+    Args:
+        pair: {"on": run, "off": run}, either may be missing.
+        kind, after: the segment (its kind, and the kind before it).
+        path: the PNG to write.
+        vehicle: for the current limit.
 
     Returns:
         False (and no file) when neither run has the segment whole.
@@ -121,6 +150,12 @@ def plot_currents(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
 def plot_state(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
                vehicle: Vehicle, after: str | None = None) -> bool:
     """Fig. 13: desired, filtered and measured v and w around a segment's start.
+
+    Args:
+        pair: {"on": run, "off": run}, either may be missing.
+        kind, after: the segment (its kind, and the kind before it).
+        path: the PNG to write.
+        vehicle: for the measured state from the motor speeds.
 
     Returns:
         False (and no file) when neither run has the segment whole.
@@ -163,7 +198,19 @@ def plot_state(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
 def write_json(path: pathlib.Path, runs: list[RunAnalysis], failed: list[str],
                ratio_rows: list[dict], plots: list[str], exit_status: int) -> None:
     """summary.json: per run its facts, problems, notes, message counts and
-    segments; the bags that could not be read; the ratios; the plots."""
+    segments; the bags that could not be read; the ratios; the plots.
+
+    Args:
+        path: the JSON file.
+        runs: the analysed runs.
+        failed: the lines of the bags that could not be read.
+        ratio_rows: the filter / no-filter ratios.
+        plots: the plot files written.
+        exit_status: the status analyze_bags ends with.
+
+    Raises:
+        OSError: the file cannot be written.
+    """
     doc = {
         "exit_status": exit_status,
         "runs": [{"bag": r.bag.path, **r.facts, "problems": r.problems(),
