@@ -227,6 +227,38 @@ def test_a_quoted_glob_is_expanded_and_a_bag_counts_once(tmp_path, good, capsys)
     assert "1 bags, 0 unreadable; 2 segments, 2 whole" in capsys.readouterr().err
 
 
+def test_two_bags_of_one_name_keep_their_topic_csvs_apart(tmp_path, capsys):
+    for folder, scale in (("a", 1.0), ("b", 0.5)):
+        (tmp_path / folder).mkdir()
+        write_bag(tmp_path / folder / "run.bag", filtered=False, scale=scale)
+    out = tmp_path / "o"
+    assert main([str(tmp_path / "*" / "run.bag"), "--out", str(out), "--jobs", "2"]) == 0
+    assert f"note: {tmp_path / 'b' / 'run.bag'}: a bag of the same name came before" in \
+        capsys.readouterr().err
+    first = np.loadtxt(out / "topics" / "run_engine_data.csv", delimiter=",", skiprows=1)
+    second = np.loadtxt(out / "topics" / "run_2_engine_data.csv", delimiter=",", skiprows=1)
+    # column 3 is current_left: 2 A forward in a, half of it in b
+    assert first[150, 3] == 2.0 and second[150, 3] == 1.0
+
+
+def test_plots_of_an_earlier_analysis_do_not_stay(tmp_path, capsys):
+    off, on = tmp_path / "devkit_200kg_filter-off_q.bag", tmp_path / "devkit_200kg_filter-on_q.bag"
+    write_bag(off, filtered=False)
+    write_bag(on, scale=0.5)
+    out = tmp_path / "o"
+    assert main([str(off), str(on), "--out", str(out)]) == 0
+    turn = out / "plots" / "fig12_currents_200kg_turn_cw_after_forward.png"
+    assert turn.exists()
+    # the same bags cut at 5 s, in the turn: no whole turn left in either, no plot of it
+    for path, scale in ((off, 1.0), (on, 0.5)):
+        path.unlink()
+        write_bag(path, filtered="off" not in path.name, scale=scale, duration=5.0)
+    assert main([str(off), str(on), "--out", str(out)]) == 1
+    assert not turn.exists()
+    assert (out / "plots" / "fig12_currents_200kg_forward.png").exists()
+    capsys.readouterr()
+
+
 def test_no_arguments_and_a_run_without_motion(tmp_path, capsys):
     assert status_of([]) == 2
     assert capsys.readouterr().err == ("analyze_bags: the following arguments are required: bags "

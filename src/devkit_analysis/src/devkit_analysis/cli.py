@@ -28,7 +28,7 @@ from dataclasses import fields
 from typing import NoReturn
 
 from .analysis import MAX_GAP, RunAnalysis, Vehicle, analyse_run, as_dict, ratios
-from .bagio import read_bag
+from .bagio import BagData, read_bag
 from .errors import AnalysisError, UsageError, VehicleError
 from .report import TABLE_KEYS, markdown, plot_currents, plot_state, write_json, write_table, \
     write_topics
@@ -170,14 +170,38 @@ def vehicle_of(args: argparse.Namespace) -> Vehicle:
                          f"finite number > 0") from None
 
 
+def topic_stems(bags: list[str]) -> tuple[list[str], list[str]]:
+    """The stem of each bag's topic CSVs: its name, numbered from the second
+    bag of the same name on (a/run.bag and b/run.bag), so that no bag's CSVs
+    overwrite another's; and a note for each such bag.
+
+    Args:
+        bags: the bag paths.
+    """
+    stems: list[str] = []
+    notes: list[str] = []
+    count: dict[str, int] = {}
+    for path in bags:
+        name = BagData(path).name
+        count[name] = count.get(name, 0) + 1
+        if count[name] == 1:
+            stems.append(name)
+            continue
+        stems.append(f"{name}_{count[name]}")
+        notes.append(f"{path}: a bag of the same name came before: its rows in the tables share "
+                     f"the name {name}; its topic CSVs are {stems[-1]}_*.csv")
+    return stems, notes
+
+
 def analyse_one(job: tuple) -> RunAnalysis | str:
     """One bag read and analysed, its topics written as CSV; or the line that
     says why it could not be read.
 
     Args:
-        job: (bag path, time source, Vehicle, max gap in s, output folder).
+        job: (bag path, time source, Vehicle, max gap in s, output folder, the
+            stem of its topic CSVs).
     """
-    path, time_source, vehicle, max_gap, out = job
+    path, time_source, vehicle, max_gap, out, stem = job
     show = sys.stderr.isatty()
 
     def progress(fraction: float) -> None:
@@ -186,7 +210,7 @@ def analyse_one(job: tuple) -> RunAnalysis | str:
             sys.stderr.flush()
     try:
         run = analyse_run(read_bag(path, time_source, progress), vehicle, max_gap)
-        write_topics(run.bag, out / "topics")
+        write_topics(run.bag, out / "topics", stem)
     except AnalysisError as error:
         return str(error)
     except OSError as error:
@@ -240,7 +264,9 @@ def pair_ratios(runs: list[RunAnalysis]) -> tuple[dict, list[dict], list[str]]:
 
 
 def draw_plots(pairs: dict, vehicle: Vehicle, folder: pathlib.Path) -> list[str]:
-    """Fig. 12 and Fig. 13 for each segment kind of each pair.
+    """Fig. 12 and Fig. 13 for each segment kind of each pair; the figures an
+    earlier analysis left in the folder go first, so that none of a segment
+    now left out stays behind looking current.
 
     Args:
         pairs: {mass: {"on": run, "off": run}} as pair_ratios gives them.
@@ -250,6 +276,8 @@ def draw_plots(pairs: dict, vehicle: Vehicle, folder: pathlib.Path) -> list[str]
     Returns:
         The paths written.
     """
+    for old in [*folder.glob("fig12_currents_*.png"), *folder.glob("fig13_state_*.png")]:
+        old.unlink()
     plots = []
     for mass, pair in pairs.items():
         tag = f"{mass:g}kg" if mass is not None else "run"
@@ -287,7 +315,9 @@ def run(args: argparse.Namespace) -> int:
     vehicle = vehicle_of(args)
     bags = expand(args.bags)
     out = output_folder(args.out)
-    results = analyse_all([(p, args.time, vehicle, args.max_gap, out) for p in bags], args.jobs)
+    stems, same_names = topic_stems(bags)
+    results = analyse_all([(p, args.time, vehicle, args.max_gap, out, s)
+                           for p, s in zip(bags, stems)], args.jobs)
     if sys.stderr.isatty():
         sys.stderr.write("\r")
     failed = [r for r in results if isinstance(r, str)]
@@ -295,7 +325,7 @@ def run(args: argparse.Namespace) -> int:
     pairs, ratio_rows, pair_notes = pair_ratios(runs)
     for line in failed + [p for r in runs for p in r.problems()]:
         print(f"{PROG}: {line}", file=sys.stderr)
-    for line in [n for r in runs for n in r.bag.notes] + pair_notes:
+    for line in [n for r in runs for n in r.bag.notes] + same_names + pair_notes:
         print(f"{PROG}: note: {line}", file=sys.stderr)
     rows = [as_dict(m) for r in runs for m in r.metrics]
     status = exit_status(runs, failed)

@@ -59,19 +59,20 @@ def write_table(rows: list[dict], keys: Iterable[str], stem: pathlib.Path) -> No
     pathlib.Path(f"{stem}.md").write_text(markdown(rows, keys), encoding="utf-8")
 
 
-def write_topics(bag: BagData, out: pathlib.Path) -> None:
+def write_topics(bag: BagData, out: pathlib.Path, stem: str | None = None) -> None:
     """Every topic of the bag as its own CSV: t and the fields.
 
     Args:
         bag: the bag read.
         out: the folder (created if missing).
+        stem: the files' name before the topic; the bag's name by default.
 
     Raises:
         OSError: the files cannot be written.
     """
     out.mkdir(parents=True, exist_ok=True)
     for name, topic in bag.topics.items():
-        path = out / f"{bag.name}{name.replace('/', '_')}.csv"
+        path = out / f"{stem or bag.name}{name.replace('/', '_')}.csv"
         cols = [topic.t] + list(topic.fields.values())
         np.savetxt(path, np.column_stack(cols), delimiter=",", comments="",
                    header=",".join(["t"] + list(topic.fields)), fmt="%.9g")
