@@ -144,3 +144,19 @@ def test_direct_decoding_equals_rosbags_deserialisation(monkeypatch):
         assert np.array_equal(fast.topics[name].t, topic.t)
         for key, values in topic.fields.items():
             assert np.array_equal(fast.topics[name][key], values), (name, key)
+
+
+def test_the_vehicle_constants_are_the_plants():
+    from as_sim.params import PlantParams
+    from devkit_analysis.errors import AnalysisError, UsageError, VehicleError
+    assert issubclass(BagError, AnalysisError) and issubclass(UsageError, AnalysisError)
+    p, v = PlantParams(), Vehicle()
+    assert (v.gear, v.wheel_radius, v.gauge, v.torque_limit) == (p.N_g, p.r_w, p.gauge, p.T_max)
+    # the design note's DevKit: N_g 20, k_t 0.022 N m/A, T_max 8 N m at the wheel
+    assert v.torque_per_ampere == pytest.approx(20 * 0.022)
+    assert v.current_limit == pytest.approx(8.0 / 0.44)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(VehicleError, match=r"vehicle constant gauge = .*: it must be a "
+                                               r"finite number > 0") as caught:
+            Vehicle(gauge=bad)
+        assert isinstance(caught.value, AnalysisError) and caught.value.name == "gauge"
