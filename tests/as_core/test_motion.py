@@ -27,6 +27,8 @@ def test_spans_of_a_sampled_command():
     assert motion_spans(v, w) == [(1, 3), (5, 6), (7, 8)]
     assert motion_spans(np.zeros(4), np.zeros(4)) == []
     assert motion_spans(np.full(3, 0.3), np.zeros(3)) == [(0, 3)]
+    # a NaN sample is no rest: it neither ends a span nor starts one
+    assert motion_spans(np.array([0.0, 0.3, np.nan, 0.3, 0.0]), np.zeros(5)) == [(1, 4)]
 
 
 def test_flip_times_per_caster():

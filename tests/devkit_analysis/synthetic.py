@@ -69,20 +69,24 @@ HOLD = 0.5  # s the simulated engine driver holds its last command (cmd_timeout)
 
 def write_bag(path, *, scale=1.0, duration=7.0, filtered=True, engine_topic="/engine_data",
               drop_engine=None, shuffle_commands=False, stamp_offset=0.0, delay=0.2,
-              filter_dies=None, begin=0.0, drop=None):
+              filter_dies=None, begin=0.0, drop=None, corrupt=None):
     """A 100 Hz DevKit bag: /velDes, /velDesFil (a copy), engine data whose
     wheel speeds follow the command `delay` s late. `duration` < 7 s cuts it
     (as a Ctrl-C of the recording does); `filter_dies` at that time the Path
     Filter stops publishing, and HOLD s later the drives stop (zero speeds and
     currents), as the engine driver does when its command is older than that.
     `begin` > 0 starts the recording late; `drop` maps a topic to a (from, to)
-    span in which its messages are left out."""
+    span in which its messages are left out, `corrupt` one in which /velDes
+    carries NaN commands or the engine data NaN currents."""
     spans = dict(drop or {})
     if drop_engine:
         spans[engine_topic] = drop_engine
 
-    def dropped(topic, t):
+    def dropped(topic, t, spans=spans):
         return topic in spans and spans[topic][0] <= t < spans[topic][1]
+
+    def corrupted(topic, t):
+        return dropped(topic, t, dict(corrupt or {}))
 
     with Writer(path) as writer:
         c_cmd = writer.add_connection("/velDes", "geometry_msgs/msg/TwistStamped", typestore=TS)
@@ -97,7 +101,7 @@ def write_bag(path, *, scale=1.0, duration=7.0, filtered=True, engine_topic="/en
         for k in order:
             t = float(times[k])
             ns = round(t * 1e9)
-            v, w = command(t)
+            v, w = command(t) if not corrupted("/velDes", t) else (math.nan, 0.0)
             data = TS.serialize_ros1(twist(stamps[k], v, w), "geometry_msgs/msg/TwistStamped")
             if not dropped("/velDes", t):
                 writer.write(c_cmd, ns, data)
@@ -107,6 +111,8 @@ def write_bag(path, *, scale=1.0, duration=7.0, filtered=True, engine_topic="/en
             if dropped(engine_topic, t):
                 continue
             i, tq = currents(t, scale)
+            if corrupted(engine_topic, t):
+                i = (math.nan, i[1])
             speeds = rpm(*command(t - delay))
             if filter_dies is not None and t >= filter_dies + HOLD:
                 i, tq, speeds = (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)

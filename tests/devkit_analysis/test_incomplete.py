@@ -111,6 +111,24 @@ def test_a_needed_topic_silent_inside_a_segment(tmp_path, topic):
     assert run.metrics[1].incomplete[0].endswith(f"{topic}: no message from 4.290 to 4.800 s")
 
 
+@pytest.mark.parametrize("topic", ["/velDes", "/engine_data"])
+def test_nan_values_make_a_segment_incomplete(tmp_path, topic):
+    run = analysed(tmp_path / "devkit_200kg_filter-off_n.bag", filtered=False,
+                   corrupt={topic: (4.5, 4.6)})
+    assert [(m.kind, m.complete) for m in run.metrics] == [("forward", True), ("turn_cw", False)]
+    assert run.metrics[-1].incomplete[-1].endswith(
+        f"{topic}: 10 messages with values that are not finite (NaN or inf) from 4.500 to "
+        f"4.590 s")
+
+
+def test_nan_commands_at_rest_make_no_segment_but_the_window_incomplete(tmp_path):
+    run = analysed(tmp_path / "devkit_200kg_filter-off_r.bag", filtered=False,
+                   corrupt={"/velDes": (3.5, 3.6)})          # between the two segments
+    assert [(m.kind, m.complete) for m in run.metrics] == [("forward", False), ("turn_cw", True)]
+    assert run.metrics[0].incomplete[0].endswith("/velDes: 10 messages with values that are not "
+                                                 "finite (NaN or inf) from 3.500 to 3.590 s")
+
+
 def test_a_silence_shorter_than_max_gap_is_a_note_only(tmp_path):
     run = analysed(tmp_path / "devkit_200kg_filter-on_h.bag", drop={"/velDesFil": (4.3, 4.45)})
     assert [m.complete for m in run.metrics] == [True, True] and run.problems() == []

@@ -54,8 +54,11 @@ def motion_spans(v: np.ndarray, w: np.ndarray,
     Returns:
         (first, stop) per span: first is the first moving sample, stop the
         first sample at rest after it, or len(v) when the trace ends moving.
+        A sample that is not finite (NaN) is no rest: it would otherwise end a
+        segment and start a new one in the middle of a motion.
     """
-    moving = (np.abs(np.asarray(v)) > still) | (np.abs(np.asarray(w)) > still)
+    v, w = np.asarray(v, dtype=float), np.asarray(w, dtype=float)
+    moving = ~((np.abs(v) <= still) & (np.abs(w) <= still))
     step = np.diff(np.concatenate(([0], moving.astype(np.int8), [0])))
     return list(zip(np.flatnonzero(step == 1).tolist(), np.flatnonzero(step == -1).tolist()))
 

@@ -31,6 +31,7 @@ from .bagio import COMMAND, ENGINE, FILTERED, GAP_FACTOR, TRUTH, BagData
 from .errors import VehicleError
 
 CASTERS = ("LF", "RF", "LB", "RB")
+FILTER_TAG = r"filter-(on|off)(?![A-Za-z0-9])"   # in a bag's name, as the launch writes it
 TAIL = 1.0
 """s after the last segment's return to rest that its window runs on: the
 vehicle stops, and its currents settle, within it."""
@@ -145,7 +146,12 @@ def find_segments(bag: BagData) -> list[Segment]:
     segments: list[Segment] = []
     for first, stop in motion_spans(c["v"], c["w"]):
         last = min(stop, len(c) - 1)
-        v, w = c["v"][first:last + 1], c["w"][first:last + 1]
+        # the plateau of the finite commands (a NaN one makes the segment
+        # incomplete in check_segment, not its kind unknown)
+        v = np.nan_to_num(c["v"][first:last + 1], nan=0.0, posinf=0.0, neginf=0.0)
+        w = np.nan_to_num(c["w"][first:last + 1], nan=0.0, posinf=0.0, neginf=0.0)
+        if not (np.any(np.abs(v) > STILL) or np.any(np.abs(w) > STILL)):
+            continue    # NaN commands at rest: no motion, the window they fall in says so
         v_p, w_p = float(v[np.argmax(np.abs(v))]), float(w[np.argmax(np.abs(w))])
         segments.append(Segment(motion_kind(v_p, w_p, STILL), float(c.t[first]),
                                 float(c.t[last]), v_p, w_p,
@@ -167,7 +173,7 @@ def run_facts(bag: BagData) -> dict:
         {"mass_kg": float or None, "filter": bool}
     """
     m = re.search(r"(\d+(?:\.\d+)?)kg", bag.name)
-    on = re.search(r"filter-(on|off)", bag.name)
+    on = re.search(FILTER_TAG, bag.name)
     filtered = on.group(1) == "on" if on else FILTERED in bag.topics
     return {"mass_kg": float(m.group(1)) if m else None, "filter": filtered}
 
@@ -180,7 +186,7 @@ def filter_notes(bag: BagData, facts: dict) -> list[str]:
         facts: its run_facts.
     """
     has = FILTERED in bag.topics
-    said = re.search(r"filter-(on|off)", bag.name)
+    said = re.search(FILTER_TAG, bag.name)
     if said and facts["filter"] and not has:
         return [(f"{bag.path}: named filter-on but holds no {FILTERED}: the Path Filter "
                  f"published nothing, so no segment of it has the filtered command")]
@@ -262,8 +268,13 @@ def check_segment(bag: BagData, seg: Segment, needed: tuple[str, ...],
             edge = f" (its last message is at {data.t[-1]:.3f} s)" if a >= data.t[-1] else \
                 f" (its first message is at {data.t[0]:.3f} s)" if b <= data.t[0] else ""
             reasons.append(f"{topic}: no message from {a:.3f} to {b:.3f} s{edge}")
-        if not gaps and not _window(data.t, seg.start, seg.until).any():
+        inside = _window(data.t, seg.start, seg.until)
+        if not gaps and not inside.any():
             reasons.append(f"{topic}: no message in the segment's window")
+        bad = inside & ~np.all([np.isfinite(x) for x in data.fields.values()], axis=0)
+        if bad.any():
+            reasons.append(f"{topic}: {int(bad.sum())} messages with values that are not finite "
+                           f"(NaN or inf) from {data.t[bad][0]:.3f} to {data.t[bad][-1]:.3f} s")
     return reasons
 
 
@@ -385,15 +396,15 @@ METRIC_KEYS = ("peak_current_left_A", "peak_current_right_A", "rms_current_A",
 
 
 def ratios(with_filter: list[SegmentMetrics], without: list[SegmentMetrics]) -> list[dict]:
-    """filter / no-filter for each metric of segments that match in order and
-    kind and that both runs hold whole.
+    """filter / no-filter for each metric of segments that match in order,
+    kind and the kind before, and that both runs hold whole.
 
     Args:
         with_filter, without: the metrics of the two runs, in segment order.
     """
     out = []
     for a, b in zip(with_filter, without):
-        if a.kind != b.kind or not (a.complete and b.complete):
+        if (a.kind, a.after) != (b.kind, b.after) or not (a.complete and b.complete):
             continue
         row: dict = {"index": a.index, "kind": a.kind, "after": a.after}
         for key in METRIC_KEYS:

@@ -215,6 +215,9 @@ def analyse_one(job: tuple) -> RunAnalysis | str:
         return str(error)
     except OSError as error:
         return f"{path}: cannot write its topics into {out / 'topics'}: {error.strerror}"
+    # a bag no rule above foresaw must not take the other bags down with it
+    except Exception as error:  # noqa: BLE001
+        return f"{path}: the analysis failed ({type(error).__name__}: {error}); please report it"
     return run
 
 
