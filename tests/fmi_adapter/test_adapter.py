@@ -97,7 +97,7 @@ def test_variable_steps_and_stepping_into_the_past():
         assert a.get_simulation_time() == at(0.0425)
         with pytest.raises(FMIAdapterError, match="cannot step backwards"):
             a.do_steps_until(at(0.01))
-        with pytest.raises(FMIAdapterError, match="not positive"):
+        with pytest.raises(FMIAdapterError, match="must be a finite time > 0"):
             a.do_step(-0.001)
 
 

@@ -11,84 +11,53 @@ fixed offset, set by ``exit_initialization_mode(ros_time)``, between it and
 ROS time. Steps land on the grid ``anchor + k * step`` computed by
 multiplication, so the FMU time never drifts from the FMU's own
 communication points however many steps are taken.
+
+Life cycle: every public call holds one lock, and ``close()`` takes it too,
+so a node's timer thread inside ``do_steps_until`` and a shutdown calling
+``close()`` never meet inside the FMU. After ``close()`` every call raises
+AdapterStateError: the FMU's memory is gone and touching it would crash.
 """
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import re
-from typing import Union
+import threading
+from typing import Any, Callable, TypeVar
 
 import rospy
 
 from . import fmu_file
 from .errors import (AdapterStateError, FMIAdapterError, StopTimeReached, UnknownVariableError,
                      VariableUsageError)
-from .fmu_instance import BOOLEAN, INTEGER, KIND_OF_TYPE, REAL, FMUInstance
+from .fmu_instance import BOOLEAN, INTEGER, REAL, FMUInstance
 from .input_series import InputSeries
+from .timebase import SAME_INSTANT, TimeLike, checked_step, nsec, seconds
+from .variables import Variable
 
-TimeLike = Union[rospy.Time, rospy.Duration, float, int]
+__all__ = ["FMIAdapter", "TimeLike", "SAME_INSTANT", "DEFAULT_MAX_STEPS"]
 
 _NON_ROS_CHARS = re.compile(r"[^A-Za-z0-9_]")
-# ROS time has a resolution of 1 ns: a sample stamped within half of it of a
-# grid point is at that point (k * step, and k * step after a round trip
-# through nanoseconds, may differ in the last bit).
-SAME_INSTANT = 0.5e-9
+# More steps than this in one do_steps_until is a mistake (a step far too
+# small for the span, a clock that jumped by hours), not a simulation: at a
+# few microseconds per step it would hold the caller for a minute or more.
+DEFAULT_MAX_STEPS = 10_000_000
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 
-def _nsec(t: TimeLike) -> int:
-    """Nanoseconds of a rospy/genpy Time or Duration, or of seconds."""
-    if hasattr(t, "to_nsec"):
-        return int(t.to_nsec())
-    if isinstance(t, (int, float)):
-        if not math.isfinite(t):
-            raise ValueError(f"time {t} is not finite")
-        return int(round(t * 1e9))
-    raise TypeError(f"expected rospy.Time, rospy.Duration or seconds, got {type(t).__name__}")
+def _open_only(method: F) -> F:
+    """Run `method` under the adapter's lock, and only while it is open."""
+    name = method.__name__
 
-
-def _seconds(t: TimeLike) -> float:
-    return t.to_sec() if hasattr(t, "to_sec") else float(t)
-
-
-class _Variable:
-    """What the adapter needs of one model variable, with its raw reader and writer."""
-
-    __slots__ = ("name", "kind", "causality", "variability", "vr", "start", "read", "write")
-
-    def __init__(self, v, instance: FMUInstance):
-        self.name = v.name
-        self.kind = KIND_OF_TYPE.get(v.type)
-        self.causality = v.causality
-        self.variability = v.variability
-        self.vr = v.valueReference
-        self.start = v.start
-        self.read = self.write = None
-        if self.kind is not None:
-            self.read = instance.make_reader(self.kind, self.vr, f"get_value({self.name!r})")
-            self.write = instance.make_writer(self.kind, [self.vr], f"setting {self.name!r}")
-
-    def convert(self, value):
-        if self.kind == REAL:
-            return float(value)
-        if self.kind == INTEGER:
-            if isinstance(value, float) and not value.is_integer():
-                raise VariableUsageError(f"variable {self.name!r} is an Integer; {value} is not")
-            return int(value)
-        if self.kind == BOOLEAN:
-            if isinstance(value, str):
-                if value.lower() not in ("true", "false", "1", "0"):
-                    raise VariableUsageError(f"variable {self.name!r} is a Boolean; "
-                                             f"{value!r} is not")
-                return value.lower() in ("true", "1")
-            return bool(value)
-        raise VariableUsageError(f"variable {self.name!r} has type {self.kind or 'unsupported'} "
-                                 "(Real/Float64, Integer/Int32/Enumeration and Boolean are)")
-
-    def start_value(self):
-        if self.start is None:
-            return 0.0 if self.kind == REAL else (0 if self.kind == INTEGER else False)
-        return self.convert(self.start if self.kind != BOOLEAN else str(self.start))
+    @functools.wraps(method)
+    def guarded(self: "FMIAdapter", *args: Any, **kwargs: Any) -> Any:
+        with self._lock:
+            if self._closed:
+                raise self._closed_error(name)
+            return method(self, *args, **kwargs)
+    return guarded  # type: ignore[return-value]
 
 
 class FMIAdapter:
@@ -97,7 +66,8 @@ class FMIAdapter:
     Args:
         fmu_path: the .fmu file.
         step_size: the communication step (rospy.Duration or seconds); None
-            or zero means the FMU's default experiment step.
+            or zero means the FMU's default experiment step. It must be a
+            whole number of nanoseconds, at least 1 ns (ROS time's resolution).
         interpolate_input: between two input samples, interpolate linearly
             (True) or hold the earlier one (False). Integer and Boolean
             inputs are always held.
@@ -114,59 +84,78 @@ class FMIAdapter:
             (the grid is kept). Only for FMUs whose results do not depend on
             how such a stretch is split, such as FMUs that sub-step at a fixed
             internal step (PathFilter.fmu); it saves the per-step call cost.
+        max_steps: the most steps one ``do_steps_until`` may take unless it
+            is given its own ``max_steps`` (see there).
 
     Raises:
         FMUFileError: the file is missing, not an FMU, has no binary for this
-            platform or lacks the interface asked for.
+            platform (or one that cannot be loaded) or lacks the interface
+            asked for.
         FMUCallError: the FMU failed to instantiate or to enter initialisation.
-        FMIAdapterError: no step size could be found.
+        FMIAdapterError: no usable step size, tolerance or max_steps.
+
+    A failed construction leaves nothing behind: the FMU is freed, its
+    unpacking folder removed and the working directory as it was.
     """
 
     def __init__(self, fmu_path: str, step_size: TimeLike | None = None,
                  interpolate_input: bool = True, tmp_path: str | None = None, *,
                  interface: str | None = None, honour_stop_time: bool = False,
                  tolerance: float | None = None, instance_name: str | None = None,
-                 coalesce_steps: bool = False):
+                 coalesce_steps: bool = False, max_steps: int = DEFAULT_MAX_STEPS):
+        self._lock = threading.RLock()
         self._closed = True
         self._initialized = False          # out of initialisation mode: may be terminated
-        self._opened = fmu_file.open_fmu(fmu_path, interface, tmp_path)
-        md = self._opened.model_description
+        self._instance: FMUInstance | None = None
+        self.fmu_path = str(fmu_path)
+        self._opened = fmu_file.open_fmu(fmu_path, interface, tmp_path)  # cleans up on failure
         self.fmu_path = self._opened.path
+        try:
+            self._set_up(step_size, interpolate_input, honour_stop_time, tolerance,
+                         instance_name, coalesce_steps, max_steps)
+        except BaseException:
+            self._release()
+            raise
+
+    def _set_up(self, step_size: TimeLike | None, interpolate_input: bool,
+                honour_stop_time: bool, tolerance: float | None, instance_name: str | None,
+                coalesce_steps: bool, max_steps: int) -> None:
+        md = self._opened.model_description
         self.model_description = md
-        self.interpolate_input = interpolate_input
+        self.interpolate_input = bool(interpolate_input)
         self._honour_stop_time = honour_stop_time
         experiment = md.defaultExperiment
         self._start_time = float(experiment.startTime) if experiment and experiment.startTime else 0.0
         self._stop_time = (float(experiment.stopTime)
                            if experiment and experiment.stopTime is not None else None)
         default_tol = float(experiment.tolerance) if experiment and experiment.tolerance else None
+        if tolerance is not None and not (isinstance(tolerance, (int, float))
+                                          and math.isfinite(tolerance) and tolerance > 0.0):
+            raise FMIAdapterError(f"tolerance {tolerance!r} is invalid: it must be a number > 0")
         self._tolerance = tolerance if tolerance is not None else (default_tol or 1e-6)
+        if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+            raise FMIAdapterError(f"max_steps {max_steps!r} is invalid: it must be an integer >= 1")
+        self._max_steps = max_steps
 
-        step = _seconds(step_size) if step_size is not None else 0.0
-        if not (step >= 0.0 and math.isfinite(step)):
-            raise FMIAdapterError(f"step size {step_size} is invalid: it must be >= 0")
-        if step == 0.0:
+        if step_size is None or (not isinstance(step_size, bool)
+                                 and isinstance(step_size, (int, float)) and step_size == 0):
             default = self._default_step_seconds()
             if default is None:
-                self._opened.remove()
                 raise FMIAdapterError(f"{self.fmu_path} gives no DefaultExperiment stepSize; "
                                       "pass a step size")
-            step = default
-        self._step = step
+            self._step = checked_step(default, f"{self.fmu_path}: its DefaultExperiment stepSize",
+                                      self._start_time)
+        else:
+            self._step = checked_step(step_size, "step size", self._start_time)
 
-        try:
-            self._instance = FMUInstance(self._opened, instance_name or md.modelName)
-        except Exception:
-            self._opened.remove()
-            raise
+        self._instance = FMUInstance(self._opened, instance_name or md.modelName)
         self._closed = False
         if coalesce_steps and (interpolate_input
-                               or not self.can_handle_variable_communication_step_size()):
-            self.close()
+                               or not self._can_vary_step()):
             raise FMIAdapterError("coalesce_steps needs held inputs (interpolate_input=False) "
                                   "and an FMU that can vary its communication step")
         self._coalesce = coalesce_steps
-        self._variables = {v.name: _Variable(v, self._instance) for v in md.modelVariables}
+        self._variables = {v.name: Variable(v, self._instance) for v in md.modelVariables}
         self._inputs: dict[str, InputSeries] = {}
         self._initial_values: dict[str, object] = {}
         self._in_initialization = False
@@ -175,39 +164,61 @@ class FMIAdapter:
         self._steps = 0
         self._fmu_time = self._start_time
         self.reached_stop_time = False
-        self._feed = None                 # per-kind functions feeding the inputs each step
-        self._inputs_set_at = None        # FMU time the inputs were last set for, if still valid
+        self._feed: list | None = None    # per-kind functions feeding the inputs each step
+        self._inputs_set_at: float | None = None  # FMU time the inputs were last set for
         self._output_readers: dict = {}
         self._slack = 1e-6 * self._step   # "at or before" in do_steps_until
         self._stop_limit = (self._stop_time + 1e-9 * max(1.0, abs(self._stop_time))
                             if honour_stop_time and self._stop_time is not None else math.inf)
-        try:
-            self._instance.enter_initialization(
-                self._start_time, self._stop_time if honour_stop_time else None,
-                self._tolerance if self._instance.model_exchange else None)
-        except Exception:
-            self.close()
-            raise
+        self._instance.enter_initialization(
+            self._start_time, self._stop_time if honour_stop_time else None,
+            self._tolerance if self._instance.model_exchange else None)
         self._in_initialization = True
 
     # ------------------------------------------------------------- lifecycle
-    def close(self) -> None:
-        """Terminate and free the FMU and remove its unpacking folder."""
-        if self._closed:
-            return
+    def _closed_error(self, function: str) -> AdapterStateError:
+        return AdapterStateError(f"{function} on a closed FMIAdapter ({self.fmu_path}): "
+                                 "the FMU is freed; make a new FMIAdapter")
+
+    def _release(self) -> None:
+        """Free the FMU (terminated first if initialised) and remove its folder."""
         self._closed = True
-        self._instance.terminate_and_free(initialized=self._initialized)
-        self._opened.remove()
+        instance, self._instance = self._instance, None
+        try:
+            if instance is not None:
+                instance.terminate_and_free(initialized=self._initialized)
+        finally:
+            self._opened.remove()
+
+    def close(self) -> None:
+        """Terminate and free the FMU and remove its unpacking folder.
+
+        Waits for a call in progress in another thread (a step, say) to end.
+        Closing twice is harmless; every other call after it raises
+        AdapterStateError.
+        """
+        with self._lock:
+            if self._closed:
+                return
+            self._release()
+
+    @property
+    def closed(self) -> bool:
+        """Whether close() has been called (or construction failed)."""
+        return self._closed
 
     def __enter__(self) -> "FMIAdapter":
+        if self._closed:
+            raise self._closed_error("with")
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def __del__(self):
+    def __del__(self) -> None:
         try:
-            self.close()
+            if not getattr(self, "_closed", True):
+                self.close()
         except Exception:
             pass
 
@@ -219,17 +230,28 @@ class FMIAdapter:
 
     @property
     def fmi_version(self) -> str:
+        """The FMI version of the model description ("2.0", "3.0")."""
+        if self._closed:
+            raise self._closed_error("fmi_version")
         return self.model_description.fmiVersion
 
     @property
     def interface(self) -> str:
+        """The interface run: "CoSimulation" or "ModelExchange"."""
+        if self._closed:
+            raise self._closed_error("interface")
         return self._opened.interface
 
-    def can_handle_variable_communication_step_size(self) -> bool:
+    def _can_vary_step(self) -> bool:
         cs = self.model_description.coSimulation
-        if self._instance.model_exchange:
+        if self._instance is not None and self._instance.model_exchange:
             return True  # we integrate it ourselves
         return bool(cs and cs.canHandleVariableCommunicationStepSize)
+
+    @_open_only
+    def can_handle_variable_communication_step_size(self) -> bool:
+        """Whether do_step may take a step other than the step size."""
+        return self._can_vary_step()
 
     def _default_step_seconds(self) -> float | None:
         experiment = self.model_description.defaultExperiment
@@ -238,53 +260,75 @@ class FMIAdapter:
         step = float(experiment.stepSize)
         return step if step > 0 else None
 
+    @_open_only
     def get_default_experiment_step(self) -> rospy.Duration:
         """The FMU's DefaultExperiment stepSize (zero if it gives none)."""
         return rospy.Duration.from_sec(self._default_step_seconds() or 0.0)
 
+    @_open_only
     def get_step_size(self) -> rospy.Duration:
+        """The communication step size."""
         return rospy.Duration.from_sec(self._step)
 
+    @_open_only
     def get_all_variable_names(self) -> list[str]:
+        """Every variable of the model description, in its order."""
         return list(self._variables)
 
     def _names_with(self, causality: str) -> list[str]:
         return [n for n, v in self._variables.items() if v.causality == causality]
 
+    @_open_only
     def get_input_variable_names(self) -> list[str]:
+        """The variables of causality input."""
         return self._names_with("input")
 
+    @_open_only
     def get_output_variable_names(self) -> list[str]:
+        """The variables of causality output."""
         return self._names_with("output")
 
+    @_open_only
     def get_parameter_names(self) -> list[str]:
+        """The variables of causality parameter."""
         return self._names_with("parameter")
 
+    @_open_only
     def get_variable_kind(self, name: str) -> str | None:
-        """'real', 'integer', 'boolean', or None for types the adapter does not handle."""
+        """'real', 'integer', 'boolean', or None for types the adapter does not handle.
+
+        Raises:
+            UnknownVariableError: no such variable.
+        """
         return self._variable(name).kind
 
-    def _variable(self, name: str) -> _Variable:
+    def _variable(self, name: str) -> Variable:
         try:
             return self._variables[name]
-        except KeyError:
-            close = difflib.get_close_matches(name, list(self._variables), n=3, cutoff=0.5)
+        except (KeyError, TypeError):
+            close = (difflib.get_close_matches(name, list(self._variables), n=3, cutoff=0.5)
+                     if isinstance(name, str) else [])
             hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
             raise UnknownVariableError(
                 f"{self.fmu_path} has no variable {name!r}{hint}") from None
 
     # -------------------------------------------------------- initialisation
+    @_open_only
     def is_in_initialization_mode(self) -> bool:
+        """Whether exit_initialization_mode is still to come."""
         return self._in_initialization
 
-    def set_initial_value(self, name: str, value) -> None:
+    @_open_only
+    def set_initial_value(self, name: str, value: Any) -> None:
         """Set a variable's value in initialisation mode (before
         ``exit_initialization_mode``). For an input it is also the value that
         holds before its first sample.
 
         Raises:
             AdapterStateError: after initialisation.
-            UnknownVariableError, VariableUsageError: bad name or value.
+            UnknownVariableError: no such variable.
+            VariableUsageError: time or a constant, or a value its type
+                cannot hold (see ``Variable.convert``).
         """
         if not self._in_initialization:
             raise AdapterStateError(f"set_initial_value({name!r}) after initialization: "
@@ -294,36 +338,49 @@ class FMIAdapter:
         if var.causality == "independent":
             raise VariableUsageError(f"{name!r} is the independent variable (time) "
                                      "and has no value to set")
+        if var.variability == "constant":
+            raise VariableUsageError(f"{name!r} is a constant of {self.fmu_path} and cannot "
+                                     "be set")
         value = var.convert(value)
-        if var.kind == REAL and not math.isfinite(value):
-            raise VariableUsageError(f"refused non-finite initial value {value} for {name!r}")
-        self._write(var, value, "set_initial_value")
+        var.write((value,))
         self._initial_values[name] = value
 
+    @_open_only
     def initialize_from_ros_parameters(self, namespace: str = "~") -> dict[str, object]:
         """Set every variable that has a ROS parameter ``namespace + rosified name``.
 
-        Returns the values set, by variable name.
+        Returns:
+            The values set, by variable name.
+
+        Raises:
+            VariableUsageError: a parameter whose value cannot set its
+                variable; the message names the parameter and the variable.
         """
         if namespace and not namespace.endswith(("/", "~")):
             namespace += "/"
         applied = {}
         for name, var in self._variables.items():
-            if var.kind is None or var.causality == "independent":
+            if var.kind is None or var.causality == "independent" \
+                    or var.variability == "constant":
                 continue
             key = namespace + self.rosify_name(name)
             if rospy.has_param(key):
                 value = rospy.get_param(key)
                 try:
                     self.set_initial_value(name, value)
-                except (VariableUsageError, TypeError, ValueError) as error:
-                    raise VariableUsageError(f"ROS parameter {key} = {value!r} "
-                                             f"cannot set {name!r}: {error}") from error
+                except VariableUsageError as error:
+                    raise VariableUsageError(f"ROS parameter {rospy.resolve_name(key)} = "
+                                             f"{value!r} cannot set {name!r}: {error}") from error
                 applied[name] = value
         return applied
 
+    @_open_only
     def exit_initialization_mode(self, ros_time: TimeLike) -> None:
         """Leave initialisation mode; `ros_time` becomes the FMU's start time.
+
+        The value each input has now (its initial or start value) becomes its
+        sample at the start time, as in the C++ adapter: a later sample is
+        interpolated from it.
 
         Raises:
             AdapterStateError: when already initialised.
@@ -332,21 +389,33 @@ class FMIAdapter:
         """
         if not self._in_initialization:
             raise AdapterStateError("exit_initialization_mode called twice")
+        offset_ns = nsec(ros_time) - int(round(self._start_time * 1e9))
         self._instance.exit_initialization(self._start_time, self._step, self._tolerance)
         self._in_initialization = False
         self._initialized = True
-        self._offset_ns = _nsec(ros_time) - int(round(self._start_time * 1e9))
+        self._offset_ns = offset_ns
         self._instance.apply_inputs = self._apply_inputs_at
 
     # ---------------------------------------------------------------- inputs
-    def set_input_value(self, name: str, time: TimeLike, value) -> None:
+    def _require_initialized(self, function: str) -> None:
+        if self._in_initialization:
+            raise AdapterStateError(f"{function} in initialization mode: samples are in ROS "
+                                    "time, which starts at exit_initialization_mode; use "
+                                    "set_initial_value before it")
+
+    @_open_only
+    def set_input_value(self, name: str, time: TimeLike, value: Any) -> None:
         """Add a sample of input `name` at ROS `time` (may be in the future).
 
         Raises:
+            AdapterStateError: before exit_initialization_mode.
             UnknownVariableError: no such variable.
-            VariableUsageError: `name` is not an input, or `value` is NaN or
-                infinite (the last good samples stay).
+            VariableUsageError: `name` is not an input, or `value` is one its
+                type cannot hold (NaN, 2.5 for a Boolean...); the last good
+                samples stay.
         """
+        self._require_initialized("set_input_value")
+        value = self._checked_input(name, value)
         self._add_sample(name, self._sample_time(time), value)
 
     def _sample_time(self, time: TimeLike) -> float:
@@ -356,79 +425,98 @@ class FMIAdapter:
         on_grid = self._anchor + k * self._step
         return on_grid if abs(t - on_grid) <= SAME_INSTANT else t
 
+    @_open_only
     def set_input_values(self, time: TimeLike, values: dict) -> None:
         """Samples of several inputs at one ROS `time`; all or none are added.
 
         Raises:
             as set_input_value.
         """
+        self._require_initialized("set_input_values")
         t = self._sample_time(time)
         checked = [(name, self._checked_input(name, value)) for name, value in values.items()]
         for name, value in checked:
-            self._add_sample(name, t, value, checked=True)
+            self._add_sample(name, t, value)
 
-    def input_setter(self, *names: str):
+    @_open_only
+    def input_setter(self, *names: str) -> Callable[..., None]:
         """A function ``set(time, *values)`` adding one sample to each of the
         Real inputs `names` at ROS `time`: set_input_values without the
         per-call look-ups, for a node's hot path.
 
-        Raises (when called):
-            VariableUsageError: a NaN or infinite value (no sample is added).
+        Raises:
+            UnknownVariableError, VariableUsageError: a name that is not a Real input.
+            (when called) VariableUsageError: a NaN or infinite value (no
+            sample is added); AdapterStateError: before initialisation or
+            after close().
         """
         for name in names:
             var = self._variable(name)
             if var.causality != "input" or var.kind != REAL:
                 raise VariableUsageError(f"{name!r} is not a Real input of {self.fmu_path}")
         series = [self._series(name) for name in names]
-        isfinite = math.isfinite
+        isfinite, lock = math.isfinite, self._lock
 
-        def set_values(time, *values) -> None:
+        def set_values(time: TimeLike, *values: float) -> None:
             for name, value in zip(names, values):
                 if not isfinite(value):
                     raise VariableUsageError(f"refused non-finite value {value} for input "
                                              f"{name!r}")
-            t = self._sample_time(time)
-            for s, value in zip(series, values):
-                s.add(t, float(value))
-            self._inputs_set_at = None
+            with lock:
+                if self._closed:
+                    raise self._closed_error("input_setter's function")
+                self._require_initialized("input_setter's function")
+                t = self._sample_time(time)
+                for s, value in zip(series, values):
+                    s.add(t, float(value))
+                self._inputs_set_at = None
         return set_values
 
-    def output_reader(self, *names: str):
-        """A function returning the current values of the outputs `names`."""
-        readers = []
-        for name in names:
-            self.get_output_value(name)  # checks the name, caches its reader
-            readers.append(self._output_readers[name])
-        return lambda: tuple(read() for read in readers)
+    @_open_only
+    def output_reader(self, *names: str) -> Callable[[], tuple]:
+        """A function returning the current values of the outputs `names`.
 
-    def _checked_input(self, name: str, value):
+        Raises:
+            UnknownVariableError, VariableUsageError: a name that is not an output.
+            (when called) AdapterStateError: after close().
+        """
+        readers = [self._output_read(name) for name in names]
+        lock = self._lock
+
+        def read_all() -> tuple:
+            with lock:
+                if self._closed:
+                    raise self._closed_error("output_reader's function")
+                return tuple(read() for read in readers)
+        return read_all
+
+    def _checked_input(self, name: str, value: Any) -> float | int | bool:
         var = self._variable(name)
         if var.causality != "input":
             raise VariableUsageError(f"{name!r} is not an input of {self.fmu_path} "
                                      f"(its causality is {var.causality})")
-        value = var.convert(value)
-        if var.kind == REAL and not math.isfinite(value):
-            raise VariableUsageError(f"refused non-finite value {value} for input {name!r}")
-        return value
+        return var.convert(value)
 
     def _series(self, name: str) -> InputSeries:
-        """The samples of input `name`, made on first use."""
+        """The samples of input `name`, made on first use with the value it
+        has at the start (its initial or start value) as its sample there:
+        the C++ adapter stores that sample at exit_initialization_mode, and a
+        series made later must interpolate from it the same way."""
         series = self._inputs.get(name)
         if series is None:
             var = self._variables[name]
             initial = self._initial_values.get(name, var.start_value())
             series = InputSeries(initial, self.interpolate_input and var.kind == REAL)
+            series.add(self._start_time, initial)
             self._inputs[name] = series
             self._feed = None
         return series
 
-    def _add_sample(self, name: str, t: float, value, checked: bool = False) -> None:
-        if not checked:
-            value = self._checked_input(name, value)
+    def _add_sample(self, name: str, t: float, value: float | int | bool) -> None:
         self._series(name).add(t, value)
         self._inputs_set_at = None
 
-    def _build_feed(self):
+    def _build_feed(self) -> list:
         """One function per value kind in use that sets all inputs of that
         kind to their values at a time, in one FMI call."""
         feed = []
@@ -456,40 +544,39 @@ class FMIAdapter:
 
     # --------------------------------------------------------------- stepping
     def _to_fmu_time(self, t: TimeLike) -> float:
-        return (_nsec(t) - self._offset_ns) * 1e-9
+        return (nsec(t) - self._offset_ns) * 1e-9
 
     def _require_stepping(self, function: str) -> None:
-        if self._closed:
-            raise AdapterStateError(f"{function} on a closed FMIAdapter")
         if self._in_initialization:
             raise AdapterStateError(f"{function} in initialization mode: "
                                     "call exit_initialization_mode first")
 
+    @_open_only
     def do_step(self, step: TimeLike | None = None) -> rospy.Time:
         """One communication step (the adapter's step size unless `step` is
         given), with every input set to its value at the step's start, and
         to its value at the step's end afterwards (for direct feedthrough).
 
-        Returns the new simulation time (ROS time).
+        Returns:
+            The new simulation time (ROS time).
 
         Raises:
             StopTimeReached: the step would pass the stop time (when honoured).
-            FMIAdapterError: the step is not positive, or the FMU cannot vary its step.
+            FMIAdapterError: the step is not a positive whole number of
+                nanoseconds, or the FMU cannot vary its step.
             FMUCallError: the FMU refused the step.
         """
         self._require_stepping("do_step")
         if step is None:
             h = self._step
         else:
-            h = _seconds(step)
-            if not h > 0.0:
-                raise FMIAdapterError(f"step {h} s is not positive")
-            if abs(h - self._step) > 1e-12 and not self.can_handle_variable_communication_step_size():
+            h = checked_step(step, "do_step: step", self._fmu_time)
+            if abs(h - self._step) > 1e-12 and not self._can_vary_step():
                 raise FMIAdapterError(f"{self.fmu_path} cannot handle a variable communication "
                                       f"step size; it steps by {self._step} s only")
         self._step_once(h)
         self._apply_inputs_at(self._fmu_time)
-        return self.get_simulation_time()
+        return self._simulation_time()
 
     def _step_once(self, h: float) -> None:
         t = self._fmu_time
@@ -506,20 +593,32 @@ class FMIAdapter:
             self._fmu_time = self._anchor = t + h
             self._steps = 0
 
-    def do_steps_until(self, time: TimeLike) -> None:
+    @_open_only
+    def do_steps_until(self, time: TimeLike, max_steps: int | None = None) -> bool:
         """Step (at the step size) as far as ROS `time` allows: the last step
         ends at or before it, within a millionth of a step. Each step takes
         the inputs at its start; at the end they are set to their values at
         the time reached, so that outputs with direct feedthrough are those
-        of that time. With the stop
-        time honoured, stepping ends there (``reached_stop_time``). Read the
-        time reached with ``get_simulation_time``.
+        of that time. With the stop time honoured, stepping ends there
+        (``reached_stop_time``). Read the time reached with
+        ``get_simulation_time``.
+
+        Args:
+            time: the ROS time to step to.
+            max_steps: take at most this many steps and return False if
+                `time` is not reached yet (call again to go on): a node keeps
+                its thread responsive this way. Without it, a call that
+                would take more than the adapter's ``max_steps`` is refused.
+
+        Returns:
+            True when there is nothing left to step to `time` (also at the
+            stop time); False when `max_steps` ended it earlier.
 
         Raises:
-            FMIAdapterError: `time` is before the current simulation time.
+            FMIAdapterError: `time` is before the current simulation time, or
+                it would take more than the adapter's ``max_steps`` steps.
         """
-        if self._in_initialization or self._closed:
-            self._require_stepping("do_steps_until")
+        self._require_stepping("do_steps_until")
         target = self._to_fmu_time(time)
         h, slack = self._step, self._slack
         if target < self._fmu_time - slack:  # as is_after
@@ -530,6 +629,22 @@ class FMIAdapter:
         stopped = limit > self._stop_limit  # the stop time comes first
         if stopped:
             limit = self._stop_limit
+        reached = True
+        steps_needed = (limit - self._fmu_time) / h
+        if max_steps is None:
+            if steps_needed > self._max_steps + 1:
+                raise FMIAdapterError(
+                    f"do_steps_until: reaching FMU time {target:.9g} s from {self._fmu_time:.9g} s "
+                    f"takes {steps_needed:.3g} steps of {h:g} s, more than max_steps = "
+                    f"{self._max_steps} of {self.fmu_path}; step in parts (max_steps=...) or "
+                    "use a larger step size")
+        elif isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+            raise FMIAdapterError(f"do_steps_until: max_steps {max_steps!r} must be an "
+                                  "integer >= 1")
+        elif steps_needed >= max_steps + 1:
+            # exactly max_steps more steps fit below this limit
+            limit = self._anchor + (self._steps + max_steps + 0.5) * h
+            reached = stopped = False
         if self._coalesce:
             self._coalesced_steps_until(limit)
         else:
@@ -540,6 +655,7 @@ class FMIAdapter:
         self._apply_inputs_at(self._fmu_time)
         if stopped:
             self.reached_stop_time = True
+        return reached
 
     def _coalesced_steps_until(self, limit: float) -> None:
         """Whole steps up to `limit`, each stretch of held inputs as one doStep."""
@@ -559,39 +675,42 @@ class FMIAdapter:
             self._steps += n
             self._fmu_time = self._anchor + self._steps * h
 
-    def get_simulation_time(self) -> rospy.Time:
-        """The FMU's time as ROS time."""
+    def _simulation_time(self) -> rospy.Time:
         return rospy.Time(nsecs=self._offset_ns + int(round(self._fmu_time * 1e9)))
 
+    @_open_only
+    def get_simulation_time(self) -> rospy.Time:
+        """The FMU's time as ROS time."""
+        return self._simulation_time()
+
+    @_open_only
     def is_after(self, time: TimeLike) -> bool:
         """Whether the simulation time is past ROS `time` (by more than the
         slack of do_steps_until), without building a rospy.Time."""
         return self._to_fmu_time(time) < self._fmu_time - self._slack
 
+    @_open_only
     def get_fmu_time(self) -> float:
         """The FMU's own time in seconds."""
         return self._fmu_time
 
     # ---------------------------------------------------------------- values
-    def _write(self, var: _Variable, value, function: str) -> None:
-        if var.write is None:
-            var.convert(value)  # raises the message naming the type
-        var.write((value,))
+    @_open_only
+    def get_value(self, name: str) -> float | int | bool:
+        """The current value of any variable (float, int or bool).
 
-    def get_value(self, name: str):
-        """The current value of any variable (float, int or bool)."""
+        Raises:
+            UnknownVariableError: no such variable.
+            VariableUsageError: a type the adapter does not read.
+        """
         var = self._variable(name)
         if var.read is None:
             raise VariableUsageError(f"variable {name!r} has a type the adapter does not read")
         value = var.read()
         return bool(value) if var.kind == BOOLEAN else value
 
-    def get_output_value(self, name: str):
-        """The current value of output `name`.
-
-        Raises:
-            VariableUsageError: `name` is not an output.
-        """
+    def _output_read(self, name: str) -> Callable[[], Any]:
+        """The cached reader of output `name`."""
         read = self._output_readers.get(name)
         if read is None:
             var = self._variable(name)
@@ -602,4 +721,14 @@ class FMIAdapter:
                 raise VariableUsageError(f"output {name!r} has a type the adapter does not read")
             read = var.read if var.kind != BOOLEAN else (lambda r=var.read: bool(r()))
             self._output_readers[name] = read
-        return read()
+        return read
+
+    @_open_only
+    def get_output_value(self, name: str) -> float | int | bool:
+        """The current value of output `name`.
+
+        Raises:
+            UnknownVariableError: no such variable.
+            VariableUsageError: `name` is not an output.
+        """
+        return self._output_read(name)()

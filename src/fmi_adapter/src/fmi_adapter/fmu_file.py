@@ -18,6 +18,7 @@ from .errors import FMUFileError, FMUValidationWarning
 CO_SIMULATION = "CoSimulation"
 MODEL_EXCHANGE = "ModelExchange"
 INTERFACES = (CO_SIMULATION, MODEL_EXCHANGE)
+SCHEDULED_EXECUTION = "ScheduledExecution"
 
 
 @dataclass
@@ -32,9 +33,11 @@ class OpenedFMU:
 
     @property
     def fmi_major(self) -> int:
+        """The FMI major version (2 or 3)."""
         return int(self.model_description.fmiVersion.split(".")[0])
 
     def remove(self) -> None:
+        """Remove the unpacking folder."""
         shutil.rmtree(self.unzip_dir, ignore_errors=True)
 
 
@@ -90,14 +93,26 @@ def open_fmu(path: str, interface: str | None = None, tmp_path: str | None = Non
     if major not in (2, 3):
         raise FMUFileError(f"{path} is an FMI {md.fmiVersion} FMU; FMI 2.0 and 3.0 are supported")
     offered = {CO_SIMULATION: md.coSimulation, MODEL_EXCHANGE: md.modelExchange}
+    # FMI 3.0's third interface: the importer activates model partitions by
+    # clocks; a stepping adapter has no clocks to give it.
+    scheduled = getattr(md, "scheduledExecution", None) is not None
+    if interface is not None and interface not in INTERFACES:
+        raise FMUFileError(f"unknown FMI interface {interface!r}; use one of {INTERFACES}"
+                           + (" (ScheduledExecution is not run by the adapter)"
+                              if interface == SCHEDULED_EXECUTION else ""))
+    have = [name for name, kind in offered.items() if kind is not None]
+    if not have:
+        if scheduled:
+            raise FMUFileError(f"{path} offers only {SCHEDULED_EXECUTION}, which the adapter "
+                               f"does not run (it runs {' and '.join(INTERFACES)})")
+        raise FMUFileError(f"{path} offers no interface at all (neither "
+                           f"{' nor '.join(INTERFACES)} in its modelDescription.xml)")
     if interface is None:
         interface = CO_SIMULATION if md.coSimulation else MODEL_EXCHANGE
-    elif interface not in INTERFACES:
-        raise FMUFileError(f"unknown FMI interface {interface!r}; use one of {INTERFACES}")
     if offered[interface] is None:
-        have = [name for name, kind in offered.items() if kind is not None]
-        raise FMUFileError(f"{path} does not offer {interface} (it offers "
-                           f"{', '.join(have) if have else 'no interface at all'})")
+        if scheduled:
+            have.append(SCHEDULED_EXECUTION + ", which the adapter does not run")
+        raise FMUFileError(f"{path} does not offer {interface} (it offers {', '.join(have)})")
 
     platform = fmpy.platform  # fmpy names FMI 3.0 platform tuples the same way
     platforms = [p for p in fmpy.supported_platforms(path) if p != "c-code"]

@@ -7,16 +7,19 @@ made once, which is what keeps the adapter as fast as a bare fmpy loop.
 from __future__ import annotations
 
 import logging
+import os
 from collections import deque
 from ctypes import POINTER, byref, c_bool, c_double, c_int, c_int32, c_size_t, c_uint, c_void_p
 
+from fmpy import platform as fmpy_platform
+from fmpy import sharedLibraryExtension
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from . import fmu_file
-from .errors import FMUCallError
+from .errors import FMUCallError, FMUFileError
 
 LOG = logging.getLogger("fmi_adapter.fmu")
 
@@ -32,6 +35,11 @@ KIND_OF_TYPE = {
 _LOG_LEVEL = {0: logging.DEBUG, 1: logging.WARNING, 2: logging.WARNING, 3: logging.ERROR,
               4: logging.CRITICAL}
 _FAILED = 2  # fmi2Discard/fmi3Discard and worse
+
+
+def _without_unzip_dir(message: str, unzip_dir: str) -> str:
+    """fmpy's message, with the temporary folder (gone by now) left out."""
+    return message.replace(unzip_dir + os.sep, "").replace(unzip_dir, "<unpacked FMU>")
 
 
 class ValueAccess:
@@ -68,13 +76,26 @@ class FMUInstance:
         self.messages: deque[str] = deque(maxlen=8)
         cls = {(False, False): FMU2Slave, (False, True): FMU2Model,
                (True, False): FMU3Slave, (True, True): FMU3Model}[(self.fmi3, self.model_exchange)]
+        # fmpy changes into the binary's folder to load it and changes back only
+        # when loading works: a broken binary would leave the process inside the
+        # unpacking folder, which is then removed, and every later relative path
+        # (the next FMU's, say) would fail.
+        cwd = os.getcwd()
         try:
             # fmpy calls the FMI 3.0 instantiation token `guid` too.
             self.fmu = cls(guid=md.guid, unzipDirectory=opened.unzip_dir,
                            modelIdentifier=opened.model_identifier, instanceName=instance_name)
-        except (OSError, AttributeError) as error:
-            raise FMUCallError("loading the binary", 3, [str(error)], opened.path) from error
-        self._instantiate()
+        except Exception as error:  # fmpy raises a bare Exception for a library it cannot load
+            binary = f"binaries/{fmpy_platform}/{opened.model_identifier}{sharedLibraryExtension}"
+            raise FMUFileError(f"{opened.path}: its binary {binary} cannot be loaded: "
+                               f"{_without_unzip_dir(str(error), opened.unzip_dir)}") from error
+        finally:
+            os.chdir(cwd)
+        try:
+            self._instantiate()
+        except BaseException:
+            self.fmu.freeLibrary()
+            raise
         dll = self.fmu.dll
         if self.fmi3:
             self.access = {REAL: ValueAccess(dll, "fmi3", "Float64", c_double, True),

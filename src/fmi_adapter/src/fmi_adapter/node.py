@@ -5,7 +5,7 @@ The contract of the C++ ``fmi_adapter_node``: private params ``~fmu_path``
 (default 0.01 s); one subscriber per FMU input and one publisher per output
 in the node's private namespace under the rosified name; every variable
 initialised from the private param of its rosified name; a ROS timer that
-runs ``do_steps_until(now)``. Also:
+steps the FMU to the current ROS time. Also:
 
 * ``~interpolate_input`` (true), ``~interface`` ("" = co-simulation where
   offered), ``~honour_stop_time`` (false: on reaching it the node ends).
@@ -15,153 +15,199 @@ runs ``do_steps_until(now)``. Also:
   than real time.
 
 Real variables travel as std_msgs/Float64, Integer as std_msgs/Int32,
-Boolean as std_msgs/Bool. A NaN or infinite input is refused with a warning
-and the last good value holds.
+Boolean as std_msgs/Bool. An input its variable cannot hold (NaN, say) is
+refused with a warning and the last good value holds. The parameters are
+checked at start (one FATAL line and exit status 1 for a bad one); private
+parameters that are neither the node's nor an FMU variable's get a warning
+with the close names.
 """
 from __future__ import annotations
 
-import threading
-import time
+from typing import Any
 
 import rospy
-from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Bool, Float64, Int32
 
 from .adapter import FMIAdapter
-from .errors import FMIAdapterError, VariableUsageError
+from .errors import AdapterStateError, FMIAdapterError, FMUCallError, VariableUsageError
 from .fmu_instance import BOOLEAN, INTEGER, REAL
+from .keep_up import CHUNK_STEPS, CatchUp
+from .params import Param, read_params, run_node, warn_unknown
+from .ros_time import ClockMaster, wait_for_ros_time
 
 MESSAGE_OF_KIND = {REAL: Float64, INTEGER: Int32, BOOLEAN: Bool}
 
+PARAMS = (
+    Param("fmu_path", None, str, doc="the FMU file to run (required)"),
+    Param("step_size", 0.0, float, "s", low=0.0, doc="communication step; 0: the FMU's default"),
+    Param("update_period", 0.01, float, "s", low=1e-4, high=3600.0,
+          doc="period of the timer that steps the FMU (clock master: of /clock)"),
+    Param("interpolate_input", True, bool, doc="interpolate between input samples (false: hold)"),
+    Param("interface", "", str, choices=("", "CoSimulation", "ModelExchange"),
+          doc="the FMI interface to run; '' = co-simulation where offered"),
+    Param("honour_stop_time", False, bool, doc="end the node at the FMU's stop time"),
+    Param("clock_master", False, bool, doc="publish /clock and own ROS time"),
+    Param("real_time_factor", 0.0, float, low=0.0,
+          doc="with clock_master: simulated s per wall s; 0 = as fast as possible"),
+)
+
 
 class FMIAdapterNode:
-    """Builds the adapter from private params and wires topics and the timer."""
+    """Builds the adapter from private params and wires topics and the timer.
 
-    def __init__(self):
-        fmu_path = rospy.get_param("~fmu_path", None)
-        if not fmu_path:
+    Raises:
+        ParameterError: a parameter of the wrong type or out of range.
+        FMIAdapterError: no ~fmu_path, or the adapter's error for the FMU and
+            the initial values from the parameters.
+    """
+
+    def __init__(self) -> None:
+        p = read_params(PARAMS)
+        if not p["fmu_path"]:
             raise FMIAdapterError(f"parameter {rospy.resolve_name('~fmu_path')} is required: "
                                   "the FMU file to run")
-        self.update_period = float(rospy.get_param("~update_period", 0.01))
-        if not self.update_period > 0.0:
-            raise FMIAdapterError(f"~update_period = {self.update_period} must be > 0")
-        interface = rospy.get_param("~interface", "") or None
-        self.adapter = FMIAdapter(
-            fmu_path, float(rospy.get_param("~step_size", 0.0)),
-            bool(rospy.get_param("~interpolate_input", True)), interface=interface,
-            honour_stop_time=bool(rospy.get_param("~honour_stop_time", False)),
-            instance_name=rospy.get_name())
-        self.lock = threading.Lock()
-        self.clock_master = bool(rospy.get_param("~clock_master", False))
-        self.real_time_factor = float(rospy.get_param("~real_time_factor", 0.0))
-        applied = self.adapter.initialize_from_ros_parameters("~")
-        if applied:
-            rospy.loginfo("%s: initial values from parameters: %s", rospy.get_name(), applied)
+        self.update_period = p["update_period"]
+        self.clock_master = p["clock_master"]
+        self.real_time_factor = p["real_time_factor"]
+        self.adapter = FMIAdapter(p["fmu_path"], p["step_size"], p["interpolate_input"],
+                                  interface=p["interface"] or None,
+                                  honour_stop_time=p["honour_stop_time"],
+                                  instance_name=rospy.get_name())
+        try:
+            self._wire()
+        except BaseException:
+            self.adapter.close()
+            raise
 
+    def _wire(self) -> None:
         a = self.adapter
+        rosified = {a.rosify_name(n) for n in a.get_all_variable_names()}
+        warn_unknown([spec.name for spec in PARAMS] + sorted(rosified))
+        self.applied = a.initialize_from_ros_parameters("~")
+        if self.applied:
+            rospy.loginfo("%s: initial values from parameters: %s", rospy.get_name(),
+                          self.applied)
         self.outputs = []
         for name in a.get_output_variable_names():
             kind = a.get_variable_kind(name)
             if kind is None:
-                rospy.logwarn("output %r has a type without a message; not published", name)
+                rospy.logwarn("%s: output %r has a type without a message; not published",
+                              rospy.get_name(), name)
                 continue
             pub = rospy.Publisher("~" + a.rosify_name(name), MESSAGE_OF_KIND[kind],
                                   queue_size=10)
-            self.outputs.append((name, pub, MESSAGE_OF_KIND[kind]))
-        self.subscribers = []
+            self.outputs.append((a.output_reader(name), pub, MESSAGE_OF_KIND[kind]))
+        self.subscribers: list = []
+        self.timer: rospy.Timer | None = None
+
+    # ------------------------------------------------------------ callbacks
+    def _subscribe_inputs(self) -> None:
+        """One subscriber per input, once the FMU runs (a sample needs ROS time)."""
+        a = self.adapter
         for name in a.get_input_variable_names():
             kind = a.get_variable_kind(name)
             if kind is None:
-                rospy.logwarn("input %r has a type without a message; not subscribed", name)
+                rospy.logwarn("%s: input %r has a type without a message; not subscribed",
+                              rospy.get_name(), name)
                 continue
             self.subscribers.append(rospy.Subscriber(
                 "~" + a.rosify_name(name), MESSAGE_OF_KIND[kind], self._on_input,
                 callback_args=name, queue_size=100))
-        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10) if self.clock_master \
-            else None
 
-    # ------------------------------------------------------------ callbacks
-    def _on_input(self, msg, name: str) -> None:
-        with self.lock:
-            try:
-                self.adapter.set_input_value(name, rospy.Time.now(), msg.data)
-            except VariableUsageError as error:
-                rospy.logwarn_throttle(1.0, f"{rospy.get_name()}: {error}; "
-                                            "the last good value holds")
+    def _on_input(self, msg: Any, name: str) -> None:
+        try:
+            self.adapter.set_input_value(name, rospy.Time.now(), msg.data)
+        except VariableUsageError as error:
+            rospy.logwarn_throttle(1.0, f"{rospy.get_name()}: {error}; "
+                                        "the last good value holds")
+        except AdapterStateError:
+            pass  # closed at shutdown: the sample has nobody to go to
 
     def _publish_outputs(self) -> None:
-        for name, pub, msg_type in self.outputs:
-            pub.publish(msg_type(self.adapter.get_output_value(name)))
+        for read, pub, msg_type in self.outputs:
+            pub.publish(msg_type(read()[0]))
 
-    def _advance(self, now: rospy.Time) -> bool:
-        """Step to `now` and publish; False once the node should end."""
-        with self.lock:
-            try:
-                self.adapter.do_steps_until(now)
-            except FMIAdapterError as error:
-                rospy.logerr_throttle(1.0, f"{rospy.get_name()}: {error}")
-                return True
-            self._publish_outputs()
-            if self.adapter.reached_stop_time:
-                rospy.loginfo("%s: the FMU reached its stop time", rospy.get_name())
-                return False
-        return True
+    def _start(self, start: rospy.Time) -> None:
+        """Leave initialisation at ROS time `start`; the FMU's refusal names
+        the values that came from parameters."""
+        try:
+            self.adapter.exit_initialization_mode(start)
+        except FMUCallError as error:
+            source = (f"the initial values from parameters {self.applied}"
+                      if self.applied else "its start values")
+            raise FMIAdapterError(f"the FMU refused {source}: {error}") from error
+        self._publish_outputs()
+        self._subscribe_inputs()
 
     # ------------------------------------------------------------------ run
     def run(self) -> None:
+        """Step the FMU until shutdown (or its stop time, when honoured).
+
+        Raises:
+            FMIAdapterError: the FMU refused its initial values, or (clock
+                master) a step failed.
+        """
         if self.clock_master:
             self._run_as_clock_master()
             return
         start = wait_for_ros_time()
-        with self.lock:
-            self.adapter.exit_initialization_mode(start)
-            self._publish_outputs()
+        if rospy.is_shutdown():
+            return
+        self._start(start)
+        self.catch_up = CatchUp(self.adapter, self.update_period,
+                                report=lambda m: rospy.logwarn("%s: %s", rospy.get_name(), m))
         self.timer = rospy.Timer(rospy.Duration.from_sec(self.update_period), self._on_timer)
         rospy.spin()
 
-    def _on_timer(self, event) -> None:
-        if not self._advance(rospy.Time.now()):
-            self.timer.shutdown()
+    def _on_timer(self, event: Any) -> None:
+        try:
+            self.catch_up.advance(rospy.Time.now())
+            self._publish_outputs()
+            stop = self.adapter.reached_stop_time
+        except AdapterStateError:
+            return  # closed by the shutdown while this tick ran
+        except FMIAdapterError as error:
+            rospy.logerr_throttle(1.0, f"{rospy.get_name()}: {error}")
+            return
+        except rospy.ROSException:
+            if rospy.is_shutdown():
+                return  # publishers closed by the shutdown
+            raise
+        if stop:
+            rospy.loginfo("%s: the FMU reached its stop time", rospy.get_name())
+            if self.timer is not None:
+                self.timer.shutdown()
             rospy.signal_shutdown("FMU stop time reached")
 
     def _run_as_clock_master(self) -> None:
-        period = rospy.Duration.from_sec(self.update_period)
-        sim = rospy.Time(0, 1)  # not zero: zero means "no clock yet" to other nodes
-        self.clock_pub.publish(Clock(sim))
-        with self.lock:
-            self.adapter.exit_initialization_mode(sim)
+        master = ClockMaster(self._advance_to, self.update_period, self.real_time_factor,
+                             name=rospy.get_name())
+        self._start(rospy.Time.from_sec(master.start))
+        master.run()
+
+    def _advance_to(self, t: float) -> bool:
+        """ClockMaster's step: the FMU to simulated time `t`; False at the stop time."""
+        target = rospy.Time.from_sec(t)
+        try:
+            while not self.adapter.do_steps_until(target, max_steps=CHUNK_STEPS):
+                if rospy.is_shutdown():
+                    return False
             self._publish_outputs()
-        wall_start = time.monotonic()
-        while not rospy.is_shutdown():
-            sim = sim + period
-            if not self._advance(sim):
-                break
-            self.clock_pub.publish(Clock(sim))
-            if self.real_time_factor > 0.0:
-                ahead = (sim.to_sec() / self.real_time_factor) - (time.monotonic() - wall_start)
-                if ahead > 0:
-                    time.sleep(ahead)
+        except AdapterStateError:
+            return False
+        if self.adapter.reached_stop_time:
+            rospy.loginfo("%s: the FMU reached its stop time", rospy.get_name())
+            return False
+        return True
 
-
-def wait_for_ros_time() -> rospy.Time:
-    """ROS time, once there is one: under simulated time it is zero until
-    the first /clock arrives, and an FMU must not start at zero then."""
-    now = rospy.Time.now()
-    while now.is_zero() and not rospy.is_shutdown():
-        time.sleep(0.005)
-        now = rospy.Time.now()
-    return now
+    def close(self) -> None:
+        """Stop the timer and free the FMU (waits for a step in progress)."""
+        if self.timer is not None:
+            self.timer.shutdown()
+        self.adapter.close()
 
 
 def main() -> int:
-    rospy.init_node("fmi_adapter_node")
-    try:
-        node = FMIAdapterNode()
-    except FMIAdapterError as error:
-        rospy.logfatal("%s: %s", rospy.get_name(), error)
-        return 1
-    try:
-        node.run()
-    finally:
-        node.adapter.close()
-    return 0
+    """The node's entry point; returns the exit status."""
+    return run_node("fmi_adapter_node", FMIAdapterNode, FMIAdapterNode.run,
+                    errors=(FMIAdapterError,), close=FMIAdapterNode.close)

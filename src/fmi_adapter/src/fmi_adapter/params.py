@@ -113,6 +113,13 @@ def check_value(spec: Param, value: Any, resolved_name: str | None = None) -> An
             raise fail
         converted = value
     elif spec.kind is float:
+        if isinstance(value, str):
+            # rosparam reads `_step:=1e-3` as text (YAML 1.1 wants 1.0e-3): a
+            # number in exponent form is still meant as a number.
+            try:
+                value = float(value)
+            except ValueError:
+                raise fail from None
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise fail
         converted = float(value)
