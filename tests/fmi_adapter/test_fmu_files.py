@@ -66,3 +66,41 @@ def test_schema_problem_loads_with_one_warning(tmp_path):
             a.do_steps_until(0.01)
             assert a.get_value("steps") == 10
     assert len([w for w in record if issubclass(w.category, FMUValidationWarning)]) == 1
+
+
+DELAY3 = built_fmu("fmi_adapter", "fmus/fmi3/TransportDelay.fmu")
+COSIM3 = ('<CoSimulation\n    modelIdentifier="TransportDelay"\n'
+          '    canHandleVariableCommunicationStepSize="true"\n'
+          '    canGetAndSetFMUState="true"\n    canSerializeFMUState="true"/>')
+
+
+def test_scheduled_execution_only_is_named_as_such(tmp_path):
+    # The Reference FMUs' Clocks offers only FMI 3.0's ScheduledExecution.
+    path = repack(DELAY3, tmp_path / "clocks.fmu", edit=lambda xml: xml.replace(
+        COSIM3, '<ScheduledExecution modelIdentifier="TransportDelay"/>'))
+    with pytest.raises(FMUFileError, match=r"clocks.fmu offers only ScheduledExecution, which "
+                                           r"the adapter does not run"):
+        FMIAdapter(path, 0.001)
+
+
+def test_an_fmu_without_any_interface(tmp_path):
+    path = repack(DELAY3, tmp_path / "none.fmu", edit=lambda xml: xml.replace(COSIM3, ""))
+    with pytest.raises(FMUFileError, match=r"none.fmu offers no interface at all"):
+        FMIAdapter(path, 0.001)
+
+
+def test_asking_for_scheduled_execution_says_it_is_not_run():
+    with pytest.raises(FMUFileError, match=r"unknown FMI interface 'ScheduledExecution'.*"
+                                           r"not run by the adapter"):
+        FMIAdapter(DELAY3, interface="ScheduledExecution")
+
+
+def test_a_binary_without_the_fmi_functions(tmp_path):
+    # A real shared library, but not an FMU's: the maths library.
+    with open("/usr/lib/x86_64-linux-gnu/libm.so.6", "rb") as f:
+        data = f.read()
+    path = repack(DELAY2, tmp_path / "nofmi.fmu", drop_prefix="binaries/",
+                  extra={"binaries/linux64/TransportDelay.so": data})
+    with pytest.raises(FMUFileError, match=r"nofmi.fmu: its binary "
+                                           r"binaries/linux64/TransportDelay.so cannot be loaded"):
+        FMIAdapter(path, 0.001)

@@ -635,7 +635,7 @@ class FMIAdapter:
             if steps_needed > self._max_steps + 1:
                 raise FMIAdapterError(
                     f"do_steps_until: reaching FMU time {target:.9g} s from {self._fmu_time:.9g} s "
-                    f"takes {steps_needed:.3g} steps of {h:g} s, more than max_steps = "
+                    f"takes {int(steps_needed)} steps of {h:g} s, more than max_steps = "
                     f"{self._max_steps} of {self.fmu_path}; step in parts (max_steps=...) or "
                     "use a larger step size")
         elif isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:

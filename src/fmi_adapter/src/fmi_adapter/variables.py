@@ -12,6 +12,8 @@ import math
 import numbers
 from typing import Any, Callable
 
+import numpy as np
+
 from .errors import VariableUsageError
 from .fmu_instance import BOOLEAN, INTEGER, KIND_OF_TYPE, REAL, FMUInstance
 
@@ -68,7 +70,7 @@ class Variable:
                                      "Boolean are)")
         # bool is a number in Python; for a Real or an Integer it is a slip, not a value.
         if self.kind == REAL:
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
                 raise self._refuse(value)
             converted = float(value)
             if not math.isfinite(converted):
@@ -76,7 +78,7 @@ class Variable:
                                          f"{self.name!r}: it must be {_ALLOWED[REAL]}")
             return converted
         if self.kind == INTEGER:
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
                 raise self._refuse(value)
             if isinstance(value, numbers.Integral):
                 converted_int = int(value)
@@ -95,7 +97,7 @@ class Variable:
             if word in _FALSE_WORDS:
                 return False
             raise self._refuse(value)
-        if isinstance(value, bool) or type(value).__name__ == "bool_":  # numpy's bool too
+        if isinstance(value, (bool, np.bool_)):
             return bool(value)
         if isinstance(value, numbers.Real) and value in (0, 1):
             return bool(value)
