@@ -8,6 +8,7 @@
 
 #include "fmi3Functions.h"
 #include "instance.h"
+#include "call_states.h"
 
 typedef struct {
     fmi3InstanceEnvironment env;
@@ -28,9 +29,11 @@ static void log_to_fmi3(const void *env, const char *name, int status, const cha
 }
 
 #define INST(c) (((Component *)(c))->inst)
-#define REQUIRE(c, modes) do { \
-        if (!(c) || instance_require(INST(c), __func__, (modes)) != MODEL_OK) return fmi3Error; \
-    } while (0)
+/* Refuse the call unless the instance exists and is in one of the modes
+   that call_states.h allows `fn`; refuse a NULL pointer argument. */
+#define REQUIRE(c, fn) REQUIRE_STATE(c, fn, fmi3Error)
+#define NOT_NULL(c, fn, p) REQUIRE_POINTER(c, fn, p, fmi3Error)
+#define ARRAY(c, fn, p, n) REQUIRE_ARRAY(c, fn, p, n, fmi3Error)
 #define UNSUPPORTED(c) do { if (!(c)) return fmi3Error; \
         return (fmi3Status)instance_unsupported(INST(c), __func__); } while (0)
 
@@ -55,8 +58,8 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
-    (void)nCategories; (void)categories;
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3SetDebugLogging);
+    ARRAY(c, fmi3SetDebugLogging, categories, nCategories);
     INST(c)->logging_on = loggingOn;
     return fmi3OK;
 }
@@ -108,30 +111,29 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefi
                                        fmi3Float64 tolerance, fmi3Float64 startTime,
                                        fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
-    REQUIRE(c, MODE_BIT(MODE_INSTANTIATED));
+    REQUIRE(c, fmi3EnterInitializationMode);
     instance_setup(INST(c), startTime);
     return (fmi3Status)instance_enter_initialization(INST(c));
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
-    REQUIRE(c, MODE_BIT(MODE_INITIALIZATION));
+    REQUIRE(c, fmi3ExitInitializationMode);
     return (fmi3Status)instance_exit_initialization(INST(c));
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance c) {
-    REQUIRE(c, MODE_BIT(MODE_EVENT) | MODE_BIT(MODE_CONTINUOUS_TIME));
+    REQUIRE(c, fmi3EnterEventMode);
     INST(c)->mode = MODE_EVENT;
     return fmi3OK;
 }
 
 fmi3Status fmi3Terminate(fmi3Instance c) {
-    REQUIRE(c, MODE_BIT(MODE_STEP) | MODE_BIT(MODE_EVENT) | MODE_BIT(MODE_CONTINUOUS_TIME) |
-                   MODE_BIT(MODE_ERROR));
+    REQUIRE(c, fmi3Terminate);
     return (fmi3Status)instance_terminate(INST(c));
 }
 
 fmi3Status fmi3Reset(fmi3Instance c) {
-    if (!c) return fmi3Error;
+    REQUIRE(c, fmi3Reset);
     return (fmi3Status)instance_reset(INST(c));
 }
 
@@ -139,7 +141,9 @@ fmi3Status fmi3Reset(fmi3Instance c) {
 
 fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                           fmi3Float64 values[], size_t nValues) {
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3GetFloat64);
+    ARRAY(c, fmi3GetFloat64, vr, nvr);
+    ARRAY(c, fmi3GetFloat64, values, nvr);
     if (nValues < nvr) return (fmi3Status)instance_unsupported(INST(c), "arrays in fmi3GetFloat64");
     for (size_t k = 0; k < nvr; k++)
         if (instance_get_real(INST(c), vr[k], &values[k]) != MODEL_OK) return fmi3Error;
@@ -148,7 +152,9 @@ fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t 
 
 fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                           const fmi3Float64 values[], size_t nValues) {
-    REQUIRE(c, SETTABLE_MODES);
+    REQUIRE(c, fmi3SetFloat64);
+    ARRAY(c, fmi3SetFloat64, vr, nvr);
+    ARRAY(c, fmi3SetFloat64, values, nvr);
     if (nValues < nvr) return (fmi3Status)instance_unsupported(INST(c), "arrays in fmi3SetFloat64");
     for (size_t k = 0; k < nvr; k++)
         if (instance_set_real(INST(c), vr[k], values[k]) != MODEL_OK) return fmi3Error;
@@ -157,7 +163,9 @@ fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t 
 
 fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                         fmi3Int32 values[], size_t nValues) {
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3GetInt32);
+    ARRAY(c, fmi3GetInt32, vr, nvr);
+    ARRAY(c, fmi3GetInt32, values, nvr);
     if (nValues < nvr) return (fmi3Status)instance_unsupported(INST(c), "arrays in fmi3GetInt32");
     for (size_t k = 0; k < nvr; k++)
         if (instance_get_integer(INST(c), vr[k], &values[k]) != MODEL_OK) return fmi3Error;
@@ -166,7 +174,9 @@ fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nv
 
 fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                         const fmi3Int32 values[], size_t nValues) {
-    REQUIRE(c, SETTABLE_MODES);
+    REQUIRE(c, fmi3SetInt32);
+    ARRAY(c, fmi3SetInt32, vr, nvr);
+    ARRAY(c, fmi3SetInt32, values, nvr);
     if (nValues < nvr) return (fmi3Status)instance_unsupported(INST(c), "arrays in fmi3SetInt32");
     for (size_t k = 0; k < nvr; k++)
         if (instance_set_integer(INST(c), vr[k], values[k]) != MODEL_OK) return fmi3Error;
@@ -175,7 +185,9 @@ fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nv
 
 fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                           fmi3Boolean values[], size_t nValues) {
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3GetBoolean);
+    ARRAY(c, fmi3GetBoolean, vr, nvr);
+    ARRAY(c, fmi3GetBoolean, values, nvr);
     if (nValues < nvr) return (fmi3Status)instance_unsupported(INST(c), "arrays in fmi3GetBoolean");
     for (size_t k = 0; k < nvr; k++)
         if (instance_get_boolean(INST(c), vr[k], &values[k]) != MODEL_OK) return fmi3Error;
@@ -184,7 +196,9 @@ fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t 
 
 fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                           const fmi3Boolean values[], size_t nValues) {
-    REQUIRE(c, SETTABLE_MODES);
+    REQUIRE(c, fmi3SetBoolean);
+    ARRAY(c, fmi3SetBoolean, vr, nvr);
+    ARRAY(c, fmi3SetBoolean, values, nvr);
     if (nValues < nvr) return (fmi3Status)instance_unsupported(INST(c), "arrays in fmi3SetBoolean");
     for (size_t k = 0; k < nvr; k++)
         if (instance_set_boolean(INST(c), vr[k], values[k]) != MODEL_OK) return fmi3Error;
@@ -195,14 +209,18 @@ fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t 
 #define NO_VARIABLES_OF(get, set, type, name)                                                 \
     fmi3Status get(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, type values[], \
                    size_t nValues) {                                                          \
-        (void)values; (void)nValues;                                                          \
-        REQUIRE(c, ANY_MODE);                                                                 \
+        (void)nValues;                                                                        \
+        REQUIRE(c, get);                                                                      \
+        ARRAY(c, get, vr, nvr);                                                               \
+        ARRAY(c, get, values, nvr);                                                           \
         return nvr ? (fmi3Status)instance_no_such_variable(INST(c), name, vr[0]) : fmi3OK;   \
     }                                                                                         \
     fmi3Status set(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,                 \
                    const type values[], size_t nValues) {                                     \
-        (void)values; (void)nValues;                                                          \
-        REQUIRE(c, SETTABLE_MODES);                                                           \
+        (void)nValues;                                                                        \
+        REQUIRE(c, set);                                                                      \
+        ARRAY(c, set, vr, nvr);                                                               \
+        ARRAY(c, set, values, nvr);                                                           \
         return nvr ? (fmi3Status)instance_no_such_variable(INST(c), name, vr[0]) : fmi3OK;   \
     }
 
@@ -218,29 +236,37 @@ NO_VARIABLES_OF(fmi3GetString, fmi3SetString, fmi3String, "String")
 
 fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                          size_t valueSizes[], fmi3Binary values[], size_t nValues) {
-    (void)valueSizes; (void)values; (void)nValues;
-    REQUIRE(c, ANY_MODE);
+    (void)nValues;
+    REQUIRE(c, fmi3GetBinary);
+    ARRAY(c, fmi3GetBinary, vr, nvr);
+    ARRAY(c, fmi3GetBinary, values, nvr);
+    ARRAY(c, fmi3GetBinary, valueSizes, nvr);
     return nvr ? (fmi3Status)instance_no_such_variable(INST(c), "Binary", vr[0]) : fmi3OK;
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                          const size_t valueSizes[], const fmi3Binary values[], size_t nValues) {
-    (void)valueSizes; (void)values; (void)nValues;
-    REQUIRE(c, SETTABLE_MODES);
+    (void)nValues;
+    REQUIRE(c, fmi3SetBinary);
+    ARRAY(c, fmi3SetBinary, vr, nvr);
+    ARRAY(c, fmi3SetBinary, values, nvr);
+    ARRAY(c, fmi3SetBinary, valueSizes, nvr);
     return nvr ? (fmi3Status)instance_no_such_variable(INST(c), "Binary", vr[0]) : fmi3OK;
 }
 
 fmi3Status fmi3GetClock(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                         fmi3Clock values[]) {
-    (void)values;
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3GetClock);
+    ARRAY(c, fmi3GetClock, vr, nvr);
+    ARRAY(c, fmi3GetClock, values, nvr);
     return nvr ? (fmi3Status)instance_no_such_variable(INST(c), "Clock", vr[0]) : fmi3OK;
 }
 
 fmi3Status fmi3SetClock(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                         const fmi3Clock values[]) {
-    (void)values;
-    REQUIRE(c, SETTABLE_MODES);
+    REQUIRE(c, fmi3SetClock);
+    ARRAY(c, fmi3SetClock, vr, nvr);
+    ARRAY(c, fmi3SetClock, values, nvr);
     return nvr ? (fmi3Status)instance_no_such_variable(INST(c), "Clock", vr[0]) : fmi3OK;
 }
 
@@ -264,37 +290,44 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance c, fmi3ValueReference depend
 /* ------------------------------------------------------------- FMU state */
 
 fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *state) {
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3GetFMUState);
+    NOT_NULL(c, fmi3GetFMUState, state);
     return (fmi3Status)instance_get_state(INST(c), state);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState state) {
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3SetFMUState);
+    NOT_NULL(c, fmi3SetFMUState, state);
     return (fmi3Status)instance_set_state(INST(c), state);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *state) {
-    (void)c;
-    instance_free_state(state);
+    REQUIRE(c, fmi3FreeFMUState);
+    instance_free_state(state); /* NULL or *state NULL: nothing to free */
     return fmi3OK;
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState state, size_t *size) {
-    (void)state;
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3SerializedFMUStateSize);
+    NOT_NULL(c, fmi3SerializedFMUStateSize, state);
+    NOT_NULL(c, fmi3SerializedFMUStateSize, size);
     *size = instance_state_size();
     return fmi3OK;
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState state, fmi3Byte bytes[],
                                  size_t size) {
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3SerializeFMUState);
+    NOT_NULL(c, fmi3SerializeFMUState, state);
+    ARRAY(c, fmi3SerializeFMUState, bytes, size);
     return (fmi3Status)instance_serialize_state(INST(c), state, bytes, size);
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte bytes[], size_t size,
                                    fmi3FMUState *state) {
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3DeserializeFMUState);
+    ARRAY(c, fmi3DeserializeFMUState, bytes, size);
+    NOT_NULL(c, fmi3DeserializeFMUState, state);
     return (fmi3Status)instance_deserialize_state(INST(c), bytes, size, state);
 }
 
@@ -371,7 +404,7 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance c, const fmi3ValueReference vr[], s
 }
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance c) {
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3EvaluateDiscreteStates);
     return fmi3OK;
 }
 
@@ -381,7 +414,13 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesN
                                     fmi3Boolean *valuesOfContinuousStatesChanged,
                                     fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-    REQUIRE(c, MODE_BIT(MODE_EVENT) | MODE_BIT(MODE_STEP));
+    REQUIRE(c, fmi3UpdateDiscreteStates);
+    NOT_NULL(c, fmi3UpdateDiscreteStates, discreteStatesNeedUpdate);
+    NOT_NULL(c, fmi3UpdateDiscreteStates, terminateSimulation);
+    NOT_NULL(c, fmi3UpdateDiscreteStates, nominalsOfContinuousStatesChanged);
+    NOT_NULL(c, fmi3UpdateDiscreteStates, valuesOfContinuousStatesChanged);
+    NOT_NULL(c, fmi3UpdateDiscreteStates, nextEventTimeDefined);
+    NOT_NULL(c, fmi3UpdateDiscreteStates, nextEventTime);
     /* The SDK's models are free of events: one pass settles everything. */
     *discreteStatesNeedUpdate = fmi3False;
     *terminateSimulation = fmi3False;
@@ -395,7 +434,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesN
 /* ----------------------------------------------------------- model exchange */
 
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) {
-    REQUIRE(c, MODE_BIT(MODE_EVENT));
+    REQUIRE(c, fmi3EnterContinuousTimeMode);
     INST(c)->mode = MODE_CONTINUOUS_TIME;
     return fmi3OK;
 }
@@ -405,51 +444,59 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c,
                                        fmi3Boolean *enterEventMode,
                                        fmi3Boolean *terminateSimulation) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    REQUIRE(c, MODE_BIT(MODE_CONTINUOUS_TIME));
+    REQUIRE(c, fmi3CompletedIntegratorStep);
+    NOT_NULL(c, fmi3CompletedIntegratorStep, enterEventMode);
+    NOT_NULL(c, fmi3CompletedIntegratorStep, terminateSimulation);
     *enterEventMode = fmi3False;
     *terminateSimulation = fmi3False;
     return fmi3OK;
 }
 
 fmi3Status fmi3SetTime(fmi3Instance c, fmi3Float64 time) {
-    REQUIRE(c, MODE_BIT(MODE_EVENT) | MODE_BIT(MODE_CONTINUOUS_TIME));
+    REQUIRE(c, fmi3SetTime);
     return (fmi3Status)instance_set_time(INST(c), time);
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance c, const fmi3Float64 x[], size_t nx) {
-    REQUIRE(c, MODE_BIT(MODE_EVENT) | MODE_BIT(MODE_CONTINUOUS_TIME));
+    REQUIRE(c, fmi3SetContinuousStates);
+    ARRAY(c, fmi3SetContinuousStates, x, nx);
     return (fmi3Status)instance_set_states(INST(c), x, nx);
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 dx[], size_t nx) {
-    REQUIRE(c, RUNNING_MODES);
+    REQUIRE(c, fmi3GetContinuousStateDerivatives);
+    ARRAY(c, fmi3GetContinuousStateDerivatives, dx, nx);
     return (fmi3Status)instance_get_derivatives(INST(c), dx, nx);
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 z[], size_t nz) {
-    (void)z;
-    REQUIRE(c, RUNNING_MODES);
+    REQUIRE(c, fmi3GetEventIndicators);
+    ARRAY(c, fmi3GetEventIndicators, z, nz);
     return (fmi3Status)instance_get_event_indicators(INST(c), nz);
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t nx) {
-    REQUIRE(c, RUNNING_MODES);
+    REQUIRE(c, fmi3GetContinuousStates);
+    ARRAY(c, fmi3GetContinuousStates, x, nx);
     return (fmi3Status)instance_get_states(INST(c), x, nx);
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 nominals[], size_t nx) {
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3GetNominalsOfContinuousStates);
+    ARRAY(c, fmi3GetNominalsOfContinuousStates, nominals, nx);
     return (fmi3Status)instance_get_nominals(INST(c), nominals, nx);
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *nEventIndicators) {
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3GetNumberOfEventIndicators);
+    NOT_NULL(c, fmi3GetNumberOfEventIndicators, nEventIndicators);
     *nEventIndicators = 0;
     return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *nContinuousStates) {
-    REQUIRE(c, ANY_MODE);
+    REQUIRE(c, fmi3GetNumberOfContinuousStates);
+    NOT_NULL(c, fmi3GetNumberOfContinuousStates, nContinuousStates);
     *nContinuousStates = N_STATES;
     return fmi3OK;
 }
@@ -457,7 +504,7 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *nContinuousSt
 /* ------------------------------------------------------------ co-simulation */
 
 fmi3Status fmi3EnterStepMode(fmi3Instance c) {
-    REQUIRE(c, MODE_BIT(MODE_EVENT) | MODE_BIT(MODE_STEP));
+    REQUIRE(c, fmi3EnterStepMode);
     INST(c)->mode = MODE_STEP;
     return fmi3OK;
 }
@@ -475,7 +522,11 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint,
                       fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation,
                       fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    REQUIRE(c, MODE_BIT(MODE_STEP));
+    REQUIRE(c, fmi3DoStep);
+    NOT_NULL(c, fmi3DoStep, eventHandlingNeeded);
+    NOT_NULL(c, fmi3DoStep, terminateSimulation);
+    NOT_NULL(c, fmi3DoStep, earlyReturn);
+    NOT_NULL(c, fmi3DoStep, lastSuccessfulTime);
     fmi3Status s = (fmi3Status)instance_do_step(INST(c), currentCommunicationPoint,
                                                 communicationStepSize);
     *eventHandlingNeeded = fmi3False;

@@ -98,6 +98,11 @@ ModelStatus instance_require(Instance *c, const char *function, unsigned allowed
     return MODEL_OK;
 }
 
+ModelStatus instance_null_argument(Instance *c, const char *function, const char *argument) {
+    if (!c) return MODEL_ERROR;
+    FAIL(c, "%s: argument %s must not be NULL (in %s)", function, argument, MODE_NAME[c->mode]);
+}
+
 ModelStatus instance_setup(Instance *c, double start_time) {
     c->m.time = c->m.start_time = start_time;
     return MODEL_OK;

@@ -46,6 +46,8 @@ void instance_free(Instance *c);
 
 /* MODEL_OK, or MODEL_ERROR after logging that `function` is not allowed now. */
 ModelStatus instance_require(Instance *c, const char *function, unsigned allowed_modes);
+/* MODEL_ERROR after logging that `argument` of `function` is NULL. */
+ModelStatus instance_null_argument(Instance *c, const char *function, const char *argument);
 
 ModelStatus instance_setup(Instance *c, double start_time);
 ModelStatus instance_enter_initialization(Instance *c);
