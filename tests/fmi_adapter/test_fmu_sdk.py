@@ -21,14 +21,19 @@ OK, ERROR = 0, 3
 VR_X, VR_Y = 0, 1
 
 
+def unpacked(cls, version: int, tmp_path):
+    """fmpy's low-level object for the TransportDelay binary (not instantiated)."""
+    md = fmpy.read_model_description(DELAY[version])
+    unzipped = fmpy.extract(DELAY[version], unzipdir=str(tmp_path / f"fmu{version}"))
+    return cls(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="TransportDelay",
+               instanceName=f"raw{version}")
+
+
 class FMI2:
     """A raw FMI 2.0 TransportDelay instance with its log."""
 
     def __init__(self, tmp_path):
-        md = fmpy.read_model_description(DELAY[2])
-        unzipped = fmpy.extract(DELAY[2], unzipdir=str(tmp_path / "fmu2"))
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
-                             modelIdentifier="TransportDelay", instanceName="raw2")
+        self.fmu = unpacked(FMU2Slave, 2, tmp_path)
         self.log: list[tuple[int, str]] = []
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(
@@ -142,10 +147,7 @@ class FMI3:
     """A raw FMI 3.0 TransportDelay co-simulation instance with its log."""
 
     def __init__(self, tmp_path):
-        md = fmpy.read_model_description(DELAY[3])
-        unzipped = fmpy.extract(DELAY[3], unzipdir=str(tmp_path / "fmu3"))
-        self.fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzipped,
-                             modelIdentifier="TransportDelay", instanceName="raw3")
+        self.fmu = unpacked(FMU3Slave, 3, tmp_path)
         self.log: list[tuple[int, str]] = []
         self.fmu.instantiate(logMessage=lambda env, status, category, message:
                              self.log.append((status, message.decode())))
