@@ -182,12 +182,12 @@ class FMIAdapterNode:
     def _run_as_clock_master(self) -> None:
         master = ClockMaster(self._advance_to, self.update_period, self.real_time_factor,
                              name=rospy.get_name())
-        self._start(rospy.Time.from_sec(master.start))
+        self._start(rospy.Time(0, int(round(master.start * 1e9))))
         master.run()
 
     def _advance_to(self, t: float) -> bool:
         """ClockMaster's step: the FMU to simulated time `t`; False at the stop time."""
-        target = rospy.Time.from_sec(t)
+        target = rospy.Time(0, int(round(t * 1e9)))  # as ClockMaster publishes it
         try:
             while not self.adapter.do_steps_until(target, max_steps=CHUNK_STEPS):
                 if rospy.is_shutdown():

@@ -127,7 +127,9 @@ class ClockMaster:
 
     def publish(self) -> None:
         """Publish the current simulated time on /clock."""
-        self.pub.publish(self._Clock(self._rospy.Time.from_sec(self.time)))
+        # Rounded to the nanosecond: Time.from_sec truncates, and 1 + 3 * 0.05
+        # would go out as 1.149999999 s, off the period's grid.
+        self.pub.publish(self._Clock(self._rospy.Time(0, int(round(self.time * 1e9)))))
 
     def hold_until(self, ready: Callable[[], bool], timeout: float, what: str) -> bool:
         """Publish the start time until `ready()` or `timeout` wall seconds;
