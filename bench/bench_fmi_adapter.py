@@ -69,9 +69,12 @@ def node_cpu_share(seconds: float) -> float:
 
 def run(quick: bool = False) -> dict:
     n = 20_000 if quick else 200_000
-    # interleave, best of three each: the ratio is what matters, in one run
-    adapter = max(adapter_steps_per_second(n) for _ in range(3))
-    plain = max(fmpy_steps_per_second(n) for _ in range(3))
+    # the ratio is what matters: best of five each, the two interleaved so that
+    # a neighbour's load on the machine hits both alike
+    adapter = plain = 0.0
+    for _ in range(5):
+        adapter = max(adapter, adapter_steps_per_second(n))
+        plain = max(plain, fmpy_steps_per_second(n))
     share = node_cpu_share(3.0 if quick else 10.0)
     return {
         "fmu": "TransportDelay (FMI 2.0 CS), 1 ms step",

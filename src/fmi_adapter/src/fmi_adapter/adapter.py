@@ -103,7 +103,8 @@ class FMIAdapter:
                  interface: str | None = None, honour_stop_time: bool = False,
                  tolerance: float | None = None, instance_name: str | None = None,
                  coalesce_steps: bool = False, max_steps: int = DEFAULT_MAX_STEPS):
-        self._lock = threading.RLock()
+        # Not re-entrant: no guarded method calls another (they share private helpers).
+        self._lock = threading.Lock()
         self._closed = True
         self._initialized = False          # out of initialisation mode: may be terminated
         self._instance: FMUInstance | None = None
@@ -168,6 +169,7 @@ class FMIAdapter:
         self._inputs_set_at: float | None = None  # FMU time the inputs were last set for
         self._output_readers: dict = {}
         self._slack = 1e-6 * self._step   # "at or before" in do_steps_until
+        self._max_span = (self._max_steps + 1) * self._step  # FMU seconds in one call, at most
         self._stop_limit = (self._stop_time + 1e-9 * max(1.0, abs(self._stop_time))
                             if honour_stop_time and self._stop_time is not None else math.inf)
         self._instance.enter_initialization(
@@ -330,6 +332,10 @@ class FMIAdapter:
             VariableUsageError: time or a constant, or a value its type
                 cannot hold (see ``Variable.convert``).
         """
+        self._set_initial_value(name, value)
+
+    def _set_initial_value(self, name: str, value: Any) -> None:
+        """set_initial_value under the lock already held."""
         if not self._in_initialization:
             raise AdapterStateError(f"set_initial_value({name!r}) after initialization: "
                                     "initial values can only be set before "
@@ -367,7 +373,7 @@ class FMIAdapter:
             if rospy.has_param(key):
                 value = rospy.get_param(key)
                 try:
-                    self.set_initial_value(name, value)
+                    self._set_initial_value(name, value)
                 except VariableUsageError as error:
                     raise VariableUsageError(f"ROS parameter {rospy.resolve_name(key)} = "
                                              f"{value!r} cannot set {name!r}: {error}") from error
@@ -593,7 +599,6 @@ class FMIAdapter:
             self._fmu_time = self._anchor = t + h
             self._steps = 0
 
-    @_open_only
     def do_steps_until(self, time: TimeLike, max_steps: int | None = None) -> bool:
         """Step (at the step size) as far as ROS `time` allows: the last step
         ends at or before it, within a millionth of a step. Each step takes
@@ -618,44 +623,56 @@ class FMIAdapter:
             FMIAdapterError: `time` is before the current simulation time, or
                 it would take more than the adapter's ``max_steps`` steps.
         """
-        self._require_stepping("do_steps_until")
-        target = self._to_fmu_time(time)
-        h, slack = self._step, self._slack
-        if target < self._fmu_time - slack:  # as is_after
-            raise FMIAdapterError(
-                f"do_steps_until: time {target:.9f} s (FMU time) is before the simulation time "
-                f"{self._fmu_time:.9f} s; the FMU cannot step backwards")
-        limit = target + slack
-        stopped = limit > self._stop_limit  # the stop time comes first
-        if stopped:
-            limit = self._stop_limit
-        reached = True
-        steps_needed = (limit - self._fmu_time) / h
-        if max_steps is None:
-            if steps_needed > self._max_steps + 1:
+        # The guard of _open_only, inline: this runs once per step in a node.
+        with self._lock:
+            if self._closed:
+                raise self._closed_error("do_steps_until")
+            if self._in_initialization:
+                self._require_stepping("do_steps_until")
+            target = (nsec(time) - self._offset_ns) * 1e-9  # as _to_fmu_time
+            h, slack = self._step, self._slack
+            if target < self._fmu_time - slack:  # as is_after
                 raise FMIAdapterError(
-                    f"do_steps_until: reaching FMU time {target:.9g} s from {self._fmu_time:.9g} s "
-                    f"takes {int(steps_needed)} steps of {h:g} s, more than max_steps = "
-                    f"{self._max_steps} of {self.fmu_path}; step in parts (max_steps=...) or "
-                    "use a larger step size")
-        elif isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
-            raise FMIAdapterError(f"do_steps_until: max_steps {max_steps!r} must be an "
-                                  "integer >= 1")
-        elif steps_needed >= max_steps + 1:
-            # exactly max_steps more steps fit below this limit
-            limit = self._anchor + (self._steps + max_steps + 0.5) * h
-            reached = stopped = False
-        if self._coalesce:
-            self._coalesced_steps_until(limit)
-        else:
-            step_once = self._step_once
-            while self._fmu_time + h <= limit:
-                step_once(h)
-        # Outputs with direct feedthrough then show g(x(t), u(t)) at the time reached.
-        self._apply_inputs_at(self._fmu_time)
-        if stopped:
-            self.reached_stop_time = True
-        return reached
+                    f"do_steps_until: time {target:.9f} s (FMU time) is before the simulation time "
+                    f"{self._fmu_time:.9f} s; the FMU cannot step backwards")
+            limit = target + slack
+            stopped = limit > self._stop_limit  # the stop time comes first
+            if stopped:
+                limit = self._stop_limit
+            reached = True
+            if max_steps is None:
+                if limit - self._fmu_time > self._max_span:  # no division on the hot path
+                    steps_needed = (limit - self._fmu_time) / h
+                    raise FMIAdapterError(
+                        f"do_steps_until: reaching FMU time {target:.9g} s from {self._fmu_time:.9g} s "
+                        f"takes {int(steps_needed)} steps of {h:g} s, more than max_steps = "
+                        f"{self._max_steps} of {self.fmu_path}; step in parts (max_steps=...) or "
+                        "use a larger step size")
+            elif isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+                raise FMIAdapterError(f"do_steps_until: max_steps {max_steps!r} must be an "
+                                      "integer >= 1")
+            elif (limit - self._fmu_time) / h >= max_steps + 1:
+                # exactly max_steps more steps fit below this limit
+                limit = self._anchor + (self._steps + max_steps + 0.5) * h
+                reached = stopped = False
+            if self._coalesce:
+                self._coalesced_steps_until(limit)
+            else:
+                # _step_once inlined for whole steps: limit is at or before the
+                # stop limit, so no step here can pass the stop time.
+                apply, do_step, anchor = self._apply_inputs_at, self._instance.do_step, self._anchor
+                steps, t = self._steps, self._fmu_time
+                while t + h <= limit:
+                    apply(t)
+                    do_step(t, h)
+                    steps += 1
+                    t = anchor + steps * h
+                    self._steps, self._fmu_time = steps, t  # as far as it got, if the next fails
+            # Outputs with direct feedthrough then show g(x(t), u(t)) at the time reached.
+            self._apply_inputs_at(self._fmu_time)
+            if stopped:
+                self.reached_stop_time = True
+            return reached
 
     def _coalesced_steps_until(self, limit: float) -> None:
         """Whole steps up to `limit`, each stretch of held inputs as one doStep."""
@@ -723,12 +740,17 @@ class FMIAdapter:
             self._output_readers[name] = read
         return read
 
-    @_open_only
     def get_output_value(self, name: str) -> float | int | bool:
         """The current value of output `name`.
 
         Raises:
             UnknownVariableError: no such variable.
             VariableUsageError: `name` is not an output.
+            AdapterStateError: after close().
         """
-        return self._output_read(name)()
+        # The guard of _open_only, inline: this runs once per step in a node.
+        with self._lock:
+            if self._closed:
+                raise self._closed_error("get_output_value")
+            read = self._output_readers.get(name) or self._output_read(name)
+            return read()

@@ -9,7 +9,8 @@ from __future__ import annotations
 import logging
 import os
 from collections import deque
-from ctypes import POINTER, byref, c_bool, c_double, c_int, c_int32, c_size_t, c_uint, c_void_p
+from ctypes import (CFUNCTYPE, POINTER, byref, c_bool, c_double, c_int, c_int32, c_size_t,
+                    c_uint, c_void_p, cast)
 
 from fmpy import platform as fmpy_platform
 from fmpy import sharedLibraryExtension
@@ -42,22 +43,23 @@ def _without_unzip_dir(message: str, unzip_dir: str) -> str:
     return message.replace(unzip_dir + os.sep, "").replace(unzip_dir, "<unpacked FMU>")
 
 
+# A prototype without argument types: called only with ctypes objects made
+# once (the instance pointer, value-reference and value arrays, counts as
+# c_size_t), so that ctypes does not convert and check four arguments on
+# every call of the hot path (half the cost of a get or set).
+_RAW_CALL = CFUNCTYPE(c_int)
+
+
 class ValueAccess:
-    """Raw getter and setter of one value kind, with the C types they take."""
+    """Raw getter and setter of one value kind, and the C type of its values."""
 
     __slots__ = ("get", "set", "ctype", "fmi3")
 
     def __init__(self, dll, prefix: str, suffix: str, ctype, fmi3: bool):
         self.ctype = ctype
         self.fmi3 = fmi3
-        self.get = getattr(dll, f"{prefix}Get{suffix}")
-        self.set = getattr(dll, f"{prefix}Set{suffix}")
-        args = [c_void_p, POINTER(c_uint), c_size_t, POINTER(ctype)]
-        if fmi3:
-            args.append(c_size_t)
-        self.get.argtypes = args
-        self.set.argtypes = args
-        self.get.restype = self.set.restype = c_int
+        self.get = cast(getattr(dll, f"{prefix}Get{suffix}"), _RAW_CALL)
+        self.set = cast(getattr(dll, f"{prefix}Set{suffix}"), _RAW_CALL)
 
 
 class FMUInstance:
@@ -223,17 +225,17 @@ class FMUInstance:
     def make_reader(self, kind: str, vr: int, what: str):
         """A function returning the current value of one variable."""
         access = self.access[kind]
-        get, component, fail = access.get, self.component, self.fail
-        vrs, vals = (c_uint * 1)(vr), (access.ctype * 1)()
+        get, component, fail = access.get, c_void_p(self.component), self.fail
+        vrs, vals, one = (c_uint * 1)(vr), (access.ctype * 1)(), c_size_t(1)
         if access.fmi3:
             def read():
-                status = get(component, vrs, 1, vals, 1)
+                status = get(component, vrs, one, vals, one)
                 if status >= _FAILED:
                     fail(what, status)
                 return vals[0]
         else:
             def read():
-                status = get(component, vrs, 1, vals)
+                status = get(component, vrs, one, vals)
                 if status >= _FAILED:
                     fail(what, status)
                 return vals[0]
@@ -242,19 +244,19 @@ class FMUInstance:
     def make_writer(self, kind: str, vrs_list: list[int], what: str):
         """A function writing values (a sequence, one per reference) in one call."""
         access = self.access[kind]
-        put, component, fail = access.set, self.component, self.fail
+        put, component, fail = access.set, c_void_p(self.component), self.fail
         n = len(vrs_list)
-        vrs, vals = (c_uint * n)(*vrs_list), (access.ctype * n)()
+        vrs, vals, count = (c_uint * n)(*vrs_list), (access.ctype * n)(), c_size_t(n)
         if access.fmi3:
             def write(values):
                 vals[:] = values
-                status = put(component, vrs, n, vals, n)
+                status = put(component, vrs, count, vals, count)
                 if status >= _FAILED:
                     fail(what, status)
         else:
             def write(values):
                 vals[:] = values
-                status = put(component, vrs, n, vals)
+                status = put(component, vrs, count, vals)
                 if status >= _FAILED:
                     fail(what, status)
         return write

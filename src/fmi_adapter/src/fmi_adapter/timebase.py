@@ -33,6 +33,10 @@ def nsec(t: Any) -> int:
         TypeError: not a time.
         ValueError: seconds that are NaN or infinite.
     """
+    if t.__class__ is float or t.__class__ is int:  # the hot path: plain seconds
+        if t - t != 0:  # NaN or infinite
+            raise ValueError(f"time {t} is not finite")
+        return int(round(t * 1e9))
     if hasattr(t, "to_nsec"):
         return int(t.to_nsec())
     if isinstance(t, numbers.Real) and not isinstance(t, bool):
