@@ -19,6 +19,7 @@ H = 0.001
 
 
 def adapter_steps_per_second(n: int) -> float:
+    """Steps per second of FMIAdapter, one step per do_steps_until, one output read each."""
     from fmi_adapter import FMIAdapter
     with FMIAdapter(FMU, H) as a:
         a.set_initial_value("d", 0.0)
@@ -34,6 +35,7 @@ def adapter_steps_per_second(n: int) -> float:
 
 
 def fmpy_steps_per_second(n: int) -> float:
+    """Steps per second of fmpy's FMU2Slave doing the same work by hand."""
     import fmpy
     from fmpy.fmi2 import FMU2Slave
     md = fmpy.read_model_description(FMU)
@@ -62,12 +64,14 @@ def fmpy_steps_per_second(n: int) -> float:
 
 
 def node_cpu_share(seconds: float) -> float:
+    """CPU share of one core used by fmi_adapter_node over `seconds`."""
     from procstat import node_cpu_share as share
     return share([str(ROOT / "devel/lib/fmi_adapter/fmi_adapter_node"), f"_fmu_path:={FMU}",
                   "_step_size:=0.001", "_update_period:=0.01", "__name:=bench_node"], seconds)
 
 
 def run(quick: bool = False) -> dict:
+    """The benchmark's figures (bench/run.py calls it)."""
     n = 20_000 if quick else 200_000
     # the ratio is what matters: best of five each, the two interleaved so that
     # a neighbour's load on the machine hits both alike

@@ -33,7 +33,7 @@ from .errors import (AdapterStateError, FMIAdapterError, StopTimeReached, Unknow
                      VariableUsageError)
 from .fmu_instance import BOOLEAN, INTEGER, REAL, FMUInstance
 from .input_series import InputSeries
-from .timebase import SAME_INSTANT, TimeLike, checked_step, nsec, seconds
+from .timebase import SAME_INSTANT, TimeLike, checked_step, nsec
 from .variables import Variable
 
 __all__ = ["FMIAdapter", "TimeLike", "SAME_INSTANT", "DEFAULT_MAX_STEPS"]

@@ -159,6 +159,11 @@ class FMUInstance:
                                self.opened.path) from error
 
     def fail(self, function: str, status: int):
+        """Raise FMUCallError for `function` with what the FMU logged.
+
+        Raises:
+            FMUCallError: always.
+        """
         raise FMUCallError(function, status, list(self.messages), self.opened.path)
 
     def _call(self, function: str, call, *args):
@@ -171,6 +176,11 @@ class FMUInstance:
     # ------------------------------------------------------------ lifecycle
     def enter_initialization(self, start_time: float, stop_time: float | None,
                              tolerance: float | None) -> None:
+        """Set up the experiment and enter initialisation mode.
+
+        Raises:
+            FMUCallError: the FMU refused.
+        """
         if self.fmi3:
             self._call("fmi3EnterInitializationMode", self.fmu.enterInitializationMode,
                        tolerance, start_time, stop_time)
@@ -180,6 +190,11 @@ class FMUInstance:
             self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
 
     def exit_initialization(self, start_time: float, step_size: float, tolerance: float) -> None:
+        """Leave initialisation mode (model exchange: settle events, make the solver).
+
+        Raises:
+            FMUCallError: the FMU refused, e.g. an invalid parameter.
+        """
         name = "fmi3ExitInitializationMode" if self.fmi3 else "fmi2ExitInitializationMode"
         self._call(name, self.fmu.exitInitializationMode)
         if self.model_exchange:
