@@ -91,10 +91,13 @@ def test_simulated_time_drives_the_fmu_and_the_delay_runs_in_it(ros_master):
 def test_clock_master_publishes_its_clock_on_the_grid_and_ends_at_the_stop_time(ros_master):
     # TransportDelay's stop time is 10 s of FMU time; the clock master starts
     # it at ROS time 1 s and steps 50 ms periods (exact multiples, computed by
-    # multiplication), so its last /clock is at most 11 s.
+    # multiplication). The period to 11 s reaches the stop time exactly and is
+    # published; the next would pass it and ends the node. At twice real time
+    # the run lasts 5 s: the collector connects long before the end (the
+    # first messages may be missed, which the checks allow).
     node = Node(ros_master, rosrun(f"_fmu_path:={DELAY2}", "_clock_master:=true",
                                    "_update_period:=0.05", "_honour_stop_time:=true",
-                                   "__name:=clock_node"))
+                                   "_real_time_factor:=2.0", "__name:=clock_node"))
     with node, Collector("/clock", Clock) as clock:
         assert node.wait(60.0) == 0, node.output()
         assert "the FMU reached its stop time" in node.output()
@@ -102,7 +105,7 @@ def test_clock_master_publishes_its_clock_on_the_grid_and_ends_at_the_stop_time(
         assert ns, node.output()
         assert all(b > a for a, b in zip(ns, ns[1:]))
         assert all((t - 1_000_000_000) % 50_000_000 == 0 for t in ns)
-        assert ns[-1] <= 11_000_000_000
+        assert ns[-1] == 11_000_000_000
 
 
 def test_missing_fmu_path_ends_the_node_with_a_message(ros_master):

@@ -79,7 +79,7 @@ class EngineSimNode:
 
     @staticmethod
     def _wait_for_time() -> float:
-        from fmi_adapter.node import wait_for_ros_time
+        from fmi_adapter.ros_time import wait_for_ros_time
         return wait_for_ros_time().to_sec()
 
     def _now(self) -> float:

@@ -53,7 +53,7 @@ class ManualInput:
         except ProfileError as error:
             rospy.logfatal("%s: %s", rospy.get_name(), error)
             return 1
-        from fmi_adapter.node import wait_for_ros_time
+        from fmi_adapter.ros_time import wait_for_ros_time
         wait_for_ros_time()
         while self.pub.get_num_connections() == 0 and not rospy.is_shutdown():
             rospy.loginfo_once(f"{rospy.get_name()}: waiting for a subscriber of "

@@ -23,6 +23,7 @@ with the close names.
 """
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 import rospy
@@ -169,10 +170,10 @@ class FMIAdapterNode:
         except FMIAdapterError as error:
             rospy.logerr_throttle(1.0, f"{rospy.get_name()}: {error}")
             return
-        except rospy.ROSException:
-            if rospy.is_shutdown():
-                return  # publishers closed by the shutdown
-            raise
+        except rospy.ROSException as error:
+            if not rospy.is_shutdown():  # at shutdown: publishers closed, nothing to say
+                rospy.logerr_throttle(1.0, f"{rospy.get_name()}: publishing failed: {error}")
+            return
         if stop:
             rospy.loginfo("%s: the FMU reached its stop time", rospy.get_name())
             if self.timer is not None:
@@ -204,6 +205,11 @@ class FMIAdapterNode:
         """Stop the timer and free the FMU (waits for a step in progress)."""
         if self.timer is not None:
             self.timer.shutdown()
+            # Let a tick in progress end (it steps at most one update period)
+            # before the process exits: a daemon thread still running while
+            # the interpreter tears its modules down prints a traceback.
+            if self.timer.is_alive() and self.timer is not threading.current_thread():
+                self.timer.join(timeout=self.update_period + 5.0)
         self.adapter.close()
 
 

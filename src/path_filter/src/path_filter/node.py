@@ -34,7 +34,7 @@ import rospy
 from geometry_msgs.msg import TwistStamped
 
 from fmi_adapter import FMIAdapter, FMIAdapterError
-from fmi_adapter.node import wait_for_ros_time
+from fmi_adapter.ros_time import wait_for_ros_time
 
 from .reference import PathFilterError, PathFilterParams
 
