@@ -103,3 +103,14 @@ def test_pacer_without_factor_never_sleeps_nor_reports():
     assert wall.slept == [] and said == []
     with pytest.raises(ValueError):
         Pacer(-1.0)
+
+
+def test_a_number_in_exponent_form_from_rosparam_text_is_a_number():
+    # rosparam's YAML 1.1 reads `_step_size:=1e-3` as the text '1e-3'.
+    assert check_value(TIMEOUT, "1e-3") == 0.001
+    assert check_value(RATE, "2.5E2") == 250.0
+    for text in ("abc", "nan", "inf", "-1e3", ""):
+        with pytest.raises(ParameterError, match=f"/node/rate = {text!r} is invalid"):
+            check_value(RATE, text, "/node/rate")
+    with pytest.raises(ParameterError):
+        check_value(SEED, "3")  # integers stay strict: YAML reads 3 as 3 already

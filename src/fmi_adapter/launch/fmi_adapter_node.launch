@@ -7,7 +7,10 @@
   <arg name="update_period" default="0.01" doc="period of the timer that steps the FMU, s"/>
   <arg name="interpolate_input" default="true" doc="linear interpolation between input samples (false: hold)"/>
   <arg name="params_file" default="" doc="a rosparam YAML of FMU parameter values, loaded into the node's namespace"/>
-  <arg name="clock_master" default="false" doc="publish /clock and run as fast as possible"/>
+  <arg name="clock_master" default="false" doc="publish /clock and own ROS time"/>
+  <arg name="real_time_factor" default="0.0" doc="with clock_master: simulated s per wall s; 0 = as fast as possible"/>
+  <arg name="interface" default="" doc="CoSimulation or ModelExchange; empty = co-simulation where offered"/>
+  <arg name="honour_stop_time" default="false" doc="end the node at the FMU's stop time"/>
 
   <node name="$(arg node_name)" pkg="fmi_adapter" type="fmi_adapter_node" output="screen" required="true">
     <param name="fmu_path" value="$(arg fmu_path)"/>
@@ -15,6 +18,9 @@
     <param name="update_period" value="$(arg update_period)"/>
     <param name="interpolate_input" value="$(arg interpolate_input)"/>
     <param name="clock_master" value="$(arg clock_master)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <param name="interface" type="str" value="$(arg interface)"/>
+    <param name="honour_stop_time" value="$(arg honour_stop_time)"/>
     <rosparam if="$(eval arg('params_file') != '')" command="load" file="$(arg params_file)"/>
   </node>
 </launch>
