@@ -280,3 +280,33 @@ def test_the_lock_serialises_two_threads_on_one_adapter():
         thread.join()
         assert errors == []
         assert a.get_value("steps") == 2000
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda a: a.set_input_value("x", float("nan"), 1.0), "time nan is not finite"),
+    (lambda a: a.do_steps_until("abc"), "'abc' is not a time"),
+    (lambda a: a.do_steps_until(None), "None is not a time"),
+    (lambda a: a.is_after(float("inf")), "time inf is not finite"),
+    (lambda a: a.do_step(rospy.Duration(0)), "do_step: step .* must be a finite time > 0"),
+])
+def test_bad_times_are_the_librarys_errors(call, message):
+    with FMIAdapter(DELAY[2], 0.001) as a:
+        a.exit_initialization_mode(T0)
+        with pytest.raises(FMIAdapterError, match=message):
+            call(a)
+        assert a.get_simulation_time() == T0
+
+
+def test_a_bad_start_time_leaves_initialisation_mode_untouched():
+    with FMIAdapter(DELAY[2], 0.001) as a:
+        with pytest.raises(FMIAdapterError, match="time nan is not finite"):
+            a.exit_initialization_mode(float("nan"))
+        assert a.is_in_initialization_mode()
+        a.exit_initialization_mode(T0)   # still possible
+
+
+def test_variables_whose_ros_names_collide_are_refused():
+    assert FMIAdapter.rosified_names(["a.b", "c"]) == {"a_b": "a.b", "c": "c"}
+    with pytest.raises(FMIAdapterError, match=r"variables 'a.b' and 'a_b' have the same ROS "
+                                              r"name 'a_b'"):
+        FMIAdapter.rosified_names(["a.b", "a_b"])

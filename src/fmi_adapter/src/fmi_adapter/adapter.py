@@ -230,6 +230,24 @@ class FMIAdapter:
         """`name` with every character outside [A-Za-z0-9_] replaced by '_'."""
         return _NON_ROS_CHARS.sub("_", name)
 
+    @staticmethod
+    def rosified_names(names: list[str]) -> dict[str, str]:
+        """{rosified name: variable name} of `names`.
+
+        Raises:
+            VariableUsageError: two variables with the same rosified name (as
+                "a.b" and "a_b"): one topic or parameter would serve both.
+        """
+        rosified: dict[str, str] = {}
+        for name in names:
+            ros = _NON_ROS_CHARS.sub("_", name)
+            if ros in rosified:
+                raise VariableUsageError(f"variables {rosified[ros]!r} and {name!r} have the "
+                                         f"same ROS name {ros!r}: their topics and parameters "
+                                         "would be one")
+            rosified[ros] = name
+        return rosified
+
     @property
     def fmi_version(self) -> str:
         """The FMI version of the model description ("2.0", "3.0")."""

@@ -82,7 +82,7 @@ class FMIAdapterNode:
 
     def _wire(self) -> None:
         a = self.adapter
-        rosified = {a.rosify_name(n) for n in a.get_all_variable_names()}
+        rosified = a.rosified_names(a.get_all_variable_names())
         warn_unknown([spec.name for spec in PARAMS] + sorted(rosified))
         self.applied = a.initialize_from_ros_parameters("~")
         if self.applied:

@@ -30,20 +30,19 @@ def nsec(t: Any) -> int:
     """Nanoseconds of a rospy/genpy Time or Duration, or of seconds.
 
     Raises:
-        TypeError: not a time.
-        ValueError: seconds that are NaN or infinite.
+        FMIAdapterError: not a time, or seconds that are NaN or infinite.
     """
     if t.__class__ is float or t.__class__ is int:  # the hot path: plain seconds
         if t - t != 0:  # NaN or infinite
-            raise ValueError(f"time {t} is not finite")
+            raise FMIAdapterError(f"time {t} is not finite")
         return int(round(t * 1e9))
     if hasattr(t, "to_nsec"):
         return int(t.to_nsec())
     if isinstance(t, numbers.Real) and not isinstance(t, bool):
         if not math.isfinite(t):
-            raise ValueError(f"time {t} is not finite")
+            raise FMIAdapterError(f"time {t} is not finite")
         return int(round(float(t) * 1e9))
-    raise TypeError(f"expected rospy.Time, rospy.Duration or seconds, got {t!r}")
+    raise FMIAdapterError(f"{t!r} is not a time: give a rospy.Time, rospy.Duration or seconds")
 
 
 def seconds(t: Any) -> float:
