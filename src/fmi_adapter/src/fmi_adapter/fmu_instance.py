@@ -7,16 +7,20 @@ made once, which is what keeps the adapter as fast as a bare fmpy loop.
 from __future__ import annotations
 
 import logging
+import os
 from collections import deque
-from ctypes import POINTER, byref, c_bool, c_double, c_int, c_int32, c_size_t, c_uint, c_void_p
+from ctypes import (CFUNCTYPE, POINTER, byref, c_bool, c_double, c_int, c_int32, c_size_t,
+                    c_uint, c_void_p, cast)
 
+from fmpy import platform as fmpy_platform
+from fmpy import sharedLibraryExtension
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from . import fmu_file
-from .errors import FMUCallError
+from .errors import FMUCallError, FMUFileError
 
 LOG = logging.getLogger("fmi_adapter.fmu")
 
@@ -34,22 +38,28 @@ _LOG_LEVEL = {0: logging.DEBUG, 1: logging.WARNING, 2: logging.WARNING, 3: loggi
 _FAILED = 2  # fmi2Discard/fmi3Discard and worse
 
 
+def _without_unzip_dir(message: str, unzip_dir: str) -> str:
+    """fmpy's message, with the temporary folder (gone by now) left out."""
+    return message.replace(unzip_dir + os.sep, "").replace(unzip_dir, "<unpacked FMU>")
+
+
+# A prototype without argument types: called only with ctypes objects made
+# once (the instance pointer, value-reference and value arrays, counts as
+# c_size_t), so that ctypes does not convert and check four arguments on
+# every call of the hot path (half the cost of a get or set).
+_RAW_CALL = CFUNCTYPE(c_int)
+
+
 class ValueAccess:
-    """Raw getter and setter of one value kind, with the C types they take."""
+    """Raw getter and setter of one value kind, and the C type of its values."""
 
     __slots__ = ("get", "set", "ctype", "fmi3")
 
     def __init__(self, dll, prefix: str, suffix: str, ctype, fmi3: bool):
         self.ctype = ctype
         self.fmi3 = fmi3
-        self.get = getattr(dll, f"{prefix}Get{suffix}")
-        self.set = getattr(dll, f"{prefix}Set{suffix}")
-        args = [c_void_p, POINTER(c_uint), c_size_t, POINTER(ctype)]
-        if fmi3:
-            args.append(c_size_t)
-        self.get.argtypes = args
-        self.set.argtypes = args
-        self.get.restype = self.set.restype = c_int
+        self.get = cast(getattr(dll, f"{prefix}Get{suffix}"), _RAW_CALL)
+        self.set = cast(getattr(dll, f"{prefix}Set{suffix}"), _RAW_CALL)
 
 
 class FMUInstance:
@@ -68,13 +78,26 @@ class FMUInstance:
         self.messages: deque[str] = deque(maxlen=8)
         cls = {(False, False): FMU2Slave, (False, True): FMU2Model,
                (True, False): FMU3Slave, (True, True): FMU3Model}[(self.fmi3, self.model_exchange)]
+        # fmpy changes into the binary's folder to load it and changes back only
+        # when loading works: a broken binary would leave the process inside the
+        # unpacking folder, which is then removed, and every later relative path
+        # (the next FMU's, say) would fail.
+        cwd = os.getcwd()
         try:
             # fmpy calls the FMI 3.0 instantiation token `guid` too.
             self.fmu = cls(guid=md.guid, unzipDirectory=opened.unzip_dir,
                            modelIdentifier=opened.model_identifier, instanceName=instance_name)
-        except (OSError, AttributeError) as error:
-            raise FMUCallError("loading the binary", 3, [str(error)], opened.path) from error
-        self._instantiate()
+        except Exception as error:  # fmpy raises a bare Exception for a library it cannot load
+            binary = f"binaries/{fmpy_platform}/{opened.model_identifier}{sharedLibraryExtension}"
+            raise FMUFileError(f"{opened.path}: its binary {binary} cannot be loaded: "
+                               f"{_without_unzip_dir(str(error), opened.unzip_dir)}") from error
+        finally:
+            os.chdir(cwd)
+        try:
+            self._instantiate()
+        except BaseException:
+            self.fmu.freeLibrary()
+            raise
         dll = self.fmu.dll
         if self.fmi3:
             self.access = {REAL: ValueAccess(dll, "fmi3", "Float64", c_double, True),
@@ -136,6 +159,11 @@ class FMUInstance:
                                self.opened.path) from error
 
     def fail(self, function: str, status: int):
+        """Raise FMUCallError for `function` with what the FMU logged.
+
+        Raises:
+            FMUCallError: always.
+        """
         raise FMUCallError(function, status, list(self.messages), self.opened.path)
 
     def _call(self, function: str, call, *args):
@@ -148,6 +176,11 @@ class FMUInstance:
     # ------------------------------------------------------------ lifecycle
     def enter_initialization(self, start_time: float, stop_time: float | None,
                              tolerance: float | None) -> None:
+        """Set up the experiment and enter initialisation mode.
+
+        Raises:
+            FMUCallError: the FMU refused.
+        """
         if self.fmi3:
             self._call("fmi3EnterInitializationMode", self.fmu.enterInitializationMode,
                        tolerance, start_time, stop_time)
@@ -157,6 +190,11 @@ class FMUInstance:
             self._call("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
 
     def exit_initialization(self, start_time: float, step_size: float, tolerance: float) -> None:
+        """Leave initialisation mode (model exchange: settle events, make the solver).
+
+        Raises:
+            FMUCallError: the FMU refused, e.g. an invalid parameter.
+        """
         name = "fmi3ExitInitializationMode" if self.fmi3 else "fmi2ExitInitializationMode"
         self._call(name, self.fmu.exitInitializationMode)
         if self.model_exchange:
@@ -202,17 +240,17 @@ class FMUInstance:
     def make_reader(self, kind: str, vr: int, what: str):
         """A function returning the current value of one variable."""
         access = self.access[kind]
-        get, component, fail = access.get, self.component, self.fail
-        vrs, vals = (c_uint * 1)(vr), (access.ctype * 1)()
+        get, component, fail = access.get, c_void_p(self.component), self.fail
+        vrs, vals, one = (c_uint * 1)(vr), (access.ctype * 1)(), c_size_t(1)
         if access.fmi3:
             def read():
-                status = get(component, vrs, 1, vals, 1)
+                status = get(component, vrs, one, vals, one)
                 if status >= _FAILED:
                     fail(what, status)
                 return vals[0]
         else:
             def read():
-                status = get(component, vrs, 1, vals)
+                status = get(component, vrs, one, vals)
                 if status >= _FAILED:
                     fail(what, status)
                 return vals[0]
@@ -221,19 +259,19 @@ class FMUInstance:
     def make_writer(self, kind: str, vrs_list: list[int], what: str):
         """A function writing values (a sequence, one per reference) in one call."""
         access = self.access[kind]
-        put, component, fail = access.set, self.component, self.fail
+        put, component, fail = access.set, c_void_p(self.component), self.fail
         n = len(vrs_list)
-        vrs, vals = (c_uint * n)(*vrs_list), (access.ctype * n)()
+        vrs, vals, count = (c_uint * n)(*vrs_list), (access.ctype * n)(), c_size_t(n)
         if access.fmi3:
             def write(values):
                 vals[:] = values
-                status = put(component, vrs, n, vals, n)
+                status = put(component, vrs, count, vals, count)
                 if status >= _FAILED:
                     fail(what, status)
         else:
             def write(values):
                 vals[:] = values
-                status = put(component, vrs, n, vals)
+                status = put(component, vrs, count, vals)
                 if status >= _FAILED:
                     fail(what, status)
         return write
