@@ -11,17 +11,30 @@
   <arg name="input" default="profile" doc="manual-mode input: profile, joystick or keyboard"/>
   <arg name="profile" default="S_FIELD" doc="the profile played in input:=profile (S_FIELD, S_TURN, S_REV, S_BF)"/>
   <arg name="record" default="true" doc="record /velDes, /velDesFil, /engine_data and the ground truth into bag_dir"/>
-  <arg name="bag_dir" default="$(dirname)/../bags/runs" doc="where the bags go (the folder must exist)"/>
+  <arg name="bag_dir" default="$(dirname)/../bags/runs" doc="where the bags go (created when missing)"/>
   <arg name="sim_speed" default="fast" doc="realtime, or fast: simulated time run faster than real time"/>
   <arg name="real_time_factor" default="3" doc="with sim_speed:=fast, how much faster than real time (0: as fast as possible; above about 3 the message latencies, ten times larger in simulated time, begin to show in the currents)"/>
   <arg name="filter_params" default="$(find path_filter)/config/devkit.yaml" doc="rosparam YAML of the Path Filter"/>
   <arg name="seed" default="1" doc="seed of the simulated floor's micro-slip"/>
   <arg name="device" default="/dev/input/js0" doc="joystick device for input:=joystick"/>
 
+  <!-- Checked while the file loads, before a master or a node starts: a bad
+       argument is one line naming it and the launch is refused (exit status 1).
+       bag_dir is created here, so that rosbag cannot fail once the vehicle drives. -->
+  <param name="devkit/run" command="$(dirname)/../.venv/bin/python $(dirname)/devkit_check.py
+      --path_filter='$(arg path_filter)' --record='$(arg record)' --mass='$(arg mass)'
+      --input='$(arg input)' --profile='$(arg profile)' --sim_speed='$(arg sim_speed)'
+      --bag_dir='$(arg bag_dir)'"/>
+
   <arg name="fast" value="$(eval sim_speed == 'fast')"/>
   <arg name="filter_tag" value="$(eval 'on' if path_filter else 'off')"/>
   <param name="use_sim_time" value="$(arg fast)"/>
 
+  <!-- required: a node the run cannot do without ends the launch when it ends
+       (manual_input: when its profile is done). The Path Filter is not: when it
+       dies the engine driver's ~cmd_timeout stops the vehicle, as on the real
+       DevKit, and the profile runs to its end; scripts/run_launch.py makes
+       that run's exit status non-zero. -->
   <node name="manual_input" pkg="as_sim" type="manual_input_node" output="screen"
         required="$(eval input == 'profile')" launch-prefix="$(eval 'xterm -e' if input == 'keyboard' else '')">
     <param name="mode" value="$(arg input)"/>
@@ -34,7 +47,8 @@
     <rosparam command="load" file="$(arg filter_params)"/>
   </node>
 
-  <node name="engine_sim" pkg="as_sim" type="engine_sim_node" output="screen">
+  <!-- the vehicle, and in sim_speed:=fast the clock: without it the rest waits for /clock -->
+  <node name="engine_sim" pkg="as_sim" type="engine_sim_node" output="screen" required="true">
     <!-- ... and one remap: the engine driver listens to the filtered command. -->
     <remap if="$(arg path_filter)" from="velDes" to="/velDesFil"/>
     <param name="mass" value="$(arg mass)"/>
@@ -43,6 +57,7 @@
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
   </node>
 
-  <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="log"
+  <!-- a run without its bag is no run -->
+  <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="screen" required="true"
         args="--lz4 -o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag) /velDes /velDesFil /engine_data /sim_truth"/>
 </launch>

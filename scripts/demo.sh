@@ -4,7 +4,9 @@
 # print the summary table with the filter / no-filter ratios.
 #   make demo                          200 kg, simulated time faster than real time
 #   make demo MASS=250 SIM_SPEED=realtime
-# Each launch gets a roscore of its own on a free loopback port.
+# Each launch gets a roscore of its own on a free loopback port, and runs
+# through scripts/run_launch.py, whose exit status is non-zero when a node
+# died or a launch argument was refused (plain roslaunch would say 0).
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 MASS="${MASS:-200}"
@@ -19,10 +21,19 @@ free_port() { "$ROOT/.venv/bin/python" -c 'import socket; s=socket.socket(); s.b
 for filter in false true; do
   port=$(free_port)
   echo "demo: $PROFILE at $MASS kg, path_filter:=$filter, sim_speed:=$SIM_SPEED (roscore on port $port)"
-  ROS_MASTER_URI="http://127.0.0.1:$port" roslaunch -p "$port" "$ROOT/launch/devkit.launch" \
+  log="$OUT/launch_filter-$filter.log"
+  status=0
+  ROS_MASTER_URI="http://127.0.0.1:$port" "$ROOT/.venv/bin/python" "$ROOT/scripts/run_launch.py" \
+    -p "$port" "$ROOT/launch/devkit.launch" \
     path_filter:=$filter mass:="$MASS" profile:="$PROFILE" sim_speed:="$SIM_SPEED" \
-    bag_dir:="$OUT" >"$OUT/launch_filter-$filter.log" 2>&1 \
-    || { echo "demo: the launch failed, see $OUT/launch_filter-$filter.log" >&2; exit 1; }
+    bag_dir:="$OUT" >"$log" 2>&1 || status=$?
+  if [ "$status" -ne 0 ]; then
+    # the lines that say why: the launch's argument check, FATAL lines, run_launch's verdict
+    echo "demo: the launch with path_filter:=$filter failed (exit status $status):" >&2
+    grep -E '\[FATAL\]|run_launch:|REQUIRED process|Traceback' "$log" | sed 's/^/  /' >&2 || true
+    echo "demo: the whole output is in $log" >&2
+    exit 1
+  fi
 done
 echo "demo: bags in $OUT"
 rosrun devkit_analysis analyze_bags "$OUT"/*.bag --out "$OUT/analysis"

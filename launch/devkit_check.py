@@ -1,0 +1,142 @@
+"""The DevKit launch's own argument checks, run by devkit.launch while it loads.
+
+roslaunch has no way to refuse an argument with a message of its own, but it
+runs a ``<param command=...>`` while it reads the file, before it starts a
+master or a node. devkit.launch calls this script that way: a bad argument
+is one line on stderr naming it, what it got and what is allowed, and exit
+status 1, which makes roslaunch refuse the launch before anything drives.
+
+Checked here: the arguments only the launch interprets (``path_filter``,
+``record``, ``input``, ``sim_speed``), ``bag_dir`` (created if missing, so
+that rosbag never fails after the profile has started), and ``mass`` and
+``profile`` through the very functions the nodes use (``as_sim`` plant
+parameters, ``as_core`` scenarios), so that no rule is written twice.
+``seed`` and ``real_time_factor`` are the engine simulator's own parameters:
+its parameter checks refuse them, and the launch ends because the node is
+required.
+
+On success it prints a one-line summary of the run, the value of the
+``/devkit/run`` parameter.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+CHOICES = {
+    "input": ("profile", "joystick", "keyboard"),
+    "sim_speed": ("fast", "realtime"),
+    "path_filter": ("true", "false"),
+    "record": ("true", "false"),
+}
+
+
+class LaunchArgError(ValueError):
+    """A launch argument roslaunch would pass on unchecked.
+
+    Args:
+        name: the argument (``mass``).
+        got: its value as given.
+        allowed: what is allowed, in words.
+    """
+
+    def __init__(self, name: str, got: str, allowed: str):
+        super().__init__(f"{name}:={got} is invalid: {allowed}")
+
+
+def check_choice(name: str, value: str) -> str:
+    """`value` of the launch argument `name`, if among its choices.
+
+    Raises:
+        LaunchArgError: naming the argument and the choices.
+    """
+    word = value.strip().lower() if name in ("path_filter", "record") else value.strip()
+    if word not in CHOICES[name]:
+        raise LaunchArgError(name, value, "it must be one of " + ", ".join(CHOICES[name]))
+    return word
+
+
+def check_mass(value: str) -> float:
+    """The mass in kg, judged by the plant's own parameter rules.
+
+    Raises:
+        LaunchArgError: naming ``mass`` and the plant's objection.
+    """
+    from as_sim.params import ParameterError, PlantParams
+    try:
+        return PlantParams().with_overrides(m=value).m
+    except ParameterError as error:
+        raise LaunchArgError("mass", value, f"{error} (kg)") from None
+
+
+def check_profile(value: str) -> str:
+    """The profile's name, if manual_input_node can play it.
+
+    Raises:
+        LaunchArgError: naming ``profile`` and the known scenarios.
+    """
+    from as_core.profiles import ProfileError, scenario
+    try:
+        scenario(value)
+    except ProfileError as error:
+        raise LaunchArgError("profile", value, str(error)) from None
+    return value
+
+
+def prepare_bag_dir(path: str) -> str:
+    """`path` as an existing, writable folder (created when missing).
+
+    Raises:
+        LaunchArgError: it is a file, or cannot be created or written.
+    """
+    if not path.strip():
+        raise LaunchArgError("bag_dir", path, "it must name a folder")
+    full = os.path.abspath(os.path.expanduser(path))
+    if os.path.exists(full) and not os.path.isdir(full):
+        raise LaunchArgError("bag_dir", path, f"{full} exists and is not a folder")
+    try:
+        os.makedirs(full, exist_ok=True)
+    except OSError as error:
+        raise LaunchArgError("bag_dir", path,
+                             f"the folder cannot be created ({error.strerror})") from None
+    if not os.access(full, os.W_OK | os.X_OK):
+        raise LaunchArgError("bag_dir", path, f"{full} is not writable")
+    return full
+
+
+def check(args: argparse.Namespace) -> str:
+    """All checks of the launch's arguments; the run's summary line.
+
+    Raises:
+        LaunchArgError: the first invalid argument.
+    """
+    path_filter = check_choice("path_filter", args.path_filter) == "true"
+    record = check_choice("record", args.record) == "true"
+    mode = check_choice("input", args.input)
+    speed = check_choice("sim_speed", args.sim_speed)
+    mass = check_mass(args.mass)
+    what = check_profile(args.profile) if mode == "profile" else mode
+    summary = (f"{what} at {mass:g} kg, Path Filter {'on' if path_filter else 'off'}, "
+               f"sim_speed {speed}")
+    if record:
+        summary += f", bags in {prepare_bag_dir(args.bag_dir)}"
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Check the arguments given as ``--name value``; 0 if all are valid."""
+    parser = argparse.ArgumentParser(prog="devkit.launch")
+    for name in ("path_filter", "record", "mass", "input", "profile", "sim_speed", "bag_dir"):
+        parser.add_argument("--" + name, required=True)
+    try:
+        summary = check(parser.parse_args(argv))
+    except LaunchArgError as error:
+        print(f"[FATAL] devkit.launch: {error}", file=sys.stderr, flush=True)
+        return 1
+    print(summary)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

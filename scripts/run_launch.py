@@ -1,0 +1,217 @@
+#!/usr/bin/env python3
+"""roslaunch with an exit status that tells whether the run went through.
+
+  scripts/run_launch.py [-p PORT] [--grace S] FILE.launch [name:=value ...]
+
+``roslaunch`` ends when a ``required`` node ends, but its exit status is 0
+whatever happened: a simulator that refused its parameters and a profile
+driven to its end look the same to a script. This runs the same launch
+through roslaunch's own Python API (``roslaunch.parent.ROSLaunchParent``
+with a process listener), prints what roslaunch prints, and then:
+
+* exit status 0: every node that ended on its own was a required one ending
+  with status 0 (the DevKit's manual_input when its profile is done);
+* 1: the file did not load (a refused launch argument), or a node died with
+  a non-zero status, or a node that is not required ended before the run:
+  one line per such node, with its status and log file. A node that is not
+  required (the Path Filter) leaves the others running for ``--grace``
+  seconds of wall time (3), so that the bag shows what the vehicle did
+  without it; then the launch is stopped;
+* 130 (143): stopped by SIGINT (SIGTERM), after roslaunch's own clean stop.
+
+Against a master that was already running, ``/use_sim_time`` is put back as
+it was (deleted if it was unset) when the launch ends, so that a later
+``rosrun`` does not wait for a /clock that nobody publishes.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import signal
+import sys
+import threading
+import time
+import urllib.parse
+from dataclasses import dataclass, field
+from typing import Any
+
+GRACE = 3.0  # s of wall time the others run on after a node that is not required died
+
+
+@dataclass
+class Ending:
+    """A node that ended on its own while the launch ran."""
+
+    name: str
+    exit_code: int | None
+    required: bool
+    after: float  # wall seconds since the launch started
+
+    def failed(self) -> bool:
+        """Whether this end makes the run a failure."""
+        return not (self.required and self.exit_code == 0)
+
+    def describe(self) -> str:
+        """One line: which node, how, when."""
+        how = ("was killed by signal %d" % -self.exit_code if self.exit_code is not None
+               and self.exit_code < 0 else "exited with status %s" % self.exit_code)
+        kind = "required node" if self.required else "node"
+        return f"{kind} {self.name} {how} after {self.after:.1f} s"
+
+
+@dataclass
+class RunWatch:
+    """What the run's nodes did; fed by roslaunch's process listener."""
+
+    started: float = field(default_factory=time.monotonic)
+    endings: list[Ending] = field(default_factory=list)
+    stop_at: float | None = None
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def ended(self, name: str, exit_code: int | None, required: bool, grace: float) -> None:
+        """Note a node that ended on its own (any thread); a failed one that
+        is not required schedules the launch's stop `grace` s later."""
+        now = time.monotonic()
+        with self.lock:
+            ending = Ending(name, exit_code, required, now - self.started)
+            self.endings.append(ending)
+            if ending.failed() and not ending.required and self.stop_at is None:
+                self.stop_at = now + grace
+
+    def failures(self) -> list[Ending]:
+        """The endings that make the run a failure."""
+        with self.lock:
+            return [e for e in self.endings if e.failed()]
+
+
+def exit_status(watch: RunWatch, signal_number: int | None) -> int:
+    """The launch's exit status (see the module's doc)."""
+    if signal_number is not None:
+        return 128 + signal_number
+    return 1 if watch.failures() else 0
+
+
+def master_uri(port: int | None) -> str:
+    """The master the launch talks to: ROS_MASTER_URI, with `port` if given."""
+    uri = os.environ.get("ROS_MASTER_URI", "http://localhost:11311")
+    if port is None:
+        return uri
+    parts = urllib.parse.urlsplit(uri)
+    return parts._replace(netloc=f"{parts.hostname or 'localhost'}:{port}").geturl()
+
+
+class SimTimeGuard:
+    """Remembers /use_sim_time on a master that runs before the launch and
+    puts it back afterwards. On a master the launch starts it does nothing:
+    that master ends with the launch."""
+
+    MISSING = object()
+
+    def __init__(self, uri: str):
+        import rosgraph
+        self.master = rosgraph.Master("/run_launch", master_uri=uri)
+        self.before: Any = None  # None: the launch starts the master
+        if rosgraph.is_master_online(uri):
+            self.before = self.master.getParam("/use_sim_time") \
+                if self.master.hasParam("/use_sim_time") else self.MISSING
+
+    def restore(self) -> None:
+        """Put /use_sim_time back as it was (a master gone by now is left alone)."""
+        if self.before is None:
+            return
+        try:
+            if self.before is self.MISSING:
+                if self.master.hasParam("/use_sim_time"):
+                    self.master.deleteParam("/use_sim_time")
+            else:
+                self.master.setParam("/use_sim_time", self.before)
+        except Exception as error:  # the master died with the launch: nothing to restore
+            print(f"run_launch: could not restore /use_sim_time: {error}", file=sys.stderr)
+
+
+def parse(argv: list[str]) -> argparse.Namespace:
+    """The command line; launch arguments (name:=value) are kept in order."""
+    p = argparse.ArgumentParser(prog="run_launch.py", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("-p", "--port", type=int, help="master port (as roslaunch -p)")
+    p.add_argument("--grace", type=float, default=GRACE,
+                   help="s the others run on after a node that is not required died")
+    p.add_argument("launch", help="the launch file")
+    p.add_argument("args", nargs="*", help="launch arguments, name:=value")
+    args = p.parse_args(argv)
+    bad = [a for a in args.args if ":=" not in a]
+    if bad:
+        p.error(f"launch arguments are name:=value, got {' '.join(bad)}")
+    if not args.grace >= 0.0:
+        p.error(f"--grace {args.grace} must be >= 0 s")
+    if not os.path.isfile(args.launch):
+        p.error(f"launch file {args.launch} does not exist")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the launch; its exit status (see the module's doc)."""
+    args = parse(sys.argv[1:] if argv is None else argv)
+    import roslaunch
+    import roslaunch.core
+    import roslaunch.parent
+    import roslaunch.pmon
+    import roslaunch.rlutil
+
+    got_signal: list[int] = []
+
+    def note_signal(number: int, frame: Any) -> None:
+        # roslaunch's own handler (installed over this one) stops the nodes and
+        # then calls it: only the exit status needs to know
+        got_signal.append(number)
+
+    signal.signal(signal.SIGINT, note_signal)
+    signal.signal(signal.SIGTERM, note_signal)
+
+    guard = SimTimeGuard(master_uri(args.port))
+    uuid = roslaunch.rlutil.get_or_generate_uuid(None, False)
+    roslaunch.configure_logging(uuid)
+    watch = RunWatch()
+
+    class Listener(roslaunch.pmon.ProcessListener):
+        def process_died(self, process_name: str, exit_code: int) -> None:
+            # called before roslaunch forgets the process: its spec is still there
+            process = parent.runner.pm.get_process(process_name) if parent.runner else None
+            watch.ended(process_name, exit_code, bool(process and process.required),
+                        args.grace)
+
+    parent = roslaunch.parent.ROSLaunchParent(
+        uuid, [(os.path.abspath(args.launch), args.args)], port=args.port,
+        process_listeners=[Listener()])
+    try:
+        try:
+            parent.start()
+        except (roslaunch.core.RLException, ValueError) as error:
+            # devkit.launch's checks have printed their line already
+            first = str(error).strip().splitlines()[0] if str(error).strip() else repr(error)
+            first = re.sub(r"command \[\[.*\]\] returned", "the command returned", first)
+            print(f"run_launch: {args.launch} was not started: {first}", file=sys.stderr)
+            return 1
+        while parent.runner.spin_once() and not got_signal:
+            if watch.stop_at is not None and time.monotonic() >= watch.stop_at:
+                print("run_launch: stopping the launch: " +
+                      "; ".join(e.describe() for e in watch.failures()), file=sys.stderr)
+                break
+            time.sleep(0.1)
+    finally:
+        parent.shutdown()
+        guard.restore()
+    import rospkg
+    for ending in watch.failures():
+        print(f"run_launch: {ending.describe()}; its log is in "
+              f"{os.path.join(rospkg.get_log_dir(), uuid)}", file=sys.stderr)
+    status = exit_status(watch, got_signal[0] if got_signal else None)
+    if status:
+        print(f"run_launch: {os.path.basename(args.launch)} ended with status {status}",
+              file=sys.stderr)
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
