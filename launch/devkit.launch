@@ -5,9 +5,13 @@
 
        roslaunch launch/devkit.launch                      drives S_FIELD once at 200 kg with the
                                                            filter, records a bag, then exits
-       roslaunch launch/devkit.launch path_filter:=false   the same without the filter -->
+       roslaunch launch/devkit.launch path_filter:=false   the same without the filter
+
+       roslaunch's exit status is 0 however the run ended; for one that says
+       whether the profile was played (1: a node died, 130: Ctrl-C):
+       scripts/run_launch.py --done-by manual_input launch/devkit.launch ARGS -->
   <arg name="path_filter" default="true" doc="insert the Path Filter between /velDes and the engine driver"/>
-  <arg name="mass" default="200" doc="vehicle mass, kg (150, 200, 250 or any)"/>
+  <arg name="mass" default="200" doc="vehicle mass, kg (150, 200, 250 or any the plant accepts)"/>
   <arg name="input" default="profile" doc="manual-mode input: profile, joystick or keyboard"/>
   <arg name="profile" default="S_FIELD" doc="the profile played in input:=profile (S_FIELD, S_TURN, S_REV, S_BF)"/>
   <arg name="record" default="true" doc="record /velDes, /velDesFil, /engine_data and the ground truth into bag_dir"/>

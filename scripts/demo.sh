@@ -23,7 +23,7 @@ for filter in false true; do
   echo "demo: $PROFILE at $MASS kg, path_filter:=$filter, sim_speed:=$SIM_SPEED (roscore on port $port)"
   log="$OUT/launch_filter-$filter.log"
   status=0
-  ROS_MASTER_URI="http://127.0.0.1:$port" "$ROOT/.venv/bin/python" "$ROOT/scripts/run_launch.py" \
+  ROS_MASTER_URI="http://127.0.0.1:$port" "$ROOT/.venv/bin/python" "$ROOT/scripts/run_launch.py" --done-by manual_input \
     -p "$port" "$ROOT/launch/devkit.launch" \
     path_filter:=$filter mass:="$MASS" profile:="$PROFILE" sim_speed:="$SIM_SPEED" \
     bag_dir:="$OUT" >"$log" 2>&1 || status=$?

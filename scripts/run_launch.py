@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """roslaunch with an exit status that tells whether the run went through.
 
-  scripts/run_launch.py [-p PORT] [--grace S] FILE.launch [name:=value ...]
+  scripts/run_launch.py [-p PORT] [--grace S] [--done-by NODE] FILE.launch [name:=value ...]
 
 ``roslaunch`` ends when a ``required`` node ends, but its exit status is 0
 whatever happened: a simulator that refused its parameters and a profile
@@ -9,8 +9,10 @@ driven to its end look the same to a script. This runs the same launch
 through roslaunch's own Python API (``roslaunch.parent.ROSLaunchParent``
 with a process listener), prints what roslaunch prints, and then:
 
-* exit status 0: every node that ended on its own was a required one ending
-  with status 0 (the DevKit's manual_input when its profile is done);
+* exit status 0: the run ended the way it should: the node named by
+  ``--done-by`` (devkit.launch: ``manual_input``, when its profile is done)
+  ended with status 0, or, without ``--done-by``, every node that ended on
+  its own was a required one ending with status 0;
 * 1: the file did not load (a refused launch argument), or a node died with
   a non-zero status, or a node that is not required ended before the run:
   one line per such node, with its status and log file. A node that is not
@@ -48,9 +50,15 @@ class Ending:
     required: bool
     after: float  # wall seconds since the launch started
 
-    def failed(self) -> bool:
-        """Whether this end makes the run a failure."""
-        return not (self.required and self.exit_code == 0)
+    def failed(self, done_by: str | None = None) -> bool:
+        """Whether this end makes the run a failure: any end but a status-0
+        end of the node that ends the run (`done_by`; any required one if None)."""
+        if self.exit_code != 0:
+            return True
+        if done_by is None:
+            return not self.required
+        # roslaunch names its processes NAME-N
+        return self.name.rsplit("-", 1)[0] != done_by
 
     def describe(self) -> str:
         """One line: which node, how, when."""
@@ -64,6 +72,7 @@ class Ending:
 class RunWatch:
     """What the run's nodes did; fed by roslaunch's process listener."""
 
+    done_by: str | None = None
     started: float = field(default_factory=time.monotonic)
     endings: list[Ending] = field(default_factory=list)
     stop_at: float | None = None
@@ -76,13 +85,13 @@ class RunWatch:
         with self.lock:
             ending = Ending(name, exit_code, required, now - self.started)
             self.endings.append(ending)
-            if ending.failed() and not ending.required and self.stop_at is None:
+            if ending.failed(self.done_by) and not ending.required and self.stop_at is None:
                 self.stop_at = now + grace
 
     def failures(self) -> list[Ending]:
         """The endings that make the run a failure."""
         with self.lock:
-            return [e for e in self.endings if e.failed()]
+            return [e for e in self.endings if e.failed(self.done_by)]
 
 
 def exit_status(watch: RunWatch, signal_number: int | None) -> int:
@@ -137,6 +146,8 @@ def parse(argv: list[str]) -> argparse.Namespace:
     p.add_argument("-p", "--port", type=int, help="master port (as roslaunch -p)")
     p.add_argument("--grace", type=float, default=GRACE,
                    help="s the others run on after a node that is not required died")
+    p.add_argument("--done-by", metavar="NODE",
+                   help="the node whose end with status 0 is the run's normal end")
     p.add_argument("launch", help="the launch file")
     p.add_argument("args", nargs="*", help="launch arguments, name:=value")
     args = p.parse_args(argv)
@@ -172,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
     guard = SimTimeGuard(master_uri(args.port))
     uuid = roslaunch.rlutil.get_or_generate_uuid(None, False)
     roslaunch.configure_logging(uuid)
-    watch = RunWatch()
+    watch = RunWatch(done_by=args.done_by)
 
     class Listener(roslaunch.pmon.ProcessListener):
         def process_died(self, process_name: str, exit_code: int) -> None:

@@ -1,0 +1,122 @@
+"""The DevKit launch's argument check (launch/devkit_check.py) and the exit
+status of scripts/run_launch.py, without ROS."""
+from __future__ import annotations
+
+import importlib.util
+import sys
+import types
+
+import pytest
+
+from conftest import ROOT
+
+
+def load(relative: str) -> types.ModuleType:
+    spec = importlib.util.spec_from_file_location(relative.replace("/", "_")[:-3],
+                                                  ROOT / relative)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module   # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+check = load("launch/devkit_check.py")
+run_launch = load("scripts/run_launch.py")
+
+VALID = ["--path_filter=true", "--record=true", "--mass=250", "--input=profile",
+         "--profile=S_TURN", "--sim_speed=fast"]
+
+
+def test_valid_arguments_give_the_summary_and_create_the_bag_dir(tmp_path, capsys):
+    bag_dir = tmp_path / "a" / "b"
+    assert check.main(VALID + [f"--bag_dir={bag_dir}"]) == 0
+    assert bag_dir.is_dir()
+    assert capsys.readouterr().out.strip() == (
+        f"S_TURN at 250 kg, Path Filter on, sim_speed fast, bags in {bag_dir}")
+
+
+def test_without_recording_the_bag_dir_is_left_alone(tmp_path):
+    args = [a for a in VALID if not a.startswith("--record")]
+    assert check.main(args + ["--record=false", f"--bag_dir={tmp_path / 'x'}"]) == 0
+    assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("arg,words", [
+    ("--mass=abc", ["mass:=abc", "not a number"]),
+    ("--mass=0", ["mass:=0", "> 0"]),
+    ("--sim_speed=Fast", ["sim_speed:=Fast", "fast, realtime"]),
+    ("--input=mouse", ["input:=mouse", "profile, joystick, keyboard"]),
+    ("--profile=S_X", ["profile:=S_X", "S_FIELD"]),
+    ("--path_filter=1", ["path_filter:=1", "true, false"]),
+])
+def test_a_bad_argument_is_one_line_naming_it(arg, words, tmp_path, capsys):
+    name = arg.split("=")[0]
+    args = [a for a in VALID if not a.startswith(name + "=")] + [arg]
+    assert check.main(args + [f"--bag_dir={tmp_path}"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("[FATAL] devkit.launch: ")
+    for word in words:
+        assert word in err[0]
+
+
+def test_a_bag_dir_that_is_a_file_is_refused(tmp_path):
+    afile = tmp_path / "f"
+    afile.write_text("")
+    with pytest.raises(check.LaunchArgError, match="exists and is not a folder"):
+        check.prepare_bag_dir(str(afile))
+    with pytest.raises(check.LaunchArgError, match="cannot be created"):
+        check.prepare_bag_dir(str(afile / "sub"))
+
+
+# ------------------------------------------------------------- run_launch
+def watch(*endings, done_by="manual_input"):
+    w = run_launch.RunWatch(done_by=done_by)
+    for name, code, required in endings:
+        w.ended(name, code, required, grace=3.0)
+    return w
+
+
+def test_the_profile_player_ending_well_is_success():
+    assert run_launch.exit_status(watch(("manual_input-2", 0, True)), None) == 0
+
+
+@pytest.mark.parametrize("ending", [
+    ("engine_sim-4", 1, True),       # refused its parameters
+    ("engine_sim-4", 0, True),       # ended (SIGINT) before the profile's end
+    ("record-5", 0, True),           # recorder stopped: the bag is cut
+    ("PathFilter-3", -9, False),     # killed
+    ("manual_input-2", -9, True),
+])
+def test_any_other_end_is_failure(ending):
+    w = watch(ending)
+    assert run_launch.exit_status(w, None) == 1
+    assert [e.name for e in w.failures()] == [ending[0]]
+
+
+def test_a_node_that_is_not_required_stops_the_launch_after_the_grace():
+    w = watch(("PathFilter-3", -9, False))
+    assert w.stop_at == pytest.approx(w.endings[0].after + w.started + 3.0, abs=0.1)
+    assert watch(("engine_sim-4", 1, True)).stop_at is None   # roslaunch stops it at once
+
+
+def test_without_done_by_any_required_node_ending_well_is_success():
+    assert run_launch.exit_status(watch(("record-5", 0, True), done_by=None), None) == 0
+    assert run_launch.exit_status(watch(("PathFilter-3", 0, False), done_by=None), None) == 1
+
+
+def test_a_signal_gives_128_plus_its_number():
+    assert run_launch.exit_status(watch(), 2) == 130
+    assert run_launch.exit_status(watch(), 15) == 143
+
+
+def test_an_ending_says_how():
+    assert run_launch.Ending("PathFilter-3", -9, False, 4.2).describe() == \
+        "node PathFilter-3 was killed by signal 9 after 4.2 s"
+    assert run_launch.Ending("engine_sim-4", 1, True, 1.0).describe() == \
+        "required node engine_sim-4 exited with status 1 after 1.0 s"
+
+
+def test_the_master_uri_takes_the_port(monkeypatch):
+    monkeypatch.setenv("ROS_MASTER_URI", "http://127.0.0.1:11311")
+    assert run_launch.master_uri(40000) == "http://127.0.0.1:40000"
+    assert run_launch.master_uri(None) == "http://127.0.0.1:11311"

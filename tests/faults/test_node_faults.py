@@ -1,0 +1,127 @@
+"""SIGINT and kill -9 of each node of a running DevKit launch (issue 8, item 8).
+
+One launch per case: S_TURN at 200 kg with the Path Filter (forward on
+[0, 4] s of the profile, turn on the spot on [5, 11], end at 13), hurt at
+start (as soon as the node has registered), mid-forward (2 s), mid-turn
+(8 s) or near the end (12 s). What must hold:
+
+* no segmentation fault (status 139 / -11, or "Segmentation fault" in a log)
+  and no traceback on the launch's screen;
+* the launch ends by itself within a bound, non-zero, with nothing left;
+* the bag stays readable (a killed recorder's ``.bag.active`` after
+  ``rosbag reindex``);
+* when the engine driver's command source dies (the Path Filter) the vehicle
+  stands still within about ``~cmd_timeout`` (0.5 s) of its last command;
+* a run hurt mid-profile is marked incomplete by the analysis: exit status 1
+  and a line naming the topic that is missing.
+"""
+from __future__ import annotations
+
+import re
+import signal
+import subprocess
+
+import numpy as np
+import pytest
+
+from devkit_analysis.bagio import read_bag
+from faultrun import DevKitRun, case, no_segfault, no_traceback, write_case_table
+from rosharness import wait_for
+
+CMD_TIMEOUT = 0.5       # s, engine_sim_node's default ~cmd_timeout
+STOPPED_V = 0.01        # m/s: standing still
+STOPPED_W = 0.02        # rad/s
+MOVING = 0.05           # m/s or rad/s: clearly moving before the fault
+AFTER_FAULT = 45.0      # s of wall time the launch may take to end after it
+
+# (node, signal, profile time of the fault or None: at start)
+FAULTS = [
+    ("PathFilter", signal.SIGKILL, None),
+    ("PathFilter", signal.SIGKILL, 2.0),
+    ("PathFilter", signal.SIGINT, 8.0),
+    ("PathFilter", signal.SIGINT, 12.0),
+    ("engine_sim", signal.SIGINT, None),
+    ("engine_sim", signal.SIGKILL, 8.0),
+    ("engine_sim", signal.SIGINT, 12.0),
+    ("manual_input", signal.SIGKILL, None),
+    ("manual_input", signal.SIGKILL, 2.0),
+    ("manual_input", signal.SIGINT, 8.0),
+    ("record", signal.SIGKILL, 8.0),
+    ("record", signal.SIGINT, 12.0),
+]
+# the topic a mid-profile fault of the node leaves missing
+MISSING_TOPIC = {"PathFilter": "/velDesFil", "engine_sim": "/engine_data",
+                 "manual_input": "/velDes", "record": "/"}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def case_table():
+    yield
+    write_case_table()
+
+
+def fault_id(fault) -> str:
+    node, sig, tau = fault
+    return f"{node}-{signal.Signals(sig).name}-{'start' if tau is None else f'{tau:g}s'}"
+
+
+def assert_vehicle_stops(bag, moving: bool) -> None:
+    """Standing still from ~cmd_timeout (plus as much again to brake) after
+    the engine driver's last command on; and, if `moving`, moving before it."""
+    last = bag.topics["/velDesFil"].t[-1]
+    truth = bag.topics["/sim_truth"]
+    t, v, w = truth.t, np.asarray(truth["v"]), np.asarray(truth["w"])
+    if moving:
+        before = (t > last - 0.3) & (t <= last)
+        assert max(np.abs(v[before]).max(), np.abs(w[before]).max()) > MOVING, \
+            f"the vehicle stood still already before the fault at {last:.2f} s"
+    after = t >= last + 2 * CMD_TIMEOUT
+    assert after.any(), f"the bag ends {t[-1] - last:.2f} s after the last command"
+    assert np.abs(v[after]).max() < STOPPED_V and np.abs(w[after]).max() < STOPPED_W, (
+        f"still moving {2 * CMD_TIMEOUT} s after the last command at {last:.2f} s: "
+        f"|v| up to {np.abs(v[after]).max():.3f} m/s, |w| up to {np.abs(w[after]).max():.3f}")
+
+
+def assert_marked_incomplete(bag_path: str, topic: str, out) -> None:
+    done = subprocess.run(["rosrun", "devkit_analysis", "analyze_bags", bag_path,
+                           "--out", str(out)], capture_output=True, text=True, timeout=120)
+    text = done.stdout + done.stderr
+    no_traceback(text, "analyze_bags")
+    assert done.returncode == 1, (f"analyze_bags exited {done.returncode} on a run hurt "
+                                  f"mid-profile (1 expected)\n{done.stderr[-800:]}")
+    lines = [line for line in text.splitlines()
+             if re.search("incomplete", line, re.I) and topic in line]
+    assert lines, f"no line marks the run incomplete naming {topic}:\n{done.stderr[-800:]}"
+
+
+@pytest.mark.parametrize("fault", FAULTS, ids=fault_id)
+def test_a_hurt_launch_ends_cleanly(fault, tmp_path):
+    node, sig, tau = fault
+    # 5x real time: the faults do not depend on the currents' fidelity
+    run = DevKitRun(tmp_path, "profile:=S_TURN", "real_time_factor:=5")
+    moment = "at start" if tau is None else f"at {tau:g} s of S_TURN"
+    name = f"{signal.Signals(sig).name} {node} {moment}"
+    try:
+        with case(name, f"{run.shown}; kill -{signal.Signals(sig).name[3:]} {node}"):
+            if tau is not None:
+                run.start_probe()
+                run.at_profile_time(tau)
+            run.hurt("/" + node, sig)
+            status = run.finish(AFTER_FAULT)
+            wait_for(lambda: not run.leftovers(), 15.0, 0.1, "every process of the launch")
+            no_segfault(status, run.all_logs(), run.shown)
+            no_traceback(run.output(), run.shown)
+            if not (node == "manual_input" and sig == signal.SIGINT):
+                # (a SIGINT of the profile player is a user ending the run)
+                assert status != 0, f"{run.shown}: exit status 0 after the fault"
+            if tau is None:
+                return
+            bag_path = run.bag()
+            bag = read_bag(bag_path)
+            assert "/engine_data" in bag.topics, sorted(bag.topics)
+            if node == "PathFilter":
+                assert_vehicle_stops(bag, moving=tau < 12.0)
+            if tau < 12.0:
+                assert_marked_incomplete(bag_path, MISSING_TOPIC[node], tmp_path / "analysis")
+    finally:
+        run.close()
