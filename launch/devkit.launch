@@ -9,7 +9,7 @@
 
        roslaunch's exit status is 0 however the run ended; for one that says
        whether the profile was played (1: a node died, 130: Ctrl-C):
-       scripts/run_launch.py --done-by manual_input launch/devkit.launch ARGS -->
+       scripts/run_launch.py with done-by manual_input (see the README) -->
   <arg name="path_filter" default="true" doc="insert the Path Filter between /velDes and the engine driver"/>
   <arg name="mass" default="200" doc="vehicle mass, kg (150, 200, 250 or any the plant accepts)"/>
   <arg name="input" default="profile" doc="manual-mode input: profile, joystick or keyboard"/>

@@ -67,9 +67,10 @@ def no_traceback(text: str, what: str) -> None:
     """Assert `text` holds no Python traceback; the message names its exception."""
     if "Traceback (most recent call last)" not in text:
         return
-    tail = text.split("Traceback (most recent call last)")[-1].splitlines()
-    last = next((line.strip() for line in tail if re.match(r"\s*[\w.]+(Error|Exception)\b",
-                                                           line)), "?")
+    # the exception's line: the first after the frames that is not indented
+    tail = text.split("Traceback (most recent call last)")[-1].splitlines()[1:]
+    last = next((line.strip() for line in tail
+                 if line.strip() and not line.startswith((" ", "\t"))), "?")
     raise AssertionError(f"{what}: a traceback ({last[:120]})\n{text[-2000:]}")
 
 

@@ -7,7 +7,8 @@ start (as soon as the node has registered), mid-forward (2 s), mid-turn
 
 * no segmentation fault (status 139 / -11, or "Segmentation fault" in a log)
   and no traceback on the launch's screen;
-* the launch ends by itself within a bound, non-zero, with nothing left;
+* the launch ends by itself within a bound, non-zero, with nothing left
+  (Ctrl-C of the launch itself: 130);
 * the bag stays readable (a killed recorder's ``.bag.active`` after
   ``rosbag reindex``);
 * when the engine driver's command source dies (the Path Filter) the vehicle
@@ -29,10 +30,15 @@ from faultrun import DevKitRun, case, no_segfault, no_traceback, write_case_tabl
 from rosharness import wait_for
 
 CMD_TIMEOUT = 0.5       # s, engine_sim_node's default ~cmd_timeout
+# braking from S_TURN's 0.3 m/s at the torque limit: 2 x 8 N m / 0.1 m = 160 N
+# on 200 kg is 0.8 m/s^2, 0.38 s (the turn's 0.5 rad/s likewise); 0.5 s allowed
+BRAKE = 0.5             # s
+SETTLE = 1.0            # s more for the speed controller's overshoot to die out
+BRAKED_V, BRAKED_W = 0.05, 0.1   # m/s, rad/s: a sixth of the commanded speeds
 STOPPED_V = 0.01        # m/s: standing still
 STOPPED_W = 0.02        # rad/s
 MOVING = 0.05           # m/s or rad/s: clearly moving before the fault
-AFTER_FAULT = 45.0      # s of wall time the launch may take to end after it
+AFTER_FAULT = 30.0      # s of wall time the launch may take to end after it
 
 # (node, signal, profile time of the fault or None: at start)
 FAULTS = [
@@ -48,10 +54,11 @@ FAULTS = [
     ("manual_input", signal.SIGINT, 8.0),
     ("record", signal.SIGKILL, 8.0),
     ("record", signal.SIGINT, 12.0),
+    ("launch", signal.SIGINT, 8.0),      # Ctrl-C of the launch itself
 ]
 # the topic a mid-profile fault of the node leaves missing
 MISSING_TOPIC = {"PathFilter": "/velDesFil", "engine_sim": "/engine_data",
-                 "manual_input": "/velDes", "record": "/"}
+                 "manual_input": "/velDes", "record": "/", "launch": "/"}
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -66,8 +73,8 @@ def fault_id(fault) -> str:
 
 
 def assert_vehicle_stops(bag, moving: bool) -> None:
-    """Standing still from ~cmd_timeout (plus as much again to brake) after
-    the engine driver's last command on; and, if `moving`, moving before it."""
+    """Braked by ~cmd_timeout + BRAKE after the engine driver's last command,
+    standing still SETTLE later; and, if `moving`, moving before it."""
     last = bag.topics["/velDesFil"].t[-1]
     truth = bag.topics["/sim_truth"]
     t, v, w = truth.t, np.asarray(truth["v"]), np.asarray(truth["w"])
@@ -75,11 +82,17 @@ def assert_vehicle_stops(bag, moving: bool) -> None:
         before = (t > last - 0.3) & (t <= last)
         assert max(np.abs(v[before]).max(), np.abs(w[before]).max()) > MOVING, \
             f"the vehicle stood still already before the fault at {last:.2f} s"
-    after = t >= last + 2 * CMD_TIMEOUT
-    assert after.any(), f"the bag ends {t[-1] - last:.2f} s after the last command"
-    assert np.abs(v[after]).max() < STOPPED_V and np.abs(w[after]).max() < STOPPED_W, (
-        f"still moving {2 * CMD_TIMEOUT} s after the last command at {last:.2f} s: "
-        f"|v| up to {np.abs(v[after]).max():.3f} m/s, |w| up to {np.abs(w[after]).max():.3f}")
+    braked = t >= last + CMD_TIMEOUT + BRAKE
+    still = t >= last + CMD_TIMEOUT + BRAKE + SETTLE
+    assert still.any(), f"the bag ends {t[-1] - last:.2f} s after the last command"
+    i = np.argmax(braked)
+    assert abs(v[i]) < BRAKED_V and abs(w[i]) < BRAKED_W, (
+        f"not braked {CMD_TIMEOUT + BRAKE} s after the last command at {last:.2f} s: "
+        f"v = {v[i]:.3f} m/s, w = {w[i]:.3f} rad/s")
+    assert np.abs(v[still]).max() < STOPPED_V and np.abs(w[still]).max() < STOPPED_W, (
+        f"still moving {CMD_TIMEOUT + BRAKE + SETTLE} s after the last command at "
+        f"{last:.2f} s: |v| up to {np.abs(v[still]).max():.3f} m/s, "
+        f"|w| up to {np.abs(w[still]).max():.3f} rad/s")
 
 
 def assert_marked_incomplete(bag_path: str, topic: str, out) -> None:
@@ -106,7 +119,10 @@ def test_a_hurt_launch_ends_cleanly(fault, tmp_path):
             if tau is not None:
                 run.start_probe()
                 run.at_profile_time(tau)
-            run.hurt("/" + node, sig)
+            if node == "launch":
+                run.process.send_signal(sig)
+            else:
+                run.hurt("/" + node, sig)
             status = run.finish(AFTER_FAULT)
             wait_for(lambda: not run.leftovers(), 15.0, 0.1, "every process of the launch")
             no_segfault(status, run.all_logs(), run.shown)
@@ -114,6 +130,8 @@ def test_a_hurt_launch_ends_cleanly(fault, tmp_path):
             if not (node == "manual_input" and sig == signal.SIGINT):
                 # (a SIGINT of the profile player is a user ending the run)
                 assert status != 0, f"{run.shown}: exit status 0 after the fault"
+            if node == "launch":
+                assert status == 128 + sig, f"{run.shown}: exit status {status} after Ctrl-C"
             if tau is None:
                 return
             bag_path = run.bag()
