@@ -171,14 +171,22 @@ def main(argv: list[str] | None = None) -> int:
     import roslaunch.rlutil
 
     got_signal: list[int] = []
+    # roslaunch stops the nodes on SIGINT/SIGTERM in its handler rl_signal,
+    # which is meant to call the handler it replaced; but when its monitor
+    # re-acquires the signals it records rl_signal itself as the one replaced,
+    # and the earlier handler is never called. So rl_signal is wrapped where
+    # roslaunch looks it up, before any handler is installed.
+    roslaunch_handler = roslaunch.pmon.rl_signal
 
     def note_signal(number: int, frame: Any) -> None:
-        # roslaunch's own handler (installed over this one) stops the nodes and
-        # then calls it: only the exit status needs to know
         got_signal.append(number)
+        roslaunch_handler(number, frame)
 
-    signal.signal(signal.SIGINT, note_signal)
-    signal.signal(signal.SIGTERM, note_signal)
+    roslaunch.pmon.rl_signal = note_signal
+    # until roslaunch installs its handler (with its first process), a signal
+    # only ends the launch before it starts anything
+    signal.signal(signal.SIGINT, lambda number, frame: got_signal.append(number))
+    signal.signal(signal.SIGTERM, lambda number, frame: got_signal.append(number))
 
     guard = SimTimeGuard(master_uri(args.port))
     uuid = roslaunch.rlutil.get_or_generate_uuid(None, False)
