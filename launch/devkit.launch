@@ -61,7 +61,9 @@
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
   </node>
 
-  <!-- a run without its bag is no run -->
+  <!-- a run without its bag is no run. 32 KB chunks (rosbag's default is
+       768 KB): a recorder killed with -9 loses at most about half a second
+       of simulated data instead of the whole run so far. -->
   <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="screen" required="true"
-        args="--lz4 -o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag) /velDes /velDesFil /engine_data /sim_truth"/>
+        args="--lz4 --chunksize=32 -o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag) /velDes /velDesFil /engine_data /sim_truth"/>
 </launch>

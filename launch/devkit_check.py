@@ -67,7 +67,7 @@ def check_mass(value: str) -> float:
     try:
         return PlantParams().with_overrides(m=value).m
     except ParameterError as error:
-        raise LaunchArgError("mass", value, f"{error} (kg)") from None
+        raise LaunchArgError("mass", value, str(error)) from None
 
 
 def check_profile(value: str) -> str:

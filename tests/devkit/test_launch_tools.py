@@ -42,8 +42,8 @@ def test_without_recording_the_bag_dir_is_left_alone(tmp_path):
 
 
 @pytest.mark.parametrize("arg,words", [
-    ("--mass=abc", ["mass:=abc", "not a number"]),
-    ("--mass=0", ["mass:=0", "> 0"]),
+    ("--mass=abc", ["mass:=abc", "a number"]),
+    ("--mass=0", ["mass:=0", "(0, 2000] kg"]),
     ("--sim_speed=Fast", ["sim_speed:=Fast", "fast, realtime"]),
     ("--input=mouse", ["input:=mouse", "profile, joystick, keyboard"]),
     ("--profile=S_X", ["profile:=S_X", "S_FIELD"]),

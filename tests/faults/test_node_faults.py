@@ -100,8 +100,10 @@ def assert_marked_incomplete(bag_path: str, topic: str, out) -> None:
                            "--out", str(out)], capture_output=True, text=True, timeout=120)
     text = done.stdout + done.stderr
     no_traceback(text, "analyze_bags")
-    assert done.returncode == 1, (f"analyze_bags exited {done.returncode} on a run hurt "
-                                  f"mid-profile (1 expected)\n{done.stderr[-800:]}")
+    # 1: some segments incomplete; 2: none whole, nothing analysable (the
+    # fault came before the first segment ended). Never 0: numbers for it.
+    assert done.returncode in (1, 2), (f"analyze_bags exited {done.returncode} on a run hurt "
+                                       f"mid-profile (1 or 2 expected)\n{done.stderr[-800:]}")
     lines = [line for line in text.splitlines()
              if re.search("incomplete", line, re.I) and topic in line]
     assert lines, f"no line marks the run incomplete naming {topic}:\n{done.stderr[-800:]}"

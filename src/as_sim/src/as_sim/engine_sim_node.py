@@ -39,7 +39,7 @@ from nav_msgs.msg import Odometry
 
 from as_sim.msg import CasterTruth, EngineData
 from fmi_adapter.params import read_params, run_node, warn_unknown
-from fmi_adapter.ros_time import ClockMaster, Pacer, wait_for_ros_time
+from fmi_adapter.ros_time import ClockMaster, Pacer, shutting_down, wait_for_ros_time
 
 from .engine_sim import NODE_PARAMS, TUPLE_PARAMS, EngineSimConfig, EngineSimulator, \
     known_param_names
@@ -72,7 +72,7 @@ class EngineSimNode:
         self.name = rospy.get_name()
         self.lock = threading.Lock()
         start = CLOCK_START if c.publish_clock else wait_for_ros_time().to_sec()
-        if rospy.is_shutdown():
+        if shutting_down():
             raise rospy.ROSInterruptException("shut down while waiting for /clock")
         self.sim = EngineSimulator(c.params, start, c.cmd_timeout, c.seed, c.caster_angle,
                                    c.rate)

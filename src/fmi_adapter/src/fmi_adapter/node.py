@@ -34,7 +34,8 @@ from .errors import AdapterStateError, FMIAdapterError, FMUCallError, VariableUs
 from .fmu_instance import BOOLEAN, INTEGER, REAL
 from .keep_up import CHUNK_STEPS, CatchUp
 from .params import Param, read_params, run_node, warn_unknown
-from .ros_time import ClockMaster, wait_for_ros_time
+from .ros_time import ClockMaster, shutting_down, wait_for_ros_time
+from .timebase import checked_step
 
 MESSAGE_OF_KIND = {REAL: Float64, INTEGER: Int32, BOOLEAN: Bool}
 
@@ -70,6 +71,8 @@ class FMIAdapterNode:
         self.update_period = p["update_period"]
         self.clock_master = p["clock_master"]
         self.real_time_factor = p["real_time_factor"]
+        if p["step_size"] > 0.0:  # 0: the FMU's own; else named as the parameter it is
+            checked_step(p["step_size"], f"parameter {rospy.resolve_name('~step_size')} =")
         self.adapter = FMIAdapter(p["fmu_path"], p["step_size"], p["interpolate_input"],
                                   interface=p["interface"] or None,
                                   honour_stop_time=p["honour_stop_time"],
@@ -152,7 +155,7 @@ class FMIAdapterNode:
             self._run_as_clock_master()
             return
         start = wait_for_ros_time()
-        if rospy.is_shutdown():
+        if shutting_down():
             return
         self._start(start)
         self.catch_up = CatchUp(self.adapter, self.update_period,
@@ -171,7 +174,7 @@ class FMIAdapterNode:
             rospy.logerr_throttle(1.0, f"{rospy.get_name()}: {error}")
             return
         except rospy.ROSException as error:
-            if not rospy.is_shutdown():  # at shutdown: publishers closed, nothing to say
+            if not shutting_down():  # at shutdown: publishers closed, nothing to say
                 rospy.logerr_throttle(1.0, f"{rospy.get_name()}: publishing failed: {error}")
             return
         if stop:
@@ -191,7 +194,7 @@ class FMIAdapterNode:
         target = rospy.Time(0, int(round(t * 1e9)))  # as ClockMaster publishes it
         try:
             while not self.adapter.do_steps_until(target, max_steps=CHUNK_STEPS):
-                if rospy.is_shutdown():
+                if shutting_down():
                     return False
             self._publish_outputs()
         except AdapterStateError:

@@ -19,6 +19,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
+from .ros_time import shutting_down
+
 
 class ParameterError(ValueError):
     """A node parameter of the wrong type or out of its range.
@@ -214,9 +216,12 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
 
     An error of `errors` or a ParameterError while building is one FATAL line
     and status 1, no traceback. While running, `close` is always called.
+    SIGINT and SIGTERM shut the node down as rospy's own handlers would, but
+    from a thread of their own (:func:`install_shutdown_signals`).
     """
     import rospy
-    rospy.init_node(name, anonymous=anonymous)
+    rospy.init_node(name, anonymous=anonymous, disable_signals=True)
+    install_shutdown_signals()
     try:
         node = build()
     except (ParameterError, *errors) as error:
@@ -226,8 +231,11 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
         return 0
     try:
         run(node)
-    except rospy.ROSInterruptException:
-        pass
+    except rospy.ROSException:
+        # ROSInterruptException, or a publish racing the shutdown: the end
+        # asked for, not a fault
+        if not shutting_down():
+            raise
     except (ParameterError, *errors) as error:
         rospy.logfatal("%s: %s", rospy.get_name(), error)
         return 1
@@ -236,3 +244,42 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
             close(node)
     return 0
 
+def install_shutdown_signals() -> None:
+    """SIGINT and SIGTERM call ``rospy.signal_shutdown`` from a new thread.
+
+    rospy's own handler runs the shutdown (closing every topic) inside the
+    main thread at whatever point the signal interrupts it. When that point
+    holds a lock the shutdown needs (a publisher's connection lock in the
+    middle of ``publish``, say), the node deadlocks: a Ctrl-C that never
+    ends. From a thread of its own the shutdown just waits for the lock. A
+    second signal while the first shutdown is still under way ends the
+    process at once with status 128 + signal.
+    """
+    import os
+    import signal
+    import threading
+
+    import rospy
+    pending: list[int] = []
+
+    def handler(signum: int, frame: Any) -> None:
+        if pending:
+            os._exit(128 + signum)
+        pending.append(signum)
+        reason = f"signal {signal.Signals(signum).name}"
+        threading.Thread(target=rospy.signal_shutdown, args=(reason,), daemon=True,
+                         name="shutdown").start()
+
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, handler)
+
+    # A timer thread that publishes while the shutdown closes the topics gets
+    # "publish() to a closed topic": the end asked for, not a fault to print.
+    previous_hook = threading.excepthook
+
+    def excepthook(args: Any) -> None:
+        if issubclass(args.exc_type, rospy.ROSException) and shutting_down():
+            return
+        previous_hook(args)
+
+    threading.excepthook = excepthook

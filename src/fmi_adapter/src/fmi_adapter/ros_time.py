@@ -22,6 +22,17 @@ from typing import Callable
 WAIT_REPORT_AFTER = 2.0  # s of wall time before a node says it waits for /clock
 
 
+def shutting_down() -> bool:
+    """Whether rospy's shutdown has begun, its pre-shutdown hooks included.
+
+    ``rospy.is_shutdown()`` turns true only after the pre-shutdown hooks,
+    and one of them closes every publisher: a publish in between fails
+    while ``is_shutdown()`` still says False.
+    """
+    import rospy
+    return bool(rospy.core.is_shutdown_requested() or rospy.is_shutdown())
+
+
 def wait_for_ros_time(report_after: float = WAIT_REPORT_AFTER):
     """The current ROS time, once there is one (rospy.Time).
 
@@ -34,7 +45,7 @@ def wait_for_ros_time(report_after: float = WAIT_REPORT_AFTER):
     now = rospy.Time.now()
     start = time.monotonic()
     next_report = start + report_after
-    while now.is_zero() and not rospy.is_shutdown():
+    while now.is_zero() and not shutting_down():
         if time.monotonic() >= next_report:
             rospy.logwarn(
                 "%s: waiting for /clock for %.0f s: /use_sim_time is true on %s and nobody "
@@ -136,12 +147,12 @@ class ClockMaster:
         True if ready. Warns when it lets time run without."""
         rospy = self._rospy
         deadline = time.monotonic() + timeout
-        while not ready() and time.monotonic() < deadline and not rospy.is_shutdown():
+        while not ready() and time.monotonic() < deadline and not shutting_down():
             self.publish()
             time.sleep(0.05)
         if ready():
             return True
-        if not rospy.is_shutdown():
+        if not shutting_down():
             rospy.logwarn("%s: %s; letting time run anyway", self.name, what)
         return False
 
@@ -152,7 +163,7 @@ class ClockMaster:
                       report=lambda m: rospy.logwarn("%s: %s", self.name, m))
         k = 0
         self.publish()
-        while not rospy.is_shutdown():
+        while not shutting_down():
             k += 1
             t = self.start + k * self.period  # by multiplication: no drift
             if not self.advance(t):
