@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.10)
 project(as_sim C)
 
-find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs)
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs as_core)
 catkin_python_setup()
 add_message_files(FILES EngineData.msg CasterTruth.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
@@ -10,6 +10,10 @@ catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 # The vehicle model's time step, loaded by as_sim.plant through ctypes.
 add_library(as_plant SHARED csrc/plant.c)
 target_compile_options(as_plant PRIVATE -std=c99 -O2 -Wall -Wextra)
+# as_core/caster_kinematics.h, the kinematics the Path Filter FMU uses too
+# (included as "caster_kinematics.h", as in the FMU's flat sources/ folder)
+find_path(AS_SIM_CASTER_KINEMATICS_DIR caster_kinematics.h PATHS ${as_core_INCLUDE_DIRS} PATH_SUFFIXES as_core NO_DEFAULT_PATH)
+target_include_directories(as_plant PRIVATE "${AS_SIM_CASTER_KINEMATICS_DIR}")
 target_link_libraries(as_plant m)
 set_target_properties(as_plant PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_LIB_DESTINATION}")

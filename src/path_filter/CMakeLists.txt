@@ -1,10 +1,17 @@
 cmake_minimum_required(VERSION 3.10)
 project(path_filter C)
 
-find_package(catkin REQUIRED COMPONENTS fmi_adapter dynamic_reconfigure)
+find_package(catkin REQUIRED COMPONENTS fmi_adapter dynamic_reconfigure as_core)
 catkin_python_setup()
 generate_dynamic_reconfigure_options(cfg/PathFilter.cfg)
 catkin_package(CATKIN_DEPENDS fmi_adapter as_core)
+
+# as_core's caster kinematics in C, shared with the plant (as_sim).
+find_file(CASTER_KINEMATICS_H as_core/caster_kinematics.h PATHS ${as_core_INCLUDE_DIRS} NO_DEFAULT_PATH)
+if(NOT CASTER_KINEMATICS_H)
+  message(FATAL_ERROR "as_core/caster_kinematics.h is not in as_core's include dirs (${as_core_INCLUDE_DIRS})")
+endif()
+get_filename_component(CASTER_KINEMATICS_DIR "${CASTER_KINEMATICS_H}" DIRECTORY)
 
 # The Path Filter FMU, from fmu/ with the fmi_adapter SDK. It lands in
 # devel/share/path_filter/PathFilter.fmu, where path_filter_node looks first.
@@ -12,7 +19,11 @@ add_fmu(PathFilter_fmu
   FMI_VERSION 2
   MODEL_DIR "${CMAKE_CURRENT_SOURCE_DIR}/fmu"
   MODEL_DESCRIPTION "${CMAKE_CURRENT_SOURCE_DIR}/fmu/modelDescription.xml"
-  OUTPUT "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_SHARE_DESTINATION}/PathFilter.fmu")
+  OUTPUT "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_SHARE_DESTINATION}/PathFilter.fmu"
+  # as_core's caster kinematics (shared with the plant), packed into sources/
+  # with model.c so that an importer can rebuild the FMU from them alone
+  SOURCES "${CASTER_KINEMATICS_H}")
+target_include_directories(PathFilter_fmu PRIVATE "${CASTER_KINEMATICS_DIR}")
 # The reference and the FMU agree to the last bits only without contractions
 # (fused multiply-add) that Python's arithmetic does not make.
 target_compile_options(PathFilter_fmu PRIVATE -ffp-contract=off)

@@ -11,6 +11,7 @@
   <license>Apache-2.0</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <build_depend>as_core</build_depend>
   <build_depend>fmi_adapter</build_depend>
   <build_depend>dynamic_reconfigure</build_depend>
   <exec_depend>fmi_adapter</exec_depend>

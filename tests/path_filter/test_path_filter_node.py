@@ -153,4 +153,4 @@ def test_nan_command_is_refused_with_a_warning(ros_master):
 def test_invalid_parameter_ends_the_node_naming_it(ros_master):
     with Node(ros_master, rosrun("__name:=pf_bad", "_T_phi:=-0.5")) as node:
         assert node.wait(30.0) == 1
-        assert "parameter T_phi = -0.5 is invalid: it must be > 0 s" in node.output()
+        assert "parameter /pf_bad/T_phi = -0.5 is invalid: it must be a number > 0 s" in node.output()

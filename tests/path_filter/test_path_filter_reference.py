@@ -71,7 +71,7 @@ def test_one_step_of_10_ms_is_ten_of_1_ms_bit_for_bit():
 
 
 def test_invalid_parameters_and_inputs_name_the_problem():
-    with pytest.raises(PathFilterError, match=r"parameter x_c = 0.0 is invalid: \|x_c\| must"):
+    with pytest.raises(PathFilterError, match=r"parameter x_c = 0 is invalid: \|x_c\| must"):
         PathFilter(x_c=0.0)
     with pytest.raises(PathFilterError, match="parameter T_phi = -1 is invalid: it must be > 0"):
         PathFilter(T_phi=-1)

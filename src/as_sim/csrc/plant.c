@@ -5,12 +5,11 @@
 #include <math.h>
 #include <string.h>
 
+#include "caster_kinematics.h" /* as_core's: wrap_angle, wheel and swivel-point maps */
 #include "plant.h"
 
-#define PI 3.14159265358979323846
 #define STUCK_SPEED 1e-9 /* m/s: a caster slower than this is reported stuck */
 
-static double wrap_angle(double a) { return a - 2.0 * PI * floor((a + PI) / (2.0 * PI)); }
 static double sgn(double x) { return (x > 0.0) - (x < 0.0); }
 static double clip(double x, double lim) { return x > lim ? lim : (x < -lim ? -lim : x); }
 
@@ -123,7 +122,8 @@ void plant_step(const PlantParams *p, PlantState *s, int command_mode, double a,
         T[0] = a;
         T[1] = b;
     } else {
-        const double Omega_des[2] = {(a - b * half_gauge) / p->r_w, (a + b * half_gauge) / p->r_w};
+        double Omega_des[2];
+        wheel_speeds(a, b, p->gauge, p->r_w, &Omega_des[0], &Omega_des[1]);
         for (int w = 0; w < 2; w++) {
             const double e = Omega_des[w] - s->Omega[w];
             const double T_u = p->K_p * e + p->K_i * s->iota[w];
@@ -148,7 +148,8 @@ void plant_step(const PlantParams *p, PlantState *s, int command_mode, double a,
         const double rx = c * rbx - sn * rby, ry = sn * rbx + c * rby;
         const double ang = s->theta + s->phi[i];
         const double ex = cos(ang), ey = sin(ang), nx = -ey, ny = ex;
-        const double vSx = s->Vx - s->omega * ry, vSy = s->Vy + s->omega * rx;
+        double vSx, vSy;
+        swivel_velocity(s->Vx, s->omega, rx, ry, s->Vy, &vSx, &vSy);
         const double w_c = (vSx * ex + vSy * ey) / p->r_c;
         /* eqs. (7), (9), (8) in lateral-velocity form (§3.3) */
         const double T_max = s->F_N[2 + i] * p->mu_bore * s_rep;
@@ -256,7 +257,8 @@ void plant_step(const PlantParams *p, PlantState *s, int command_mode, double a,
         const double rbx = p->caster_x[i] - p->x_G, rby = p->caster_y[i] - p->y_G;
         const double rx = c1 * rbx - s1 * rby, ry = s1 * rbx + c1 * rby;
         const double ang = s->theta + s->phi[i];
-        s->w_c[i] = ((s->Vx - s->omega * ry) * cos(ang) + (s->Vy + s->omega * rx) * sin(ang)) /
-                    p->r_c;
+        double vSx, vSy;
+        swivel_velocity(s->Vx, s->omega, rx, ry, s->Vy, &vSx, &vSy);
+        s->w_c[i] = (vSx * cos(ang) + vSy * sin(ang)) / p->r_c;
     }
 }

@@ -15,13 +15,10 @@
  */
 #include <math.h>
 
+#include "caster_kinematics.h" /* as_core's: the plant's kinematics too */
 #include "model.h"
 
-#define PI 3.14159265358979323846
-#define TWO_PI (2.0 * PI)
 #define TIE_TOLERANCE 1e-9
-
-static double wrap_angle(double a) { return a - TWO_PI * floor((a + PI) / TWO_PI); }
 
 void model_set_start_values(ModelInstance *m) {
     double *r = m->data.r;
@@ -69,39 +66,20 @@ void model_calculate_values(ModelInstance *m) {
     const double x_c = r[VR_X_C], y_c = r[VR_Y_C], r_c = r[VR_R_C], trail = r[VR_TRAIL_C];
     const double v_des = r[VR_V_DES], w_des = r[VR_W_DES], phi_hat = r[VR_PHI_HAT];
 
-    /* "Get desired caster wheel state": the swivel point's velocity. */
-    const double vsx = v_des - w_des * y_c, vsy = w_des * x_c;
-    const double speed = hypot(vsx, vsy);
+    /* "Get desired caster wheel state"; at standstill the last orientation holds. */
     double phi_des, wc_des;
-    if (speed <= r[VR_V_EPS]) { /* standstill: hold the last orientation */
-        phi_des = phi_hat;
-        wc_des = 0.0;
-    } else if (trail == 0.0) {
-        phi_des = atan2(vsy, vsx);
-        wc_des = speed / r_c;
-    } else {
-        double q = trail * w_des / speed;
-        q = q < -1.0 ? -1.0 : (q > 1.0 ? 1.0 : q);
-        const double lateral = trail * w_des;
-        phi_des = atan2(vsy, vsx) - asin(q);
-        wc_des = sqrt(fmax(0.0, speed * speed - lateral * lateral)) / r_c;
-    }
+    caster_steady_state(v_des, w_des, x_c, y_c, r_c, trail, r[VR_V_EPS], phi_hat, &phi_des, &wc_des);
 
     /* Eq. (10): the angle error wrapped to [-pi, pi), the +-pi tie to -pi. */
-    const double delta = phi_des - phi_hat + PI;
-    double dphi = delta - TWO_PI * floor(delta / TWO_PI) - PI;
-    if (dphi >= PI - TIE_TOLERANCE) dphi = -PI;
+    const double delta = phi_des - phi_hat + AS_PI;
+    double dphi = delta - AS_TWO_PI * floor(delta / AS_TWO_PI) - AS_PI;
+    if (dphi >= AS_PI - TIE_TOLERANCE) dphi = -AS_PI;
     /* Eq. (12) and (11). */
     const double k = fmin(1.0, fabs(r[VR_W_HAT] / r[VR_W_MAX]));
     const double phi_fil = phi_hat + k * dphi;
 
     /* "Get filtered AS state": the inverse caster map. */
-    const double v_s = r_c * wc_des;
-    const double cos_phi = cos(phi_fil);
-    const double d = x_c - trail * cos_phi;
-    const double w_fil = v_s * sin(phi_fil) / d;
-    r[VR_V_FIL] = v_s * (x_c * cos_phi - trail) / d + w_fil * y_c;
-    r[VR_W_FIL] = w_fil;
+    body_motion_from_caster(phi_fil, wc_des, x_c, y_c, r_c, trail, &r[VR_V_FIL], &r[VR_W_FIL]);
     r[VR_PHI_DES] = phi_des;
     r[VR_WC_DES] = wc_des;
     r[VR_DPHI] = dphi;

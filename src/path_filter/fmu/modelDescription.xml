@@ -53,23 +53,23 @@
       <Real start="0.40" unit="m"/></ScalarVariable>
     <!-- 13 --><ScalarVariable name="y_c" valueReference="12" causality="parameter" variability="fixed" initial="exact" description="representative caster swivel axis, y (RF)">
       <Real start="-0.25" unit="m"/></ScalarVariable>
-    <!-- 14 --><ScalarVariable name="r_c" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="caster wheel radius, &gt; 0">
+    <!-- 14 --><ScalarVariable name="r_c" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="caster wheel radius">
       <Real start="0.05" unit="m"/></ScalarVariable>
-    <!-- 15 --><ScalarVariable name="trail_c" valueReference="14" causality="parameter" variability="fixed" initial="exact" description="caster trail: 0 = the paper's trail-free map, &gt; 0 = exact steady state; |x_c| &gt; trail_c &gt;= 0">
+    <!-- 15 --><ScalarVariable name="trail_c" valueReference="14" causality="parameter" variability="fixed" initial="exact" description="caster trail: 0 = the paper's trail-free map, &gt; 0 = exact steady state">
       <Real start="0" unit="m"/></ScalarVariable>
-    <!-- 16 --><ScalarVariable name="w_max" valueReference="15" causality="parameter" variability="fixed" initial="exact" description="rolling rate at which the filter follows the command fully, eq. (12), &gt; 0">
+    <!-- 16 --><ScalarVariable name="w_max" valueReference="15" causality="parameter" variability="fixed" initial="exact" description="rolling rate at which the filter follows the command fully, eq. (12)">
       <Real start="100" unit="rad/s"/></ScalarVariable>
-    <!-- 17 --><ScalarVariable name="T_phi" valueReference="16" causality="parameter" variability="fixed" initial="exact" description="time constant of the caster-angle estimator, &gt; 0">
+    <!-- 17 --><ScalarVariable name="T_phi" valueReference="16" causality="parameter" variability="fixed" initial="exact" description="time constant of the caster-angle estimator">
       <Real start="0.01" unit="s"/></ScalarVariable>
-    <!-- 18 --><ScalarVariable name="T_w" valueReference="17" causality="parameter" variability="fixed" initial="exact" description="time constant of the rolling-rate estimator, &gt; 0">
+    <!-- 18 --><ScalarVariable name="T_w" valueReference="17" causality="parameter" variability="fixed" initial="exact" description="time constant of the rolling-rate estimator">
       <Real start="0.01" unit="s"/></ScalarVariable>
     <!-- 19 --><ScalarVariable name="phi_hat_init" valueReference="18" causality="parameter" variability="fixed" initial="exact" description="initial caster-angle estimate (0: trailing forward, eq. 13)">
       <Real start="0" unit="rad"/></ScalarVariable>
     <!-- 20 --><ScalarVariable name="w_hat_init" valueReference="19" causality="parameter" variability="fixed" initial="exact" description="initial rolling-rate estimate">
       <Real start="0" unit="rad/s"/></ScalarVariable>
-    <!-- 21 --><ScalarVariable name="h_int" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="internal step, &gt; 0">
+    <!-- 21 --><ScalarVariable name="h_int" valueReference="20" causality="parameter" variability="fixed" initial="exact" description="internal step">
       <Real start="0.001" unit="s"/></ScalarVariable>
-    <!-- 22 --><ScalarVariable name="v_eps" valueReference="21" causality="parameter" variability="fixed" initial="exact" description="standstill threshold on the swivel-point speed, &gt;= 0">
+    <!-- 22 --><ScalarVariable name="v_eps" valueReference="21" causality="parameter" variability="fixed" initial="exact" description="standstill threshold on the swivel-point speed">
       <Real start="1e-6" unit="m/s"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>

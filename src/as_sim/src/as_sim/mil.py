@@ -54,7 +54,7 @@ class _FmuFilter(_NoFilter):
     def __init__(self, phi_hat_init: float, h: float, fmu_path: str | None):
         from fmi_adapter import FMIAdapter
         if fmu_path is None:
-            from path_filter.node import default_fmu_path
+            from path_filter.paths import default_fmu_path
             fmu_path = default_fmu_path()
         self.adapter = FMIAdapter(fmu_path, h, interpolate_input=False, coalesce_steps=True)
         self.adapter.set_initial_value("phi_hat_init", phi_hat_init)

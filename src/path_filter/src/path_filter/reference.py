@@ -10,53 +10,50 @@ from dataclasses import asdict, dataclass, fields
 
 from as_core.kinematics import body_motion_from_caster, caster_steady_state, wrap_angle
 
+from .parameters import PathFilterError, check, defaults
+
 TIE_TOLERANCE = 1e-9  # |dphi| this close to pi resolves to -pi (design note §7.4)
 
-
-class PathFilterError(ValueError):
-    """An invalid Path Filter parameter; the message names it and its allowed range."""
+_DEFAULT = defaults()  # the FMU's start values (modelDescription.xml)
 
 
 @dataclass(frozen=True)
 class PathFilterParams:
-    """The FMU's parameters, with the FMU's defaults (the DevKit's values)."""
+    """The FMU's parameters, with the FMU's defaults (the DevKit's values).
 
-    x_c: float = 0.40          # representative caster (RF) swivel axis, m
-    y_c: float = -0.25
-    r_c: float = 0.05          # caster wheel radius, m
-    trail_c: float = 0.0       # 0: the paper's trail-free map
-    w_max: float = 100.0       # eq. (12), rad/s
-    T_phi: float = 0.01        # estimator time constants, s
-    T_w: float = 0.01
-    phi_hat_init: float = 0.0  # eq. (13): casters trailing forward
-    w_hat_init: float = 0.0
-    h_int: float = 0.001       # internal step, s
-    v_eps: float = 1e-6        # standstill threshold on the swivel-point speed, m/s
+    The defaults, units and allowed ranges have their one home in
+    path_filter.parameters (from the FMU's modelDescription.xml); the tests
+    hold these fields equal to its names and order.
+    """
+
+    x_c: float = _DEFAULT["x_c"]                    # representative caster (RF) swivel axis, m
+    y_c: float = _DEFAULT["y_c"]
+    r_c: float = _DEFAULT["r_c"]                    # caster wheel radius, m
+    trail_c: float = _DEFAULT["trail_c"]            # 0: the paper's trail-free map
+    w_max: float = _DEFAULT["w_max"]                # eq. (12), rad/s
+    T_phi: float = _DEFAULT["T_phi"]                # estimator time constants, s
+    T_w: float = _DEFAULT["T_w"]
+    phi_hat_init: float = _DEFAULT["phi_hat_init"]  # eq. (13): casters trailing forward
+    w_hat_init: float = _DEFAULT["w_hat_init"]
+    h_int: float = _DEFAULT["h_int"]                # internal step, s
+    v_eps: float = _DEFAULT["v_eps"]                # standstill threshold, m/s
 
     @classmethod
     def names(cls) -> list[str]:
+        """The parameter names, in the FMU's order."""
         return [f.name for f in fields(cls)]
 
     def as_dict(self) -> dict[str, float]:
+        """The values by name."""
         return asdict(self)
 
     def validate(self) -> "PathFilterParams":
-        """Raises PathFilterError for the first rule broken (the FMU's rules)."""
-        rules = [
-            (self.trail_c >= 0.0, "trail_c", "it must be >= 0 m"),
-            (abs(self.x_c) > self.trail_c, "x_c",
-             "|x_c| must exceed trail_c (a caster on the driven axle cannot represent w)"),
-            (self.r_c > 0.0, "r_c", "it must be > 0 m"),
-            (self.w_max > 0.0, "w_max", "it must be > 0 rad/s"),
-            (self.T_phi > 0.0, "T_phi", "it must be > 0 s"),
-            (self.T_w > 0.0, "T_w", "it must be > 0 s"),
-            (self.h_int > 0.0, "h_int", "it must be > 0 s"),
-            (self.v_eps >= 0.0, "v_eps", "it must be >= 0 m/s"),
-        ]
-        for ok, name, allowed in rules:
-            if not ok:
-                raise PathFilterError(f"parameter {name} = {getattr(self, name)} is invalid: "
-                                      f"{allowed}")
+        """Check every rule (those of the FMU's model.c).
+
+        Raises:
+            PathFilterError: for the first rule broken, naming the parameter.
+        """
+        check(self.as_dict())
         return self
 
 

@@ -1,0 +1,369 @@
+"""What path_filter_node does, without ROS: the FMU on timestamped commands.
+
+:class:`PathFilterRunner` holds PathFilter.fmu (through FMIAdapter) and the
+node's logic around it, driven by plain calls with explicit times in
+nanoseconds of ROS time:
+
+* :meth:`~PathFilterRunner.command` for each command on ``velDes``: the FMU
+  gets it at its arrival (or header stamp) and runs to the present; the
+  answer is what to publish on ``velDesFil`` (per-command mode).
+* :meth:`~PathFilterRunner.tick` from the node's timer: the watchdog (no
+  command for ``timeout``: zero once, said once, the filter brought to
+  standstill), keeping the FMU near the present, and the output of the
+  fixed-rate mode.
+* :meth:`~PathFilterRunner.reconfigure`: the A/B switch (disabled passes the
+  commands through while the filter keeps running on them) and a new tuning,
+  checked and refused with a message (the last good one stays), or applied
+  by restarting the filter from its initial estimates.
+
+Output stamps never go backwards. ROS time a second or more behind the
+filter is a reset clock (a restarted simulation): the filter restarts there
+from rest, and the stamps start anew with the clock.
+
+The node (path_filter.node) only reads the parameters, wires topics and
+timers and calls this; the tests drive it with plain pytest.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
+
+from fmi_adapter import FMIAdapter, FMIAdapterError
+from fmi_adapter.params import Param, ParameterError, check_value
+
+from .parameters import PARAMETERS, TUNING, PathFilterError, check
+
+NS = 1_000_000_000
+JUMP_BACK_NS = NS      # ROS time this far behind the filter means the clock was reset
+THROTTLE_NS = NS       # a repeated warning at most once per second of ROS time
+MIN_STEP_SIZE = 1e-6   # s: a communication step ROS time (1 ns) represents well
+
+# The node's own parameters (those of the FMU follow, from path_filter.parameters).
+NODE_PARAMS: tuple[Param, ...] = (
+    Param("fmu_path", "", str, doc="the FMU; empty: the build's PathFilter.fmu"),
+    Param("step_size", 0.0, float, "s", 0.0, 1.0,
+          doc=f"communication step; 0: the FMU's own (else >= {MIN_STEP_SIZE:g} s)"),
+    Param("interpolate_input", False, bool, doc="interpolate between commands"),
+    Param("use_header_stamp", False, bool, doc="feed commands at their header stamp"),
+    Param("timeout", 0.5, float, "s", 0.01, 1e6,
+          doc="no command for that long: publish zero once"),
+    Param("rate", 0.0, float, "Hz", 0.0, 1000.0, doc="> 0: publish at that rate; 0: per command"),
+    Param("enabled", True, bool, doc="false: pass velDes through (the A/B test)"),
+)
+FILTER_PARAMS: tuple[Param, ...] = tuple(
+    Param(p.name, p.default, float, p.unit, p.low, low_open=p.low_open, doc=p.description)
+    for p in PARAMETERS)
+FILTER_SPEC: dict[str, Param] = {spec.name: spec for spec in FILTER_PARAMS}
+
+Log = Callable[[str, str], None]  # log(level, message), level "info", "warn" or "error"
+Output = tuple  # (v, w, stamp_ns): what to publish
+
+
+class Instant:
+    """A time in ns of ROS time, as FMIAdapter takes it (it reads ``to_nsec``)."""
+
+    __slots__ = ("ns",)
+
+    def __init__(self, ns: int):
+        self.ns = ns
+
+    def to_nsec(self) -> int:
+        """The time in nanoseconds."""
+        return self.ns
+
+    def to_sec(self) -> float:
+        """The time in seconds."""
+        return self.ns * 1e-9
+
+
+@dataclass(frozen=True)
+class RunnerSettings:
+    """The node's parameters that are set once at start (see NODE_PARAMS).
+
+    Raises:
+        ParameterError: (from :meth:`check`) a step size FMI time and ROS time
+            cannot represent.
+    """
+
+    fmu_path: str
+    step_size: float = 0.0
+    interpolate_input: bool = False
+    use_header_stamp: bool = False
+    timeout: float = 0.5
+    rate: float = 0.0
+    enabled: bool = True
+    instance_name: str = "path_filter"
+    param_prefix: str = "~"  # how messages name the parameters (the node's resolved name)
+
+    def check(self) -> "RunnerSettings":
+        """The rule the Param specs cannot say: 0, or a step of at least 1 us.
+
+        Raises:
+            ParameterError: naming ~step_size.
+        """
+        for spec in NODE_PARAMS:
+            if spec.name in ("fmu_path",):
+                continue
+            check_value(spec, getattr(self, spec.name), self.param_prefix + spec.name)
+        if 0.0 < self.step_size < MIN_STEP_SIZE:
+            raise ParameterError(self.param_prefix + "step_size", self.step_size,
+                                 f"0 (the FMU's own step) or a number in [{MIN_STEP_SIZE:g}, 1] s")
+        return self
+
+    def timer_period(self) -> float:
+        """Seconds between ticks: the rate's period, else often enough for the watchdog."""
+        return 1.0 / self.rate if self.rate > 0.0 else min(0.05, self.timeout / 5.0)
+
+
+def _describe(tuning: Mapping[str, float]) -> str:
+    return ", ".join(f"{name}={value:g}" for name, value in tuning.items())
+
+
+class PathFilterRunner:
+    """PathFilter.fmu between commands and filtered commands, with the node's logic.
+
+    Not thread-safe: the node serialises the calls (its callbacks run in
+    several threads).
+
+    Args:
+        settings: the node's parameters (checked here).
+        values: all 11 FMU parameters by name (path_filter.parameters).
+        start_ns: ROS time at which the filter starts (not zero).
+        log: called with (level, message) for what the node should say.
+
+    Raises:
+        ParameterError: a setting out of its range.
+        PathFilterError: a parameter breaking a rule of the filter.
+        FMIAdapterError: the FMU cannot be loaded or refuses to start.
+    """
+
+    def __init__(self, settings: RunnerSettings, values: Mapping[str, float], start_ns: int,
+                 log: Log | None = None):
+        self.settings = settings.check()
+        self.log: Log = log if log is not None else (lambda level, message: None)
+        self._throttled: dict[str, int] = {}
+        unknown, missing = set(values) - set(FILTER_SPEC), set(FILTER_SPEC) - set(values)
+        if unknown or missing:
+            raise PathFilterError(f"the Path Filter parameters are {', '.join(FILTER_SPEC)}; "
+                                  f"unknown: {sorted(unknown)}, missing: {sorted(missing)}")
+        for name, value in values.items():
+            check_value(FILTER_SPEC[name], value, settings.param_prefix + name)
+        check(values)
+        self.values = {name: float(values[name]) for name in FILTER_SPEC}
+        self.timeout_ns = int(round(settings.timeout * NS))
+        self.rate_mode = settings.rate > 0.0
+        self.enabled = settings.enabled
+        self.use_header_stamp = settings.use_header_stamp
+        self.last_command_ns: int | None = None
+        self.last_v = self.last_w = 0.0
+        self.frame_id = ""
+        self.stale = False
+        self.last_stamp_ns = 0
+        self.closed = False
+        self._start(start_ns)
+
+    # ------------------------------------------------------------- the FMU
+    @property
+    def tuning(self) -> dict[str, float]:
+        """The tuning constants in force."""
+        return {name: self.values[name] for name in TUNING}
+
+    def _start(self, start_ns: int) -> None:
+        """A fresh FMU instance with self.values, initialised at `start_ns`."""
+        s = self.settings
+        adapter = FMIAdapter(s.fmu_path, s.step_size, s.interpolate_input,
+                             instance_name=s.instance_name,
+                             coalesce_steps=not s.interpolate_input)
+        try:
+            for name, value in self.values.items():
+                adapter.set_initial_value(name, value)
+            adapter.exit_initialization_mode(Instant(start_ns))
+            # the per-command calls, with their look-ups done once
+            set_command = adapter.input_setter("v_des", "w_des")
+            read_output = adapter.output_reader("v_fil", "w_fil")
+        except BaseException:
+            adapter.close()
+            raise
+        self.filter = adapter
+        self._set_command = set_command
+        self._read_output = read_output
+
+    def _restart(self, values: dict[str, float], now_ns: int, why: str) -> None:
+        """Replace the FMU by a fresh one from `values`; the old one stays on failure."""
+        old, old_values = self.filter, self.values
+        old_calls = (self._set_command, self._read_output)
+        self.values = values
+        try:
+            self._start(now_ns)
+        except BaseException:
+            self.filter, self.values = old, old_values
+            self._set_command, self._read_output = old_calls
+            raise
+        old.close()
+        self.log("warn", f"filter restarted ({why})")
+
+    def _catch_up(self, now: Instant) -> bool:
+        """Whether the FMU may step to `now`. A `now` a little behind the FMU is
+        a race between callbacks and needs no step; a second behind, the
+        clock was reset: the filter restarts there, from rest."""
+        if not self.filter.is_after(now):
+            return True
+        if not self.filter.is_after(Instant(now.ns + JUMP_BACK_NS)):
+            return False
+        self._restart(dict(self.values), now.ns,
+                      f"ROS time jumped back to {now.ns / NS:.3f} s")
+        self.last_command_ns = None
+        self.last_v = self.last_w = 0.0
+        self.stale = False
+        self.last_stamp_ns = 0  # stamps start anew with the clock
+        return True
+
+    # -------------------------------------------------------------- outputs
+    def _stamped(self, v: float, w: float, stamp_ns: int) -> Output:
+        if stamp_ns < self.last_stamp_ns:
+            stamp_ns = self.last_stamp_ns
+        self.last_stamp_ns = stamp_ns
+        return v, w, stamp_ns
+
+    def _current(self, now_ns: int) -> Output:
+        if self.stale:
+            return self._stamped(0.0, 0.0, now_ns)
+        if not self.enabled:
+            return self._stamped(self.last_v, self.last_w, now_ns)
+        v, w = self._read_output()
+        return self._stamped(v, w, self.filter.get_simulation_time().to_nsec())
+
+    def _say_throttled(self, level: str, key: str, now_ns: int, message: str) -> None:
+        last = self._throttled.get(key)
+        if last is None or now_ns - last >= THROTTLE_NS or now_ns < last:
+            self._throttled[key] = now_ns
+            self.log(level, message)
+
+    # ---------------------------------------------------------------- calls
+    def command(self, now_ns: int, v: float, w: float, stamp_ns: int = 0,
+                frame_id: str = "") -> Output | None:
+        """A command (v, w) arriving at ROS time `now_ns`.
+
+        Args:
+            now_ns: ROS time of arrival, ns.
+            v, w: twist.linear.x and twist.angular.z.
+            stamp_ns: its header stamp (used with ~use_header_stamp; 0: none).
+            frame_id: its header's frame, kept in the output.
+
+        Returns:
+            (v, w, stamp_ns) to publish, or None (fixed-rate mode, or refused).
+        """
+        if self.closed:
+            return None
+        if not (math.isfinite(v) and math.isfinite(w)):
+            self._say_throttled("warn", "non-finite", now_ns,
+                                f"refused a non-finite command (v={v}, w={w})")
+            return None
+        now = Instant(now_ns)
+        stamp = stamp_ns if self.use_header_stamp and stamp_ns else now_ns
+        try:
+            steppable = self._catch_up(now)
+            if self.stale:
+                self.log("info", "commands again")
+                self.stale = False
+            self.last_command_ns = now_ns
+            self.last_v, self.last_w = v, w
+            self.frame_id = frame_id
+            self._set_command(now if stamp == now_ns else Instant(stamp), v, w)
+            if steppable:
+                self.filter.do_steps_until(now)
+        except FMIAdapterError as error:
+            self._say_throttled("error", "step", now_ns, str(error))
+            return None
+        if self.rate_mode:
+            return None
+        if not self.enabled:
+            return self._stamped(v, w, stamp)
+        v_fil, w_fil = self._read_output()
+        return self._stamped(v_fil, w_fil, self.filter.get_simulation_time().to_nsec())
+
+    def tick(self, now_ns: int) -> Output | None:
+        """The timer at ROS time `now_ns`: watchdog, catching up, fixed-rate output.
+
+        Returns:
+            (v, w, stamp_ns) to publish (the watchdog's zero, or the
+            fixed-rate output), or None.
+        """
+        if self.closed:
+            return None
+        out = None
+        if (self.last_command_ns is not None and not self.stale
+                and now_ns - self.last_command_ns > self.timeout_ns):
+            self.stale = True
+            self.log("warn", f"no command for {self.settings.timeout:.2f} s: publishing zero")
+            try:  # bring the filter itself to standstill too
+                self._set_command(Instant(now_ns), 0.0, 0.0)
+            except FMIAdapterError as error:
+                self.log("error", str(error))
+            if not self.rate_mode:
+                out = self._stamped(0.0, 0.0, now_ns)
+        try:
+            # Keep the FMU near the present even without commands, so that a
+            # command after a pause does not wait for a long catch-up.
+            now = Instant(now_ns)
+            if self._catch_up(now):
+                self.filter.do_steps_until(now)
+        except FMIAdapterError as error:
+            self._say_throttled("error", "step", now_ns, str(error))
+            return out
+        if self.rate_mode:
+            return self._current(now_ns)
+        return out
+
+    def reconfigure(self, enabled: bool, tuning: Mapping[str, Any], now_ns: int) -> dict[str, float]:
+        """A dynamic_reconfigure request: the switch, and a tuning to check and apply.
+
+        An invalid tuning (a value out of its range, NaN or infinite, or
+        |x_c| <= trail_c) is refused with an error naming it; the last good
+        tuning stays, and is what this returns (the node puts it back into
+        the returned configuration).
+
+        Args:
+            enabled: the filter on (False: pass-through).
+            tuning: the values of TUNING by name.
+            now_ns: ROS time, ns: where a restarted filter starts.
+
+        Returns:
+            The tuning in force afterwards, by name.
+        """
+        enabled = bool(enabled)
+        if enabled != self.enabled:
+            self.enabled = enabled
+            self.log("info", "filter on" if enabled else "filter off (pass-through)")
+        if self.closed:
+            return self.tuning
+        old = self.tuning
+        try:
+            asked = {name: check_value(FILTER_SPEC[name], tuning[name],
+                                       self.settings.param_prefix + name) for name in TUNING}
+            check({**self.values, **asked})
+        except (ParameterError, PathFilterError) as error:
+            self.log("error", f"tuning refused, keeping {_describe(old)}: {error}")
+            return old
+        if asked == old:
+            return old
+        changed = {name: value for name, value in asked.items() if value != old[name]}
+        try:
+            self._restart({**self.values, **asked}, now_ns, "new tuning " + _describe(changed))
+        except FMIAdapterError as error:
+            self.log("error", f"tuning refused, keeping {_describe(old)}: {error}")
+            return old
+        if self.last_command_ns is not None and not self.stale:
+            # the new filter goes on with the command in force
+            try:
+                self._set_command(Instant(now_ns), self.last_v, self.last_w)
+            except FMIAdapterError as error:
+                self.log("error", str(error))
+        return self.tuning
+
+    def close(self) -> None:
+        """Free the FMU; later calls do nothing."""
+        if not self.closed:
+            self.closed = True
+            self.filter.close()

@@ -1,0 +1,244 @@
+"""path_filter.runner without ROS: the node's logic driven by plain calls with
+explicit times (ns), on the built PathFilter.fmu."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from conftest import built_fmu
+from fmi_adapter.params import ParameterError
+from path_filter import PathFilter, PathFilterError
+from path_filter.parameters import defaults
+from path_filter.runner import NS, PathFilterRunner, RunnerSettings
+
+FMU = built_fmu("path_filter", "PathFilter.fmu")
+MS = 1_000_000
+T0 = 100 * NS
+# design note §7.6: the first outputs of a CW turn on the spot (0, -0.5) from rest
+GOLDEN = [(0.235849528301, 0.0), (0.237247705667, -0.005635805453),
+          (0.238623096104, -0.011266511008), (0.239974263231, -0.016885887001)]
+
+
+class Said(list):
+    """The runner's log: (level, message) pairs."""
+
+    def __call__(self, level: str, message: str) -> None:
+        self.append((level, message))
+
+    def count(self, text: str) -> int:  # type: ignore[override]
+        return sum(text in message for _, message in self)
+
+
+def runner(start=T0, values=None, **settings) -> tuple[PathFilterRunner, Said]:
+    said = Said()
+    return PathFilterRunner(RunnerSettings(FMU, **settings), values or defaults(), start,
+                            log=said), said
+
+
+def tuning(**changes):
+    t = {"w_max": 100.0, "T_phi": 0.01, "T_w": 0.01, "x_c": 0.4, "y_c": -0.25, "r_c": 0.05,
+         "trail_c": 0.0}
+    t.update(changes)
+    return t
+
+
+# ---------------------------------------------------------------- filtering
+def test_commands_give_the_golden_vectors_stamped_with_the_filter_time():
+    r, _ = runner()
+    for n, want in enumerate(GOLDEN):
+        v, w, stamp = r.command(T0 + n * MS, 0.0, -0.5, frame_id="base_link")
+        assert (v, w) == pytest.approx(want, abs=1e-12)
+        assert stamp == T0 + n * MS
+    assert r.frame_id == "base_link"
+    r.close()
+
+
+def test_disabled_passes_commands_through_while_the_filter_keeps_running():
+    off, _ = runner(enabled=False)
+    on, _ = runner()
+    for n in range(3):
+        assert off.command(T0 + n * MS, 0.0, -0.5) == (0.0, -0.5, T0 + n * MS)
+        on.command(T0 + n * MS, 0.0, -0.5)
+    # switched on, it answers as the filter that was on all along
+    off.reconfigure(True, tuning(), T0 + 3 * MS)
+    assert off.command(T0 + 3 * MS, 0.0, -0.5) == on.command(T0 + 3 * MS, 0.0, -0.5)
+    assert off.command(T0 + 3 * MS, 0.0, -0.5)[:2] == pytest.approx(GOLDEN[3], abs=1e-12)
+
+
+def test_use_header_stamp_feeds_the_command_at_its_stamp_and_passes_it_through():
+    r, _ = runner(enabled=False, use_header_stamp=True)
+    assert r.command(T0 + 5 * MS, 0.3, 0.0, stamp_ns=T0 + 2 * MS) == (0.3, 0.0, T0 + 2 * MS)
+    assert r.command(T0 + 6 * MS, 0.3, 0.0) == (0.3, 0.0, T0 + 6 * MS)  # no stamp: arrival
+
+
+# ----------------------------------------------------------------- watchdog
+def test_watchdog_publishes_zero_once_says_so_once_and_stops_the_filter():
+    r, said = runner(timeout=0.5)
+    assert r.tick(T0) is None                         # no command yet: nothing to guard
+    r.command(T0, 0.3, 0.0)
+    assert r.tick(T0 + 500 * MS) is None              # exactly the timeout: still fresh
+    assert r.tick(T0 + 500 * MS + 1) == (0.0, 0.0, T0 + 500 * MS + 1)
+    assert r.tick(T0 + 600 * MS) is None              # once, not a stream
+    assert said.count("no command for 0.50 s: publishing zero") == 1
+    # the FMU itself got a zero command: its output decays to zero
+    for k in range(1, 40):
+        r.tick(T0 + 600 * MS + k * 50 * MS)
+    assert r.filter.get_output_value("v_fil") == 0.0
+    out = r.command(T0 + 3 * NS, 0.3, 0.0)
+    assert out[0] == pytest.approx(0.3, abs=1e-12)    # casters still trail forward
+    assert said.count("commands again") == 1
+
+
+def test_watchdog_in_pass_through_and_at_a_fixed_rate():
+    r, said = runner(enabled=False, rate=20.0, timeout=0.1)
+    assert r.command(T0, 0.3, -0.2) is None           # fixed rate: the timer publishes
+    assert r.tick(T0 + 50 * MS) == (0.3, -0.2, T0 + 50 * MS)
+    assert r.tick(T0 + 150 * MS) == (0.0, 0.0, T0 + 150 * MS)
+    assert r.tick(T0 + 200 * MS) == (0.0, 0.0, T0 + 200 * MS)   # zero at every tick
+    assert said.count("publishing zero") == 1
+
+
+def test_fixed_rate_publishes_the_filter_output_at_the_filter_time():
+    r, _ = runner(rate=1000.0)
+    assert r.command(T0, 0.0, -0.5) is None
+    for n, want in enumerate(GOLDEN[1:], start=1):
+        v, w, stamp = r.tick(T0 + n * MS)
+        assert (v, w) == pytest.approx(want, abs=1e-12) and stamp == T0 + n * MS
+    assert RunnerSettings(FMU, rate=50.0).timer_period() == pytest.approx(0.02)
+    assert RunnerSettings(FMU, timeout=0.1).timer_period() == pytest.approx(0.02)
+    assert RunnerSettings(FMU).timer_period() == pytest.approx(0.05)
+
+
+# --------------------------------------------------------------- refusals
+def test_non_finite_commands_are_refused_throttled_and_change_nothing():
+    r, said = runner()
+    clean, _ = runner()
+    for cmd in ((math.nan, 0.0), (0.0, math.inf), (-math.inf, 0.0)):
+        assert r.command(T0 + 1 * MS, *cmd) is None
+    assert said.count("refused a non-finite command") == 1      # once a second
+    assert r.command(T0 + 1 * MS + NS, math.nan, 0.0) is None
+    assert said.count("refused a non-finite command (v=nan, w=0.0)") == 2
+    assert r.last_command_ns is None                           # not a command: no watchdog
+    assert r.command(T0 + 2 * NS, 0.0, -0.5) == clean.command(T0 + 2 * NS, 0.0, -0.5)
+
+
+def test_stamps_never_go_backwards():
+    r, _ = runner(enabled=False, use_header_stamp=True)
+    stamps = [r.command(T0 + k * MS, 0.1, 0.0, stamp_ns=s)[2]
+              for k, s in enumerate([T0 + 5 * MS, T0 + 3 * MS, T0 + 4 * MS, T0 + 9 * MS])]
+    assert stamps == [T0 + 5 * MS, T0 + 5 * MS, T0 + 5 * MS, T0 + 9 * MS]
+    # a clock a little behind the filter (callbacks racing): no step, no stamp back
+    f, _ = runner()
+    f.command(T0 + 10 * MS, 0.0, -0.5)
+    assert f.command(T0 + 9 * MS, 0.0, -0.5)[2] == T0 + 10 * MS
+
+
+def test_ros_time_jumping_back_restarts_the_filter_from_rest_there():
+    r, said = runner()
+    r.command(T0, 0.0, -0.5)
+    r.command(T0 + 500 * MS, 0.0, -0.5)
+    assert r.command(T0 + 500 * MS - 999 * MS, 0.0, -0.5)[2] == T0 + 500 * MS   # < 1 s: held
+    assert said.count("restarted") == 0
+    v, w, stamp = r.command(50 * NS, 0.0, -0.5)
+    assert said.count("filter restarted (ROS time jumped back to 50.000 s)") == 1
+    assert stamp == 50 * NS                       # stamps start anew with the clock
+    assert (v, w) == pytest.approx(GOLDEN[0], abs=1e-12)     # a filter from rest
+    assert r.command(50 * NS + MS, 0.0, -0.5)[:2] == pytest.approx(GOLDEN[1], abs=1e-12)
+
+
+def test_jump_back_seen_by_the_timer_restarts_too_and_forgets_the_old_command():
+    r, said = runner(timeout=0.5)
+    r.command(T0, 0.3, 0.0)
+    assert r.tick(10 * NS) is None
+    assert said.count("jumped back to 10.000 s") == 1
+    assert r.tick(20 * NS) is None                # the old command is not guarded any more
+
+
+# ------------------------------------------------------------------- tuning
+@pytest.mark.parametrize("change, message", [
+    ({"w_max": 0.0}, "w_max = 0.0 is invalid: it must be a number > 0 rad/s"),
+    ({"T_phi": -1.0}, "T_phi = -1.0 is invalid: it must be a number > 0 s"),
+    ({"r_c": 0.0}, "r_c = 0.0 is invalid: it must be a number > 0 m"),
+    ({"T_w": math.inf}, "T_w = inf is invalid: it must be a number > 0 s"),
+    ({"w_max": math.nan}, "w_max = nan is invalid"),
+    ({"trail_c": -0.01}, "trail_c = -0.01 is invalid: it must be a number >= 0 m"),
+    ({"x_c": 0.0}, "parameter x_c = 0 is invalid: |x_c| must exceed trail_c"),
+    ({"trail_c": 0.5}, "parameter x_c = 0.4 is invalid: |x_c| must exceed trail_c"),
+    ({"y_c": "abc"}, "y_c = 'abc' is invalid: it must be a number"),
+])
+def test_an_invalid_tuning_is_refused_said_and_the_good_one_kept(change, message):
+    r, said = runner()
+    clean, _ = runner()
+    for k in range(5):
+        r.command(T0 + k * MS, 0.0, -0.5)
+        clean.command(T0 + k * MS, 0.0, -0.5)
+    kept = r.reconfigure(True, tuning(**change), T0 + 5 * MS)
+    assert kept == tuning()
+    [(level, text)] = said
+    assert level == "error" and message in text
+    assert text.startswith("tuning refused, keeping w_max=100, T_phi=0.01, T_w=0.01, x_c=0.4, "
+                           "y_c=-0.25, r_c=0.05, trail_c=0:")
+    # not restarted: it goes on exactly as the filter that never saw the request
+    assert r.command(T0 + 6 * MS, 0.0, -0.5) == clean.command(T0 + 6 * MS, 0.0, -0.5)
+
+
+def test_a_valid_tuning_restarts_the_filter_with_it_and_keeps_the_command():
+    r, said = runner()
+    for k in range(50):
+        r.command(T0 + k * MS, 0.0, -0.5)
+    assert r.reconfigure(True, tuning(T_phi=0.02, r_c=0.06), T0 + 50 * MS) == \
+        tuning(T_phi=0.02, r_c=0.06)
+    assert said.count("filter restarted (new tuning T_phi=0.02, r_c=0.06)") == 1
+    ref = PathFilter(T_phi=0.02, r_c=0.06)               # from rest, with the new tuning
+    for k in range(1, 4):
+        ref.set_inputs(0.0, -0.5)
+        ref.do_step(0.001)
+        v, w, _ = r.command(T0 + (50 + k) * MS, 0.0, -0.5)
+        assert (v, w) == pytest.approx(ref.outputs(), abs=1e-12)
+    # the same tuning again: no restart
+    r.reconfigure(True, tuning(T_phi=0.02, r_c=0.06), T0 + 60 * MS)
+    assert said.count("filter restarted") == 1
+
+
+# ---------------------------------------------------------------- settings
+@pytest.mark.parametrize("settings, message", [
+    ({"timeout": 0.0}, "~timeout = 0.0 is invalid: it must be a number in [0.01, 1e+06] s"),
+    ({"timeout": -1.0}, "~timeout = -1.0 is invalid"),
+    ({"timeout": math.inf}, "~timeout = inf is invalid"),
+    ({"rate": -5.0}, "~rate = -5.0 is invalid: it must be a number in [0, 1000] Hz"),
+    ({"step_size": "abc"}, "~step_size = 'abc' is invalid: it must be a number in [0, 1] s"),
+    ({"step_size": 1e-12}, "~step_size = 1e-12 is invalid: it must be 0 (the FMU's own step) "
+                           "or a number in [1e-06, 1] s"),
+    ({"enabled": "maybe"}, "~enabled = 'maybe' is invalid: it must be true or false"),
+])
+def test_invalid_settings_are_refused_naming_them(settings, message):
+    with pytest.raises(ParameterError) as error:
+        runner(**settings)
+    assert message in str(error.value)
+
+
+@pytest.mark.parametrize("change, error, message", [
+    ({"w_max": "abc"}, ParameterError, "~w_max = 'abc' is invalid: it must be a number > 0 rad/s"),
+    ({"h_int": 0.0}, ParameterError, "~h_int = 0.0 is invalid: it must be a number > 0 s"),
+    ({"v_eps": -1.0}, ParameterError, "~v_eps = -1.0 is invalid: it must be a number >= 0 m/s"),
+    ({"x_c": 0.0}, PathFilterError, "parameter x_c = 0 is invalid: |x_c| must exceed trail_c"),
+    ({"r_c": 5.0}, None, ""),                   # allowed (> 0 m): honoured, not clamped
+])
+def test_filter_parameters_at_start_are_checked_never_clamped(change, error, message):
+    values = {**defaults(), **change}
+    if error is None:
+        r, _ = runner(values=values)
+        assert r.values["r_c"] == 5.0 and r.filter.get_value("r_c") == 5.0
+        return
+    with pytest.raises(error) as raised:
+        runner(values=values)
+    assert message in str(raised.value)
+
+
+def test_after_close_every_call_does_nothing():
+    r, _ = runner()
+    r.close()
+    r.close()
+    assert r.command(T0, 0.3, 0.0) is None and r.tick(T0 + NS) is None
+    assert r.reconfigure(True, tuning(w_max=50.0), T0) == tuning()
