@@ -11,9 +11,6 @@ from as_core.profiles import scenario
 from field_run import H, run_reference
 from path_filter import PathFilter, PathFilterError
 
-A = 0.09516258196404043  # a_phi = a_w = -expm1(-0.001 / 0.01)
-
-
 def rows(v_des, w_des, n):
     f = PathFilter()
     out = []
@@ -26,8 +23,15 @@ def rows(v_des, w_des, n):
     return out
 
 
-def test_discretisation_constant():
-    assert -math.expm1(-0.001 / 0.01) == pytest.approx(A, abs=1e-17)
+def test_the_estimators_are_discretised_exactly():
+    # a first-order lag held at its target for one time constant covers 1 - 1/e
+    # of the way, however the step is cut: one internal step of T, or ten of T/10
+    for h_int in (0.01, 0.001):
+        f = PathFilter(T_w=0.01, h_int=h_int)
+        f.set_inputs(0.0, -0.5)
+        w_c_des = math.hypot(0.5 * 0.25, 0.5 * 0.40) / 0.05   # RF swivel-point speed / r_c
+        f.do_step(0.01)
+        assert f.w_hat == pytest.approx((1.0 - math.exp(-1.0)) * w_c_des, rel=1e-14)
 
 
 CW_GOLDEN = [

@@ -5,7 +5,8 @@
  *
  * The Python twin is as_core.kinematics; every function here has its name
  * and the same order of floating-point operations, so the two agree to the
- * last bit (tests/as_core/test_caster_kinematics_c.py holds them equal).
+ * last bit, but for CPython's own hypot, within a few units in the last place
+ * (tests/path_filter/test_caster_kinematics_c.py holds them so).
  * Build without contractions (-ffp-contract=off; ISO C modes do so by
  * default): a fused multiply-add would break that.
  *

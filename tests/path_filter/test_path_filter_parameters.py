@@ -1,0 +1,159 @@
+"""One home per fact: the Path Filter's 11 parameters are defined by the FMU's
+modelDescription.xml (names, defaults, units) and path_filter.parameters
+(allowed ranges); every other place that states them must agree."""
+from __future__ import annotations
+
+import math
+import re
+
+import pytest
+import yaml
+
+from conftest import ROOT, built_fmu
+from fmi_adapter import FMIAdapter, FMUCallError
+from path_filter import PathFilterError, PathFilterParams
+from path_filter.parameters import BY_NAME, PARAMETERS, RANGES, TUNING, check, parse_parameters
+from path_filter.runner import NODE_PARAMS
+
+FMU = built_fmu("path_filter", "PathFilter.fmu")
+NAMES = ["x_c", "y_c", "r_c", "trail_c", "w_max", "T_phi", "T_w", "phi_hat_init", "w_hat_init",
+         "h_int", "v_eps"]
+# the DevKit's values, design note §5 (which the FMU's start values are)
+DEVKIT = {"x_c": 0.40, "y_c": -0.25, "r_c": 0.05, "trail_c": 0.0, "w_max": 100.0,
+          "T_phi": 0.01, "T_w": 0.01, "phi_hat_init": 0.0, "w_hat_init": 0.0, "h_int": 0.001,
+          "v_eps": 1e-6}
+
+
+def test_the_model_description_gives_the_eleven_parameters_with_units():
+    assert [p.name for p in PARAMETERS] == NAMES
+    assert {p.name: p.default for p in PARAMETERS} == DEVKIT
+    units = {p.name: p.unit for p in PARAMETERS}
+    assert units == {"x_c": "m", "y_c": "m", "r_c": "m", "trail_c": "m", "w_max": "rad/s",
+                     "T_phi": "s", "T_w": "s", "phi_hat_init": "rad", "w_hat_init": "rad/s",
+                     "h_int": "s", "v_eps": "m/s"}
+    assert all(p.description for p in PARAMETERS)
+
+
+def test_a_model_description_out_of_step_with_the_ranges_is_refused():
+    text = (ROOT / "src/path_filter/fmu/modelDescription.xml").read_text()
+    with pytest.raises(PathFilterError, match="lacks the parameters .'v_eps'."):
+        parse_parameters(_drop(text, "v_eps"))
+    with pytest.raises(PathFilterError, match="parameter v_epsilon has no range"):
+        parse_parameters(text.replace('name="v_eps"', 'name="v_epsilon"'))
+
+
+def _drop(text: str, name: str) -> str:
+    """The model description without the ScalarVariable `name`."""
+    return re.sub(r'<!-- \d+ --><ScalarVariable name="' + name + r'".*?</ScalarVariable>', "",
+                  text, flags=re.S)
+
+
+def test_the_reference_has_the_same_parameters_in_the_same_order_and_defaults():
+    assert PathFilterParams.names() == NAMES
+    assert PathFilterParams().as_dict() == DEVKIT
+
+
+def test_the_built_fmu_starts_with_its_model_descriptions_start_values():
+    with FMIAdapter(FMU) as a:
+        assert a.get_parameter_names() == NAMES
+        assert {name: a.get_value(name) for name in NAMES} == DEVKIT
+        md = {v.name: v for v in a.model_description.modelVariables}
+        assert {n: md[n].unit for n in NAMES} == {p.name: p.unit for p in PARAMETERS}
+
+
+def boundary_cases():
+    for p in PARAMETERS:
+        if p.low is None:
+            values = [-1e3, 1e3]
+        else:
+            values = [p.low - 0.5, p.low, p.low + 1e-3]
+        for value in values:
+            yield p.name, value
+
+
+@pytest.mark.parametrize("name, value", list(boundary_cases()))
+def test_the_c_model_refuses_exactly_what_the_ranges_refuse(name, value):
+    spec = BY_NAME[name]
+    with FMIAdapter(FMU) as a:
+        a.set_initial_value(name, value)
+        if spec.accepts(value):
+            a.exit_initialization_mode(0.0)
+            check({name: value})
+        else:
+            message = f"parameter {name} = {value:g} is invalid: {spec.allowed()}"
+            with pytest.raises(FMUCallError) as error:
+                a.exit_initialization_mode(0.0)
+            assert message in str(error.value)
+            with pytest.raises(PathFilterError) as error:
+                check({name: value})
+            assert str(error.value) == message
+
+
+@pytest.mark.parametrize("x_c, trail_c", [(0.4, 0.4), (-0.3, 0.3), (0.0, 0.0), (0.2, 0.5),
+                                          (0.4, 0.39), (-0.4, 0.1)])
+def test_the_c_model_and_the_python_agree_on_the_cross_rule(x_c, trail_c):
+    allowed = abs(x_c) > trail_c
+    with FMIAdapter(FMU) as a:
+        a.set_initial_value("x_c", x_c)
+        a.set_initial_value("trail_c", trail_c)
+        if allowed:
+            a.exit_initialization_mode(0.0)
+            check({"x_c": x_c, "trail_c": trail_c})
+            return
+        with pytest.raises(FMUCallError, match=r"\|x_c\| must exceed trail_c"):
+            a.exit_initialization_mode(0.0)
+    with pytest.raises(PathFilterError, match=rf"parameter x_c = {x_c:g} is invalid: \|x_c\|"):
+        check({"x_c": x_c, "trail_c": trail_c})
+
+
+def test_every_rule_refuses_nan_and_infinity():
+    for p in PARAMETERS:
+        for bad in (math.nan, math.inf, -math.inf):
+            assert not p.accepts(bad), (p.name, bad)
+
+
+def test_the_reconfigure_cfg_reads_the_defaults_and_clamps_nothing():
+    from path_filter.cfg import PathFilterConfig as cfg
+    doubles = [q for q in cfg.config_description["parameters"] if q["type"] == "double"]
+    assert [q["name"] for q in doubles] == list(TUNING)
+    for q in doubles:
+        p = BY_NAME[q["name"]]
+        assert q["default"] == p.default
+        # dynamic_reconfigure's server clamps into [min, max] before the node
+        # sees a value: no bound at all, so that the node's check is the only one
+        assert q["min"] == -math.inf and q["max"] == math.inf
+        assert p.description in q["description"] and p.allowed() in q["description"]
+    assert cfg.defaults["enabled"] is True
+
+
+def test_the_devkit_yaml_states_the_model_descriptions_values():
+    loaded = yaml.safe_load((ROOT / "src/path_filter/config/devkit.yaml").read_text())
+    assert loaded == DEVKIT
+
+
+def readme_rows() -> dict[str, list[str]]:
+    text = (ROOT / "README.md").read_text()
+    section = text.split("### `path_filter_node`", 1)[1].split("\n### ", 1)[0]
+    rows = {}
+    for line in section.splitlines():
+        m = re.match(r"\| `~(\w+)` \| (.*)$", line)
+        if m:
+            rows[m.group(1)] = [cell.strip() for cell in re.split(r"(?<!\\)\|", m.group(2))]
+    return rows
+
+
+def test_the_readme_table_states_every_parameter_with_its_default_unit_and_range():
+    rows = readme_rows()
+    assert set(rows) == set(NAMES) | {spec.name for spec in NODE_PARAMS}
+    for p in PARAMETERS:
+        default, allowed = rows[p.name][:2]
+        assert default == f"{p.default:g} {p.unit}", p.name
+        assert "it must be " + allowed == p.allowed(), p.name
+    for spec in NODE_PARAMS:
+        default, allowed = rows[spec.name][:2]
+        if spec.kind is bool:
+            assert default == ("true" if spec.default else "false"), spec.name
+        elif spec.kind is float:
+            assert default == f"{spec.default:g} {spec.unit}", spec.name
+        assert allowed == spec.allowed(), spec.name
+    assert set(RANGES) == set(NAMES)
