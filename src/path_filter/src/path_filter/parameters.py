@@ -37,7 +37,7 @@ RANGES: dict[str, tuple[float, bool] | None] = {
     "h_int": (0.0, True),
     "v_eps": (0.0, False),
 }
-CROSS_RULE = ("x_c", "|x_c| must exceed trail_c (a caster on the driven axle cannot represent w)")
+CROSS_RULE = ("x_c", "|x_c| must exceed trail_c", "a caster on the driven axle cannot represent w")
 
 # The tuning constants that dynamic_reconfigure may change while the node runs
 # (a change restarts the filter); the others are set once at start.
@@ -155,5 +155,6 @@ def check(values: Mapping[str, float]) -> None:
         if not spec.accepts(value):
             raise PathFilterError(f"parameter {name} = {value:g} is invalid: {spec.allowed()}")
     if "x_c" in values and "trail_c" in values and not abs(values["x_c"]) > values["trail_c"]:
-        name, rule = CROSS_RULE
-        raise PathFilterError(f"parameter {name} = {values[name]:g} is invalid: {rule}")
+        name, rule, why = CROSS_RULE
+        raise PathFilterError(f"parameter {name} = {values[name]:g} is invalid: {rule} "
+                              f"= {values['trail_c']:g} ({why})")
