@@ -12,7 +12,9 @@ serialises the callbacks, which rospy runs in several threads.
 """
 from __future__ import annotations
 
+import gc
 import threading
+import time
 
 import rospy
 from geometry_msgs.msg import TwistStamped
@@ -49,6 +51,11 @@ class PathFilterNode:
         if start.is_zero():
             raise rospy.ROSInterruptException("shut down while waiting for ROS time")
         self.lock = threading.Lock()
+        # ROS time in ns: under wall time the clock itself, exact and without
+        # building a rospy.Time per command (rospy decides at init_node)
+        self.now_ns = (time.time_ns if rospy.rostime.is_wallclock()
+                       else lambda: rospy.Time.now().to_nsec())
+        self.header_stamps = settings.use_header_stamp
         self.runner = PathFilterRunner(
             settings, {spec.name: values[spec.name] for spec in FILTER_PARAMS},
             start.to_nsec(), log=lambda level, message: _LOG[level]("%s: %s", name, message))
@@ -67,6 +74,10 @@ class PathFilterNode:
         except BaseException:
             self.runner.close()
             raise
+        # What start made (rospy, the FMU's description) lives as long as the
+        # node: the collector, which may run inside a command's callback,
+        # need not walk it again and again.
+        gc.freeze()
         rospy.loginfo("%s: %s, filter %s, %s; %s", name, settings.fmu_path,
                       "on" if self.runner.enabled else "off (pass-through)",
                       f"{settings.rate:g} Hz" if settings.rate > 0 else "published per command",
@@ -82,16 +93,16 @@ class PathFilterNode:
 
     def _on_command(self, msg: TwistStamped) -> None:
         twist = msg.twist
+        stamp = msg.header.stamp.to_nsec() if self.header_stamps else 0
         with self.lock:  # ROS time read under it: the timer may just have stepped
-            out = self.runner.command(rospy.Time.now().to_nsec(), twist.linear.x,
-                                      twist.angular.z, msg.header.stamp.to_nsec(),
+            out = self.runner.command(self.now_ns(), twist.linear.x, twist.angular.z, stamp,
                                       msg.header.frame_id)
             if out is not None:
                 self._publish(out)
 
     def _on_timer(self, event) -> None:
         with self.lock:
-            out = self.runner.tick(rospy.Time.now().to_nsec())
+            out = self.runner.tick(self.now_ns())
             if out is not None:
                 self._publish(out)
 
@@ -99,7 +110,7 @@ class PathFilterNode:
         with self.lock:
             in_force = self.runner.reconfigure(bool(config["enabled"]),
                                                {name: config[name] for name in TUNING},
-                                               rospy.Time.now().to_nsec())
+                                               self.now_ns())
         for name, value in in_force.items():  # a refused tuning: the good one goes back
             config[name] = value
         return config

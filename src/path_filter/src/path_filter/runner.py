@@ -186,6 +186,7 @@ class PathFilterRunner:
             adapter.close()
             raise
         self.filter = adapter
+        self._target_ns = start_ns  # the last time the FMU was stepped to
         self._set_command = set_command
         self._read_output = read_output
 
@@ -207,6 +208,9 @@ class PathFilterRunner:
         """Whether the FMU may step to `now`. A `now` a little behind the FMU is
         a race between callbacks and needs no step; a second behind, the
         clock was reset: the filter restarts there, from rest."""
+        if now.ns >= self._target_ns:
+            # the FMU stops at or before the last target: no need to ask it (hot path)
+            return True
         if not self.filter.is_after(now):
             return True
         if not self.filter.is_after(Instant(now.ns + JUMP_BACK_NS)):
@@ -218,6 +222,10 @@ class PathFilterRunner:
         self.stale = False
         self.last_stamp_ns = 0  # stamps start anew with the clock
         return True
+
+    def _step_to(self, now: Instant) -> None:
+        self.filter.do_steps_until(now)
+        self._target_ns = now.ns
 
     # -------------------------------------------------------------- outputs
     def _stamped(self, v: float, w: float, stamp_ns: int) -> Output:
@@ -272,7 +280,7 @@ class PathFilterRunner:
             self.frame_id = frame_id
             self._set_command(now if stamp == now_ns else Instant(stamp), v, w)
             if steppable:
-                self.filter.do_steps_until(now)
+                self._step_to(now)
         except FMIAdapterError as error:
             self._say_throttled("error", "step", now_ns, str(error))
             return None
@@ -308,7 +316,7 @@ class PathFilterRunner:
             # command after a pause does not wait for a long catch-up.
             now = Instant(now_ns)
             if self._catch_up(now):
-                self.filter.do_steps_until(now)
+                self._step_to(now)
         except FMIAdapterError as error:
             self._say_throttled("error", "step", now_ns, str(error))
             return out
