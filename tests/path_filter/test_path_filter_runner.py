@@ -49,8 +49,11 @@ def test_commands_give_the_golden_vectors_stamped_with_the_filter_time():
     for n, want in enumerate(GOLDEN):
         v, w, stamp = r.command(T0 + n * MS, 0.0, -0.5, frame_id="base_link")
         assert (v, w) == pytest.approx(want, abs=1e-12)
-        assert stamp == T0 + n * MS
+        assert stamp == T0 + n * MS == r.filter.get_simulation_time().to_nsec()
     assert r.frame_id == "base_link"
+    # between grid points: the time the FMU reached, as FMIAdapter maps it to ROS time
+    assert r.command(T0 + 4 * MS + 700_000, 0.0, -0.5)[2] == T0 + 4 * MS == \
+        r.filter.get_simulation_time().to_nsec()
     r.close()
 
 
@@ -242,3 +245,12 @@ def test_after_close_every_call_does_nothing():
     r.close()
     assert r.command(T0, 0.3, 0.0) is None and r.tick(T0 + NS) is None
     assert r.reconfigure(True, tuning(w_max=50.0), T0) == tuning()
+
+
+def test_no_built_fmu_in_the_workspaces_is_an_fmi_adapter_error_saying_what_to_do(monkeypatch):
+    from fmi_adapter import FMIAdapterError
+    from path_filter.paths import FMUNotFoundError, default_fmu_path
+    monkeypatch.setenv("CMAKE_PREFIX_PATH", "/nonexistent")
+    with pytest.raises(FMUNotFoundError, match="make build.*~fmu_path") as error:
+        default_fmu_path()
+    assert isinstance(error.value, FMIAdapterError)     # the node and `mil` catch these

@@ -24,7 +24,7 @@ from fmi_adapter.params import read_params, run_node, warn_unknown
 from fmi_adapter.ros_time import wait_for_ros_time
 
 from .parameters import TUNING, PathFilterError
-from .paths import FMUNotFoundError, default_fmu_path
+from .paths import default_fmu_path
 from .runner import FILTER_PARAMS, NODE_PARAMS, NS, Output, PathFilterRunner, RunnerSettings
 
 _LOG = {"info": rospy.loginfo, "warn": rospy.logwarn, "error": rospy.logerr}
@@ -34,7 +34,7 @@ class PathFilterNode:
     """The ROS shell around a PathFilterRunner.
 
     Raises:
-        ParameterError, PathFilterError, FMIAdapterError, FMUNotFoundError:
+        ParameterError, PathFilterError, FMIAdapterError (FMUNotFoundError among them):
             at start, for run_node to report in one line.
         rospy.ROSInterruptException: shut down while waiting for ROS time.
     """
@@ -125,5 +125,5 @@ class PathFilterNode:
 def main() -> int:
     """The node's main: exit status 1 with one FATAL line for a bad start."""
     return run_node("path_filter", PathFilterNode, lambda node: rospy.spin(),
-                    errors=(FMIAdapterError, PathFilterError, FMUNotFoundError),
+                    errors=(FMIAdapterError, PathFilterError),
                     close=PathFilterNode.close)

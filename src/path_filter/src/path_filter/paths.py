@@ -1,9 +1,16 @@
-"""Where the build put PathFilter.fmu: ROS-free, for the node and the MiL runner."""
+"""Where the build put PathFilter.fmu: for the node and the MiL runner,
+without a master (no node needed to look)."""
 from __future__ import annotations
 
+from fmi_adapter.errors import FMUFileError
 
-class FMUNotFoundError(FileNotFoundError):
-    """PathFilter.fmu is in no workspace; the message says how to get one."""
+
+class FMUNotFoundError(FMUFileError):
+    """PathFilter.fmu is in no workspace; the message says how to get one.
+
+    An FMUFileError, so that whoever catches the FMI-Adapter's errors (the
+    node's start, ``as_sim mil --filter fmu``) reports it in one line.
+    """
 
 
 def default_fmu_path() -> str:

@@ -187,6 +187,9 @@ class PathFilterRunner:
             raise
         self.filter = adapter
         self._target_ns = start_ns  # the last time the FMU was stepped to
+        # ROS time = FMU time + this (FMIAdapter's own mapping, fixed at
+        # exit_initialization_mode): a stamp without building a rospy.Time
+        self._offset_ns = start_ns - round(adapter.get_fmu_time() * 1e9)
         self._set_command = set_command
         self._read_output = read_output
 
@@ -240,7 +243,7 @@ class PathFilterRunner:
         if not self.enabled:
             return self._stamped(self.last_v, self.last_w, now_ns)
         v, w = self._read_output()
-        return self._stamped(v, w, self.filter.get_simulation_time().to_nsec())
+        return self._stamped(v, w, self._offset_ns + round(self.filter.get_fmu_time() * 1e9))
 
     def _say_throttled(self, level: str, key: str, now_ns: int, message: str) -> None:
         last = self._throttled.get(key)
@@ -289,7 +292,7 @@ class PathFilterRunner:
         if not self.enabled:
             return self._stamped(v, w, stamp)
         v_fil, w_fil = self._read_output()
-        return self._stamped(v_fil, w_fil, self.filter.get_simulation_time().to_nsec())
+        return self._stamped(v_fil, w_fil, self._offset_ns + round(self.filter.get_fmu_time() * 1e9))
 
     def tick(self, now_ns: int) -> Output | None:
         """The timer at ROS time `now_ns`: watchdog, catching up, fixed-rate output.
