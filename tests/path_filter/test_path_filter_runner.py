@@ -254,3 +254,20 @@ def test_no_built_fmu_in_the_workspaces_is_an_fmi_adapter_error_saying_what_to_d
     with pytest.raises(FMUNotFoundError, match="make build.*~fmu_path") as error:
         default_fmu_path()
     assert isinstance(error.value, FMIAdapterError)     # the node and `mil` catch these
+
+
+def test_a_repeated_command_skipped_gives_the_same_outputs_bit_for_bit():
+    import random
+    rng = random.Random(5)
+    values = [0.0, -0.0, 0.3, -0.3, 0.5, -0.5]
+    stream = []
+    for _ in range(300):   # runs of repeats, zeros of both signs, real changes
+        cmd = (rng.choice(values), rng.choice(values))
+        stream += [cmd] * rng.randint(1, 6)
+    skipping, _ = runner()
+    feeding, _ = runner(use_header_stamp=True)      # fed every time (stamp = arrival)
+    assert skipping._skip_repeats and not feeding._skip_repeats
+    for k, (v, w) in enumerate(stream):
+        now = T0 + k * 7 * MS
+        # repr: -0.0 and 0.0 differ there
+        assert repr(skipping.command(now, v, w)) == repr(feeding.command(now, v, w, stamp_ns=now)), k

@@ -155,6 +155,11 @@ class PathFilterRunner:
         self.rate_mode = settings.rate > 0.0
         self.enabled = settings.enabled
         self.use_header_stamp = settings.use_header_stamp
+        # A held command repeated at its arrival adds nothing the FMU does not
+        # hold already: skip the sample (the output is the same bit for bit;
+        # x * +0.0 and x * -0.0 differ only in zeros that the kinematics add
+        # to 0.0 first). Interpolated or stamped commands are always fed.
+        self._skip_repeats = not settings.interpolate_input and not settings.use_header_stamp
         self.last_command_ns: int | None = None
         self.last_v = self.last_w = 0.0
         self.frame_id = ""
@@ -192,6 +197,7 @@ class PathFilterRunner:
         self._offset_ns = start_ns - round(adapter.get_fmu_time() * 1e9)
         self._set_command = set_command
         self._read_output = read_output
+        self._fed = (adapter.get_value("v_des"), adapter.get_value("w_des"))  # held now
 
     def _restart(self, values: dict[str, float], now_ns: int, why: str) -> None:
         """Replace the FMU by a fresh one from `values`; the old one stays on failure."""
@@ -281,7 +287,9 @@ class PathFilterRunner:
             self.last_command_ns = now_ns
             self.last_v, self.last_w = v, w
             self.frame_id = frame_id
-            self._set_command(now if stamp == now_ns else Instant(stamp), v, w)
+            if not (self._skip_repeats and v == self._fed[0] and w == self._fed[1]):
+                self._set_command(now if stamp == now_ns else Instant(stamp), v, w)
+                self._fed = (v, w)
             if steppable:
                 self._step_to(now)
         except FMIAdapterError as error:
@@ -310,6 +318,7 @@ class PathFilterRunner:
             self.log("warn", f"no command for {self.settings.timeout:.2f} s: publishing zero")
             try:  # bring the filter itself to standstill too
                 self._set_command(Instant(now_ns), 0.0, 0.0)
+                self._fed = (0.0, 0.0)
             except FMIAdapterError as error:
                 self.log("error", str(error))
             if not self.rate_mode:
@@ -369,6 +378,7 @@ class PathFilterRunner:
             # the new filter goes on with the command in force
             try:
                 self._set_command(Instant(now_ns), self.last_v, self.last_w)
+                self._fed = (self.last_v, self.last_w)
             except FMIAdapterError as error:
                 self.log("error", str(error))
         return self.tuning
