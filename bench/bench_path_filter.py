@@ -3,7 +3,11 @@
 1. Latency from a /velDes publish to the matching /velDesFil receipt at
    100 Hz for 30 s each (median, p99): path_filter_node against a plain
    rospy relay (relay_node.py), both running at once under one roscore and
-   probed in alternating chunks.
+   probed in alternating chunks. The probe's commands come in runs of
+   equal values (2 s and 3 s segments), as a held joystick or a tracker at
+   constant speed sends them; the node does not feed a repeated held command
+   to the FMU again, so a command that changes every time costs it more
+   (about 0.05 of the ratio, measured before that skip).
 2. Filter steps per second: PathFilter.fmu through FMIAdapter (inputs set
    each 1 ms step, outputs read) against the Python reference.
 """

@@ -17,7 +17,9 @@ HEADER_DIR = ROOT / "src/as_core/include/as_core"
 HARNESS = r"""
 #include "caster_kinematics.h"
 double t_wrap(double a) { return wrap_angle(a); }
-void t_wheels(double v, double w, double g, double r, double *o) { wheel_speeds(v, w, g, r, o, o + 1); }
+void t_wheels(double v, double w, double g, double r, double *o) {
+    wheel_speeds(v, w, g, r, o, o + 1);
+}
 void t_swivel(double v, double w, double x, double y, double vy, double *o) {
     swivel_velocity(v, w, x, y, vy, o, o + 1);
 }

@@ -270,4 +270,5 @@ def test_a_repeated_command_skipped_gives_the_same_outputs_bit_for_bit():
     for k, (v, w) in enumerate(stream):
         now = T0 + k * 7 * MS
         # repr: -0.0 and 0.0 differ there
-        assert repr(skipping.command(now, v, w)) == repr(feeding.command(now, v, w, stamp_ns=now)), k
+        fed = feeding.command(now, v, w, stamp_ns=now)
+        assert repr(skipping.command(now, v, w)) == repr(fed), k

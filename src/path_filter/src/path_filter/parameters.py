@@ -43,7 +43,8 @@ CROSS_RULE = ("x_c", "|x_c| must exceed trail_c", "a caster on the driven axle c
 # (a change restarts the filter); the others are set once at start.
 TUNING = ("w_max", "T_phi", "T_w", "x_c", "y_c", "r_c", "trail_c")
 
-SOURCE_MODEL_DESCRIPTION = pathlib.Path(__file__).resolve().parents[2] / "fmu" / "modelDescription.xml"
+SOURCE_MODEL_DESCRIPTION = (pathlib.Path(__file__).resolve().parents[2]
+                            / "fmu" / "modelDescription.xml")
 
 
 class PathFilterError(ValueError):

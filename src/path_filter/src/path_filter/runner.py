@@ -237,6 +237,10 @@ class PathFilterRunner:
         self._target_ns = now.ns
 
     # -------------------------------------------------------------- outputs
+    def _filter_time_ns(self) -> int:
+        """The time the FMU reached, as ROS time in ns."""
+        return self._offset_ns + round(self.filter.get_fmu_time() * 1e9)
+
     def _stamped(self, v: float, w: float, stamp_ns: int) -> Output:
         if stamp_ns < self.last_stamp_ns:
             stamp_ns = self.last_stamp_ns
@@ -249,7 +253,7 @@ class PathFilterRunner:
         if not self.enabled:
             return self._stamped(self.last_v, self.last_w, now_ns)
         v, w = self._read_output()
-        return self._stamped(v, w, self._offset_ns + round(self.filter.get_fmu_time() * 1e9))
+        return self._stamped(v, w, self._filter_time_ns())
 
     def _say_throttled(self, level: str, key: str, now_ns: int, message: str) -> None:
         last = self._throttled.get(key)
@@ -300,7 +304,7 @@ class PathFilterRunner:
         if not self.enabled:
             return self._stamped(v, w, stamp)
         v_fil, w_fil = self._read_output()
-        return self._stamped(v_fil, w_fil, self._offset_ns + round(self.filter.get_fmu_time() * 1e9))
+        return self._stamped(v_fil, w_fil, self._filter_time_ns())
 
     def tick(self, now_ns: int) -> Output | None:
         """The timer at ROS time `now_ns`: watchdog, catching up, fixed-rate output.
@@ -336,7 +340,8 @@ class PathFilterRunner:
             return self._current(now_ns)
         return out
 
-    def reconfigure(self, enabled: bool, tuning: Mapping[str, Any], now_ns: int) -> dict[str, float]:
+    def reconfigure(self, enabled: bool, tuning: Mapping[str, Any],
+                    now_ns: int) -> dict[str, float]:
         """A dynamic_reconfigure request: the switch, and a tuning to check and apply.
 
         An invalid tuning (a value out of its range, NaN or infinite, or
