@@ -4,8 +4,15 @@ SHELL := /bin/bash
 ROOT  := $(abspath .)
 PY    := $(ROOT)/.venv/bin/python
 ENV   := $(ROOT)/devel/env.sh
+# As many compile jobs as the machine has cores (JOBS=1 make build to override).
+JOBS  ?= $(shell nproc 2>/dev/null || echo 2)
+# What `make lint` checks (the configuration is in pyproject.toml). mypy takes
+# the packages' module trees; the seven-line node scripts (all named __main__
+# to mypy) only ruff.
+RUFF_PATHS ?= src tests bench
+MYPY_PATHS ?= $(wildcard src/*/src) tests bench
 
-.PHONY: setup build demo test bench clean
+.PHONY: setup build install demo test test-fast lint lock bench clean
 
 setup:
 	@bash scripts/setup.sh
@@ -14,11 +21,19 @@ build: setup
 	@mkdir -p build && touch build/CATKIN_IGNORE
 	@# configured every time: catkin finds the packages under src/ at configure time
 	@cmake -S . -B build -DPYTHON_EXECUTABLE=$(PY) -DCATKIN_DEVEL_PREFIX=$(ROOT)/devel \
+	       -DCMAKE_INSTALL_PREFIX=$(ROOT)/install \
 	       -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=OFF >build/configure.log 2>&1 || \
 	  { cat build/configure.log; exit 1; }
-	@$(MAKE) --no-print-directory -C build -j2 >build/build.log 2>&1 || { tail -50 build/build.log; exit 1; }
+	@$(MAKE) --no-print-directory -C build -j$(JOBS) >build/build.log 2>&1 || { tail -50 build/build.log; exit 1; }
 	@touch devel/CATKIN_IGNORE
 	@echo "build: devel space in $(ROOT)/devel (source devel/setup.bash)"
+
+# The install space, as `catkin_make install` makes it (README: "Building with catkin_make").
+install: build
+	@$(MAKE) --no-print-directory -C build -j$(JOBS) install >build/install.log 2>&1 || \
+	  { tail -50 build/install.log; exit 1; }
+	@touch install/CATKIN_IGNORE
+	@echo "install: install space in $(ROOT)/install (source install/setup.bash)"
 
 demo: build
 	@$(ENV) bash scripts/demo.sh $(DEMO_ARGS)
@@ -26,9 +41,23 @@ demo: build
 test: build
 	@$(ENV) $(PY) -m pytest -q tests $(TEST_ARGS)
 
+# The ROS-free tests alone: no roscore, no nodes, no catkin_make (tests/conftest.py marks the others).
+test-fast: build
+	@$(ENV) $(PY) -m pytest -q -m "not ros and not slow" tests $(TEST_ARGS)
+
+lint: setup
+	@status=0; \
+	echo "lint: ruff check $(RUFF_PATHS)"; $(ROOT)/.venv/bin/ruff check $(RUFF_PATHS) || status=1; \
+	echo "lint: mypy $(MYPY_PATHS)"; $(ROOT)/.venv/bin/mypy $(MYPY_PATHS) || status=1; \
+	exit $$status
+
+# Regenerate the lock requirements.txt from requirements.in and check it (needs PyPI).
+lock: setup
+	@bash scripts/lock.sh $(LOCK_ARGS)
+
 bench: build
 	@mkdir -p bench/results
 	@$(ENV) $(PY) bench/run.py --out bench/results $(BENCH_ARGS)
 
 clean:
-	rm -rf build devel
+	rm -rf build devel install
