@@ -22,4 +22,5 @@ configure_file(cmake_mil_relay.in "${CATKIN_DEVEL_PREFIX}/bin/as_sim_mil" @ONLY
 catkin_install_python(PROGRAMS nodes/mil nodes/engine_sim_node nodes/manual_input_node
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS as_plant LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(PROGRAMS "${CATKIN_DEVEL_PREFIX}/bin/as_sim_mil" DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

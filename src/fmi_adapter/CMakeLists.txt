@@ -29,3 +29,9 @@ endforeach()
 catkin_install_python(PROGRAMS nodes/fmi_adapter_node
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# What add_fmu() needs in an install space (fmu_build.cmake finds them beside
+# itself): the FMU SDK's sources and the FMI headers it compiles against.
+install(DIRECTORY fmu_sdk DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY "${FMI_HEADERS_DIR}/" DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/fmi_headers
+  FILES_MATCHING PATTERN "fmi2*.h" PATTERN "fmi3*.h")
+install(DIRECTORY "${FMU_OUT}/" DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/fmus)
