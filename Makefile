@@ -18,21 +18,22 @@ setup:
 	@bash scripts/setup.sh
 
 build: setup
-	@mkdir -p build && touch build/CATKIN_IGNORE
+	@# the source space is src/, as for catkin_make; a build/ configured from
+	@# another source folder (the root, before) cannot be reused: start it anew
+	@grep -qs "^CMAKE_HOME_DIRECTORY:INTERNAL=$(ROOT)/src$$" build/CMakeCache.txt || rm -rf build
+	@mkdir -p build
 	@# configured every time: catkin finds the packages under src/ at configure time
-	@cmake -S . -B build -DPYTHON_EXECUTABLE=$(PY) -DCATKIN_DEVEL_PREFIX=$(ROOT)/devel \
+	@cmake -S src -B build -DPYTHON_EXECUTABLE=$(PY) -DCATKIN_DEVEL_PREFIX=$(ROOT)/devel \
 	       -DCMAKE_INSTALL_PREFIX=$(ROOT)/install \
 	       -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=OFF >build/configure.log 2>&1 || \
 	  { cat build/configure.log; exit 1; }
 	@$(MAKE) --no-print-directory -C build -j$(JOBS) >build/build.log 2>&1 || { tail -50 build/build.log; exit 1; }
-	@touch devel/CATKIN_IGNORE
 	@echo "build: devel space in $(ROOT)/devel (source devel/setup.bash)"
 
 # The install space, as `catkin_make install` makes it (README: "Building with catkin_make").
 install: build
 	@$(MAKE) --no-print-directory -C build -j$(JOBS) install >build/install.log 2>&1 || \
 	  { tail -50 build/install.log; exit 1; }
-	@touch install/CATKIN_IGNORE
 	@echo "install: install space in $(ROOT)/install (source install/setup.bash)"
 
 demo: build

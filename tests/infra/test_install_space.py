@@ -44,10 +44,12 @@ def run(script: str, cwd: pathlib.Path, timeout: float = 600) -> str:
 
 @pytest.fixture(scope="module")
 def workspace(tmp_path_factory: pytest.TempPathFactory) -> pathlib.Path:
-    """The README's catkin_make and catkin_make install, into a folder of its own."""
+    """The README's `catkin_make install`, as typed in the repository root (no
+    Python given: the workspace's venv is the default), but with a workspace
+    folder of its own, so that the build/ of `make build` stays as it is."""
     ws = tmp_path_factory.mktemp("catkin_ws")
-    run(f"catkin_make --source {ROOT} -DPYTHON_EXECUTABLE={VENV_PYTHON} "
-        f"-DCATKIN_ENABLE_TESTING=OFF -j{os.cpu_count() or 2} install", cwd=ws)
+    run(f"catkin_make --source {ROOT}/src -DCATKIN_ENABLE_TESTING=OFF "
+        f"-j{os.cpu_count() or 2} install", cwd=ws)
     return ws
 
 
