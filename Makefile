@@ -12,6 +12,10 @@ JOBS  ?= $(shell nproc 2>/dev/null || echo 2)
 RUFF_PATHS ?= src tests bench
 MYPY_PATHS ?= $(wildcard src/*/src) tests bench
 
+# `make test TEST_ARGS="tests/path_filter -x"` runs that folder alone: the
+# whole tests/ only when TEST_ARGS names no test path of its own.
+TEST_PATHS = $(if $(filter tests%,$(TEST_ARGS)),,tests)
+
 .PHONY: setup build install demo test test-fast lint lock bench clean
 
 setup:
@@ -40,11 +44,11 @@ demo: build
 	@$(ENV) bash scripts/demo.sh $(DEMO_ARGS)
 
 test: build
-	@$(ENV) $(PY) -m pytest -q tests $(TEST_ARGS)
+	@$(ENV) $(PY) -m pytest -q $(TEST_PATHS) $(TEST_ARGS)
 
 # The ROS-free tests alone: no roscore, no nodes, no catkin_make (tests/conftest.py marks the others).
 test-fast: build
-	@$(ENV) $(PY) -m pytest -q -m "not ros and not slow" tests $(TEST_ARGS)
+	@$(ENV) $(PY) -m pytest -q -m "not ros and not slow" $(TEST_PATHS) $(TEST_ARGS)
 
 lint: setup
 	@status=0; \

@@ -70,8 +70,6 @@ rm -rf "$VENV"
 "$PYTHON" -m venv --system-site-packages "$VENV"
 "$VENV/bin/python" -c 'import rospy' 2>/dev/null \
   || die "$PYTHON cannot import rospy although python3-rospy is installed"
-# catkin_make must not take the venv for part of the workspace.
-touch "$VENV/CATKIN_IGNORE"
 
 # --ignore-installed: the venv sees Debian's packages (for rospy), and pip
 # would take a Debian python3-six or python3-dateutil as "already satisfied";
