@@ -6,6 +6,9 @@ PY    := $(ROOT)/.venv/bin/python
 ENV   := $(ROOT)/devel/env.sh
 # As many compile jobs as the machine has cores (JOBS=1 make build to override).
 JOBS  ?= $(shell nproc 2>/dev/null || echo 2)
+ifneq ($(shell [ "$(JOBS)" -ge 1 ] 2>/dev/null && echo ok),ok)
+  $(error JOBS=$(JOBS) is not a number of compile jobs: give a whole number, 1 or more (default: nproc))
+endif
 # What `make lint` checks (the configuration is in pyproject.toml). mypy takes
 # the packages' module trees; the seven-line node scripts (all named __main__
 # to mypy) only ruff.

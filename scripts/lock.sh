@@ -14,6 +14,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+case "${1:-}" in
+  ""|--upgrade|--check) ;;
+  *) echo "lock: unknown option '$1': use none, --upgrade or --check" >&2; exit 2 ;;
+esac
+[ $# -le 1 ] || { echo "lock: one option at most, got: $*" >&2; exit 2; }
+
 UV=${UV:-.venv/bin/uv}
 [ -x "$UV" ] || UV=$(command -v uv) || {
   echo "lock: uv not found: run 'make setup' (it installs uv into .venv) or set UV=" >&2; exit 1; }

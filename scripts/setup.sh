@@ -54,6 +54,9 @@ fi
 # on PATH: only /usr/bin/python3 sees Debian's rospy.
 PYTHON=/usr/bin/python3
 VENV=.venv
+[ -f requirements.txt ] || die "requirements.txt (the lock of the PyPI packages) is missing:
+setup: restore it (git checkout requirements.txt) or regenerate it (scripts/lock.sh)"
+[ -x "$PYTHON" ] || die "$PYTHON is missing: the venv must be made on Debian's Python (apt-get install python3)"
 stamp="$VENV/.requirements.sha256"
 want="$(sha256sum requirements.txt | cut -d' ' -f1) $("$PYTHON" -c 'import sys; print(sys.version.split()[0])')"
 if [ -x "$VENV/bin/python" ] && [ "$(cat "$stamp" 2>/dev/null)" = "$want" ]; then
@@ -76,11 +79,12 @@ rm -rf "$VENV"
 # with it every package of the lock lands in the venv, at its pinned version.
 # --no-deps and --require-hashes: the lock is complete, and each file checked.
 # (grep: this machine's pip config names local mirrors that may be absent)
-"$VENV/bin/python" -m pip install -q --disable-pip-version-check --ignore-installed --no-deps \
-    --require-hashes -r requirements.txt 2>&1 | { grep -v "^WARNING: Location" || true; }
-if [ "${PIPESTATUS[0]}" -ne 0 ]; then
-  # Leave no half-filled venv whose next run would look complete.
+# (pipefail: the pipeline fails when pip does)
+if ! "$VENV/bin/python" -m pip install -q --disable-pip-version-check --ignore-installed \
+     --no-deps --require-hashes -r requirements.txt 2>&1 | { grep -v "^WARNING: Location" || true; }
+then
+  # Leave no half-filled venv behind.
   rm -rf "$VENV"
-  die "pip install of requirements.txt failed (see above)"
+  die "pip install of requirements.txt failed (see above); $VENV removed, nothing installed"
 fi
 echo "$want" > "$stamp"

@@ -10,7 +10,12 @@ project(activeshuttle_devkit_ws)
 # unless one is given: only it has fmpy, which add_fmu() takes the FMI headers
 # from, and the node scripts must run it.
 get_filename_component(_ws_root "${CMAKE_CURRENT_LIST_DIR}/.." ABSOLUTE)
-if(NOT PYTHON_EXECUTABLE AND EXISTS "${_ws_root}/.venv/bin/python")
+if(NOT PYTHON_EXECUTABLE)
+  if(NOT EXISTS "${_ws_root}/.venv/bin/python")
+    # Else catkin would take the first python3 on PATH, and fail later and obscurely.
+    message(FATAL_ERROR "${_ws_root}/.venv/bin/python is missing: run 'make setup' in "
+      "${_ws_root} first (it makes the venv), or name a Python with -DPYTHON_EXECUTABLE=")
+  endif()
   set(PYTHON_EXECUTABLE "${_ws_root}/.venv/bin/python" CACHE FILEPATH "the workspace's venv")
 endif()
 
