@@ -12,8 +12,8 @@ endif
 # What `make lint` checks (the configuration is in pyproject.toml). mypy takes
 # the packages' module trees; the seven-line node scripts (all named __main__
 # to mypy) only ruff.
-RUFF_PATHS ?= src tests bench
-MYPY_PATHS ?= $(wildcard src/*/src) tests bench
+RUFF_PATHS ?= src tests bench launch scripts
+MYPY_PATHS ?= $(wildcard src/*/src) tests bench $(wildcard launch/*.py scripts/*.py)
 
 # `make test TEST_ARGS="tests/path_filter -x"` runs that folder alone: the
 # whole tests/ only when TEST_ARGS names no test path of its own.
@@ -46,8 +46,11 @@ install: build
 demo: build
 	@$(ENV) bash scripts/demo.sh $(DEMO_ARGS)
 
+# The whole suite, then ruff and mypy: both run whatever the other found,
+# and either failing fails the target.
 test: build
-	@$(ENV) $(PY) -m pytest -q $(TEST_PATHS) $(TEST_ARGS)
+	@status=0; $(ENV) $(PY) -m pytest -q $(TEST_PATHS) $(TEST_ARGS) || status=1; \
+	$(MAKE) --no-print-directory lint || status=1; exit $$status
 
 # The ROS-free tests alone: no roscore, no nodes, no catkin_make (tests/conftest.py marks the others).
 test-fast: build

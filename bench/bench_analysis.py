@@ -43,6 +43,7 @@ def make_bag(path: pathlib.Path, seconds: float) -> int:
 
 def plain_rosbags(path: pathlib.Path) -> float:
     from rosbags.highlevel import AnyReader
+
     from devkit_analysis.bagio import typestore
     started = time.perf_counter()
     with AnyReader([path], default_typestore=typestore()) as reader:

@@ -12,7 +12,6 @@ import pathlib
 import shutil
 import time
 
-
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FMU = str(ROOT / "devel/share/fmi_adapter/fmus/fmi2/TransportDelay.fmu")
 H = 0.001

@@ -16,6 +16,7 @@ from __future__ import annotations
 import pathlib
 import sys
 import time
+from typing import Any
 
 import numpy as np
 
@@ -30,6 +31,7 @@ class LatencyProbe:
     def __init__(self, tag: str):
         import rospy
         from geometry_msgs.msg import TwistStamped
+
         from rosharness import Collector, wait_for
         self.out = Collector(f"/{tag}/velDesFil", TwistStamped, tcp_nodelay=True)
         self.pub = rospy.Publisher(f"/{tag}/velDes", TwistStamped, queue_size=10)
@@ -53,7 +55,7 @@ class LatencyProbe:
             time.sleep(max(0.0, next_t - time.monotonic()))
 
     def stats(self) -> dict:
-        received = {}
+        received: dict[Any, Any] = {}
         for t, m in self.out.messages:
             received.setdefault(int(m.header.frame_id), t)
         lat = np.array([received[k] - s for k, s in enumerate(self.sent) if k in received]) * 1e3
@@ -109,6 +111,7 @@ def throughput(n: int) -> tuple[float, float]:
 
 def run(quick: bool = False) -> dict:
     import rospy
+
     from rosharness import RosMaster
     seconds = 5.0 if quick else 30.0
     fmu, ref = throughput(20_000 if quick else 200_000)

@@ -62,8 +62,8 @@ class Ending:
 
     def describe(self) -> str:
         """One line: which node, how, when."""
-        how = ("was killed by signal %d" % -self.exit_code if self.exit_code is not None
-               and self.exit_code < 0 else "exited with status %s" % self.exit_code)
+        how = (f"was killed by signal {-self.exit_code}" if self.exit_code is not None
+               and self.exit_code < 0 else f"exited with status {self.exit_code}")
         kind = "required node" if self.required else "node"
         return f"{kind} {self.name} {how} after {self.after:.1f} s"
 

@@ -63,7 +63,7 @@ class RosMaster:
         env.update(extra)
         return env
 
-    def __enter__(self) -> "RosMaster":
+    def __enter__(self) -> RosMaster:
         self.process = subprocess.Popen(
             ["roscore", "-p", str(self.port)], env=self.child_env(),
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
@@ -118,7 +118,7 @@ class Node:
     def stop(self) -> None:
         stop_process(self.process)
 
-    def __enter__(self) -> "Node":
+    def __enter__(self) -> Node:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -138,7 +138,7 @@ class Collector:
     def _on(self, msg) -> None:
         self.messages.append((time.monotonic(), msg))
 
-    def wait_connected(self, timeout: float = 20.0) -> "Collector":
+    def wait_connected(self, timeout: float = 20.0) -> Collector:
         """Until a publisher is connected: earlier messages would be lost."""
         wait_for(lambda: self.sub.get_num_connections() > 0, timeout,
                  what=f"a publisher of {self.sub.resolved_name}")
@@ -147,7 +147,7 @@ class Collector:
     def close(self) -> None:
         self.sub.unregister()
 
-    def __enter__(self) -> "Collector":
+    def __enter__(self) -> Collector:
         return self
 
     def __exit__(self, *exc) -> None:

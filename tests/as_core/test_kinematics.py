@@ -4,8 +4,14 @@ import random
 
 import pytest
 
-from as_core.kinematics import (body_motion_from_caster, body_motion_from_wheels,
-                                caster_steady_state, swivel_velocity, wheel_speeds, wrap_angle)
+from as_core.kinematics import (
+    body_motion_from_caster,
+    body_motion_from_wheels,
+    caster_steady_state,
+    swivel_velocity,
+    wheel_speeds,
+    wrap_angle,
+)
 
 RF = (0.40, -0.25)
 R_C, TRAIL = 0.05, 0.04

@@ -5,9 +5,19 @@ import os
 
 import pytest
 
-from as_sim.joystick import (JS_EVENT_AXIS, JS_EVENT_BUTTON, JS_EVENT_INIT, JoystickError,
-                             JoystickReader, JoystickSettingError, JoystickState, JoystickTeleop,
-                             JsEvent, KeyboardTeleop, TeleopMapping)
+from as_sim.joystick import (
+    JS_EVENT_AXIS,
+    JS_EVENT_BUTTON,
+    JS_EVENT_INIT,
+    JoystickError,
+    JoystickReader,
+    JoystickSettingError,
+    JoystickState,
+    JoystickTeleop,
+    JsEvent,
+    KeyboardTeleop,
+    TeleopMapping,
+)
 
 
 def fake_device(tmp_path, events):

@@ -1,6 +1,7 @@
 """engine_sim_node and manual_input_node through a real roscore."""
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import re
@@ -13,7 +14,6 @@ from rosgraph_msgs.msg import Clock
 from as_sim.joystick import JS_EVENT_AXIS, JS_EVENT_BUTTON, JsEvent
 from as_sim.msg import EngineData
 from rosharness import Collector, Node, publish_until, wait_for
-import itertools
 
 
 def node_name(prefix, args):

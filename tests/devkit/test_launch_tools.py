@@ -14,6 +14,7 @@ from conftest import ROOT
 def load(relative: str) -> types.ModuleType:
     spec = importlib.util.spec_from_file_location(relative.replace("/", "_")[:-3],
                                                   ROOT / relative)
+    assert spec is not None and spec.loader is not None, relative
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module   # dataclasses look their module up there
     spec.loader.exec_module(module)

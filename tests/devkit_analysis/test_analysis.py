@@ -6,13 +6,19 @@ import json
 import pathlib
 
 import pytest
+from synthetic import write_bag
 
-from devkit_analysis.analysis import Vehicle, filter_notes, find_segments, ratios, run_facts, \
-    segment_metrics
+from devkit_analysis.analysis import (
+    Vehicle,
+    filter_notes,
+    find_segments,
+    ratios,
+    run_facts,
+    segment_metrics,
+)
 from devkit_analysis.bagio import read_bag
 from devkit_analysis.cli import main
 from devkit_analysis.errors import BagError
-from synthetic import write_bag
 
 
 @pytest.fixture

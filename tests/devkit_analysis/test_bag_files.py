@@ -14,6 +14,7 @@ import sys
 
 import numpy as np
 import pytest
+from synthetic import write_bag
 
 from conftest import ROOT
 from devkit_analysis.analysis import Vehicle, analyse_run
@@ -21,7 +22,6 @@ from devkit_analysis.bagio import read_bag
 from devkit_analysis.cli import main
 from devkit_analysis.errors import BagError
 from rosharness import Node, wait_for
-from synthetic import write_bag
 
 REFERENCE_ON = min(glob.glob(str(ROOT / "bags/reference/*filter-on*.bag")))
 REINDEX = "rosbag reindex"
@@ -102,7 +102,7 @@ def test_a_reference_bag_cut_in_its_chunks(tmp_path, reference_run, size, whole)
     reindex(cut)
     run = analyse_run(read_bag(str(cut)), Vehicle())
     assert [m.complete for m in run.metrics] == [True] * whole + ([False] if whole else [])
-    for m, full in zip(run.complete, reference_run.metrics):
+    for m, full in zip(run.complete, reference_run.metrics, strict=False):
         assert (m.kind, m.peak_current_left_A, m.rms_current_A) == \
             (full.kind, full.peak_current_left_A, full.rms_current_A)
     if whole:
@@ -182,7 +182,7 @@ def status_of(argv: list[str]) -> int:
     try:
         return main(argv)
     except SystemExit as done:
-        return int(done.code)
+        return done.code if isinstance(done.code, int) else 1
 
 
 @pytest.mark.parametrize("argv, message", [

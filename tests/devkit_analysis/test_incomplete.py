@@ -12,11 +12,11 @@ from __future__ import annotations
 import json
 
 import pytest
+from synthetic import write_bag
 
 from devkit_analysis.analysis import MAX_GAP, TAIL, Vehicle, analyse_run, ratios
 from devkit_analysis.bagio import read_bag
 from devkit_analysis.cli import main
-from synthetic import write_bag
 
 
 def analysed(path, **kw):

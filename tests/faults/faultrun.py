@@ -23,7 +23,7 @@ import sys
 import threading
 import time
 import xmlrpc.client
-from typing import Iterator
+from collections.abc import Iterator
 
 from rosharness import free_port, wait_for
 
@@ -184,13 +184,14 @@ class DevKitRun:
     def start_probe(self) -> None:
         """Start clock_probe.py, which reports /clock to self.sim_time."""
         self.wait_master()
-        self.probe = subprocess.Popen(
+        self.probe = probe = subprocess.Popen(
             [PY, str(pathlib.Path(__file__).with_name("clock_probe.py"))], env=self.env,
             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
             start_new_session=True)
 
         def read() -> None:
-            for line in self.probe.stdout:
+            assert probe.stdout is not None
+            for line in probe.stdout:
                 with contextlib.suppress(ValueError):
                     self.sim_time = float(line)
         threading.Thread(target=read, daemon=True).start()
@@ -201,10 +202,10 @@ class DevKitRun:
             self._alive_or_raise()
             try:
                 uri = self._master().lookupNode(node)
-                code, _, pid = xmlrpc.client.ServerProxy(uri).getPid("/fault_test")
+                code, _, pid = xmlrpc.client.ServerProxy(uri).getPid("/fault_test")  # type: ignore[misc,str-unpack]
             except Exception:
                 return None
-            return pid if code == 1 else None
+            return int(pid) if code == 1 else None  # type: ignore[arg-type]
         return wait_for(lookup, timeout, 0.05, f"{node} to register")
 
     def profile_start(self, timeout: float = 60.0) -> float:

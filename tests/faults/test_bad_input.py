@@ -8,9 +8,9 @@ from __future__ import annotations
 import subprocess
 
 import pytest
+from faultrun import DevKitRun, case, no_segfault, no_traceback, write_case_table
 
 from conftest import built_fmu
-from faultrun import DevKitRun, case, no_segfault, no_traceback, write_case_table
 from rosharness import Node, RosMaster, stop_process, wait_for
 
 LOAD_BOUND = 30.0   # s: a refused launch or node ends well within this

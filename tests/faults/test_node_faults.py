@@ -24,9 +24,9 @@ import subprocess
 
 import numpy as np
 import pytest
+from faultrun import DevKitRun, case, no_segfault, no_traceback, write_case_table
 
 from devkit_analysis.bagio import read_bag
-from faultrun import DevKitRun, case, no_segfault, no_traceback, write_case_table
 from rosharness import wait_for
 
 CMD_TIMEOUT = 0.5       # s, engine_sim_node's default ~cmd_timeout

@@ -8,8 +8,15 @@ import pytest
 import rospy
 
 from conftest import built_fmu
-from fmi_adapter import (AdapterStateError, FMIAdapter, FMIAdapterError, FMUCallError,
-                         StopTimeReached, UnknownVariableError, VariableUsageError)
+from fmi_adapter import (
+    AdapterStateError,
+    FMIAdapter,
+    FMIAdapterError,
+    FMUCallError,
+    StopTimeReached,
+    UnknownVariableError,
+    VariableUsageError,
+)
 
 DELAY = {v: built_fmu("fmi_adapter", f"fmus/fmi{v}/TransportDelay.fmu") for v in (2, 3)}
 PENDULUM = {v: built_fmu("fmi_adapter", f"fmus/fmi{v}/DampedPendulum.fmu") for v in (2, 3)}

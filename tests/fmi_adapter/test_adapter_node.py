@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 import signal
 import time
+from itertools import pairwise
 
 import pytest
 import rospy
@@ -103,7 +104,7 @@ def test_clock_master_publishes_its_clock_on_the_grid_and_ends_at_the_stop_time(
         assert "the FMU reached its stop time" in node.output()
         ns = [m.clock.to_nsec() for _, m in clock.messages]
         assert ns, node.output()
-        assert all(b > a for a, b in zip(ns, ns[1:]))
+        assert all(b > a for a, b in pairwise(ns))
         assert all((t - 1_000_000_000) % 50_000_000 == 0 for t in ns)
         assert ns[-1] == 11_000_000_000
 
@@ -140,7 +141,7 @@ def test_launch_file_runs_the_node(ros_master):
     (["_clock_master:=maybe"], "parameter /bad/clock_master = 'maybe' is invalid: it must be "
                                "true or false"),
     (["_real_time_factor:=-2.0"], "parameter /bad/real_time_factor = -2.0 is invalid"),
-    (["_step_size:=1e-12"], "step size 1e-12 s is below 1 ns, the resolution of ROS time"),
+    (["_step_size:=1e-12"], "_step_size = 1e-12 s is below 1 ns, the resolution of ROS time"),
     (["_step_size:=0.0015e-6"], "is not a whole number of nanoseconds"),
     (["_d:=-1"], "parameter d = -1 is invalid: the delay must be >= 0 s"),
     (["_d:=abc"], "ROS parameter /bad/d = 'abc' cannot set 'd': variable 'd' is a Real"),

@@ -5,12 +5,17 @@ from __future__ import annotations
 
 import pathlib
 import re
-from ctypes import (POINTER, byref, c_bool, c_double, c_int, c_size_t, c_uint, c_void_p)
+from ctypes import POINTER, byref, c_bool, c_double, c_int, c_size_t, c_uint, c_void_p
 
 import fmpy
 import pytest
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 from fmpy.fmi3 import FMU3Slave
 
 from conftest import built_fmu

@@ -64,7 +64,7 @@ def test_every_call_after_close_raises_adapter_state_error(version, initialised)
         a.exit_initialization_mode(T0)
     a.close()
     assert a.closed
-    for name, call in CALLS.items():
+    for call in CALLS.values():
         with pytest.raises(AdapterStateError, match="closed FMIAdapter"):
             call(a)
     a.close()  # twice is harmless

@@ -88,7 +88,7 @@ def test_driven_wheel_map_and_swivel_velocity_bit_for_bit(c):
         assert c.call("t_wheels", v, w, 0.5, 0.1) == py.wheel_speeds(v, w, 0.5, 0.1)
         got = c.call("t_swivel", v, w, 0.4, -0.25, 0.02)
         want = py.swivel_velocity(v, w, 0.4, -0.25, 0.02)
-        assert all(same_bits(g, x) for g, x in zip(got, want)), (v, w)
+        assert all(same_bits(g, x) for g, x in zip(got, want, strict=True)), (v, w)
     # hand-computed: the RF swivel point of a CW turn on the spot moves forward and right
     assert c.call("t_swivel", 0.0, -0.5, 0.4, -0.25, 0.0) == (-0.125, -0.2)
     assert c.call("t_wheels", 0.3, 0.0, 0.5, 0.1) == pytest.approx((3.0, 3.0), abs=1e-15)
@@ -99,10 +99,10 @@ def test_caster_steady_state_and_its_inverse_agree_with_python(c, trail):
     for v, w in MOTIONS:
         got = c.call("t_steady", v, w, 0.4, -0.25, 0.05, trail, 1e-6, 0.7)
         want = py.caster_steady_state(v, w, 0.4, -0.25, 0.05, trail, 1e-6, 0.7)
-        assert all(close(g, x) for g, x in zip(got, want)), (v, w, got, want)
+        assert all(close(g, x) for g, x in zip(got, want, strict=True)), (v, w, got, want)
         back_c = c.call("t_body", *want, 0.4, -0.25, 0.05, trail)
         back_py = py.body_motion_from_caster(*want, 0.4, -0.25, 0.05, trail)
-        assert all(same_bits(g, x) for g, x in zip(back_c, back_py)), (v, w)
+        assert all(same_bits(g, x) for g, x in zip(back_c, back_py, strict=True)), (v, w)
         if want[1] > 0.0:                         # not at standstill: the inverse gives (v, w)
             assert back_c == pytest.approx((v, w), abs=1e-12)
     # standstill holds the angle given, with no rolling

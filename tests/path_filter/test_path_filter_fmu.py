@@ -7,10 +7,10 @@ import sys
 
 import numpy as np
 import pytest
+from field_run import run_fmu, run_reference
 
 from as_core.profiles import scenario
 from conftest import built_fmu
-from field_run import run_fmu, run_reference
 from fmi_adapter import FMIAdapter, FMUCallError, VariableUsageError
 from path_filter import PathFilter
 
@@ -190,6 +190,7 @@ def test_coalescing_ends_where_a_division_rounds_below_one_step():
 
 def test_fmpy_rebuilds_the_binary_from_the_fmus_own_sources(tmp_path):
     import zipfile
+
     from fmpy.build import build_platform_binary
     unzipped = tmp_path / "unzipped"
     with zipfile.ZipFile(FMU) as z:

@@ -73,8 +73,8 @@ def test_step_command_gives_the_golden_vectors_in_simulated_time(ros_master):
                 # Until the clock has reached the node, its answer is stamped
                 # with its older time; a repeat at the same stamp replaces the
                 # sample, so repeating until an answer stamped t is harmless.
-                publish_until(pub, lambda: command(0.0, -0.5, stamp=t),
-                              lambda: stamped(out, t), 10.0, f"output {n}")
+                publish_until(pub, lambda t=t: command(0.0, -0.5, stamp=t),
+                              lambda t=t: stamped(out, t), 10.0, f"output {n}")
                 msg = stamped(out, t)
                 assert msg.header.frame_id == "base_link"
                 assert (msg.twist.linear.x, msg.twist.angular.z) == \

@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from field_run import H, run_reference
 
 from as_core.profiles import scenario
-from field_run import H, run_reference
 from path_filter import PathFilter, PathFilterError
+
 
 def rows(v_des, w_des, n):
     f = PathFilter()
@@ -46,14 +47,14 @@ CW_GOLDEN = [
 
 
 def test_golden_vectors_cw_turn_step():
-    for got, want in zip(rows(0.0, -0.5, 4), CW_GOLDEN):
+    for got, want in zip(rows(0.0, -0.5, 4), CW_GOLDEN, strict=True):
         assert got == pytest.approx(want, abs=1e-12)
 
 
 def test_golden_vectors_backward_step():
     want = [(0.300000000000, 0.0, -math.pi), (0.303314879910, -0.013452571630, -math.pi),
             (0.306528888160, -0.026886899607, -3.139885653450)]
-    for got, (v, w, dphi) in zip(rows(-0.3, 0.0, 3), want):
+    for got, (v, w, dphi) in zip(rows(-0.3, 0.0, 3), want, strict=True):
         assert (got[0], got[1], got[3]) == pytest.approx((v, w, dphi), abs=1e-12)
 
 

@@ -26,7 +26,7 @@ class Said(list):
     def __call__(self, level: str, message: str) -> None:
         self.append((level, message))
 
-    def count(self, text: str) -> int:  # type: ignore[override]
+    def count(self, text: str) -> int:
         return sum(text in message for _, message in self)
 
 

@@ -60,7 +60,7 @@ def motion_spans(v: np.ndarray, w: np.ndarray,
     v, w = np.asarray(v, dtype=float), np.asarray(w, dtype=float)
     moving = ~((np.abs(v) <= still) & (np.abs(w) <= still))
     step = np.diff(np.concatenate(([0], moving.astype(np.int8), [0])))
-    return list(zip(np.flatnonzero(step == 1).tolist(), np.flatnonzero(step == -1).tolist()))
+    return list(zip(np.flatnonzero(step == 1).tolist(), np.flatnonzero(step == -1).tolist(), strict=True))
 
 
 def flip_times(t: np.ndarray, phi: np.ndarray) -> list[float | None]:

@@ -7,7 +7,9 @@ start, holds, and ramps back to 0 by its end. Segments do not overlap.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 from .motion import motion_kind
 
@@ -28,6 +30,8 @@ class Segment:
     kind: str = ""  # "forward", "backward", "turn_cw", "turn_ccw", "arc"
 
     def gain(self, t: float) -> float:
+        """The share of the segment's command in force at `t`: 0 outside, 1 on
+        the plateau, a linear ramp of `ramp` s at either end."""
         if t <= self.start or t >= self.end:
             return 0.0
         if self.ramp <= 0.0:
@@ -55,6 +59,7 @@ class Profile:
     params: dict = field(default_factory=dict)
 
     def command(self, t: float) -> tuple[float, float]:
+        """The commanded (v, w) at time `t`, in m/s and rad/s (0 between segments)."""
         for s in self.segments:
             if s.start < t < s.end:
                 g = s.gain(t)
@@ -68,7 +73,7 @@ def _segments(spec, ramp: float) -> tuple[Segment, ...]:
         if end - start < 2.0 * ramp:
             raise ProfileError(f"segment [{start}, {end}] is shorter than its two {ramp} s ramps")
         out.append(Segment(start, end, v, w, ramp, motion_kind(v, w)))
-    for a, b in zip(out, out[1:]):
+    for a, b in pairwise(out):
         if b.start < a.end:
             raise ProfileError(f"segments [{a.start}, {a.end}] and [{b.start}, {b.end}] overlap")
     return tuple(out)
@@ -111,7 +116,7 @@ def s_bf(v: float = 0.3, ramp: float = 1.0) -> Profile:
                    filter_phi_init=math.pi, params=dict(v=v, ramp=ramp))
 
 
-SCENARIOS = {"S_FIELD": s_field, "S_TURN": s_turn, "S_REV": s_rev, "S_BF": s_bf}
+SCENARIOS: dict[str, Callable[..., Profile]] = {"S_FIELD": s_field, "S_TURN": s_turn, "S_REV": s_rev, "S_BF": s_bf}
 
 
 def scenario(name: str, **params) -> Profile:

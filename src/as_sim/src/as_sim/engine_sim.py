@@ -11,8 +11,8 @@ master.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from fmi_adapter.params import Param, ParameterError

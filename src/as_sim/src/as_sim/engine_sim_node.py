@@ -41,8 +41,13 @@ from as_sim.msg import CasterTruth, EngineData
 from fmi_adapter.params import read_params, run_node, warn_unknown
 from fmi_adapter.ros_time import ClockMaster, Pacer, shutting_down, wait_for_ros_time
 
-from .engine_sim import NODE_PARAMS, TUPLE_PARAMS, EngineSimConfig, EngineSimulator, \
-    known_param_names
+from .engine_sim import (
+    NODE_PARAMS,
+    TUPLE_PARAMS,
+    EngineSimConfig,
+    EngineSimulator,
+    known_param_names,
+)
 from .errors import AsSimError, CommandError
 from .params import PlantParams
 

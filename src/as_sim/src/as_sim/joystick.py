@@ -12,8 +12,8 @@ import os
 import select
 import stat
 import struct
-from dataclasses import dataclass, field
 from collections.abc import Callable
+from dataclasses import dataclass, field
 
 from .errors import JoystickError
 

@@ -14,8 +14,8 @@ import os
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -245,7 +245,7 @@ def summary(run: MilRun) -> dict:
         "peak_current_A": [round(float(current[:, 0].max()), 3),
                            round(float(current[:, 1].max()), 3)],
         "peak_torque_Nm": round(float(np.abs(s["T"]).max()), 3),
-        "flip_times_s": dict(zip(CASTERS, flip_times(run.t, run.state["phi"]))),
+        "flip_times_s": dict(zip(CASTERS, flip_times(run.t, run.state["phi"]), strict=True)),
         "final_caster_angles_rad": [round(float(a), 4) for a in s["phi"][-1]],
         "real_time_factor": round(run.real_time_factor, 1),
     }

@@ -16,11 +16,12 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
-from dataclasses import dataclass, fields
 from collections.abc import Mapping
+from dataclasses import dataclass, fields
 from typing import Any
 
-from fmi_adapter.params import Param, ParameterError as _NodeParameterError, check_value
+from fmi_adapter.params import Param, check_value
+from fmi_adapter.params import ParameterError as _NodeParameterError
 
 from .errors import PlantParameterError
 
@@ -204,7 +205,7 @@ class PlantParams:
             raise PlantParameterError(
                 f"plant parameters v_adh_min = {self.v_adh_min:g}, v_slide_min = "
                 f"{self.v_slide_min:g} m/s: v_adh_min must not exceed v_slide_min")
-        for axis, x in zip(CASTERS, self.caster_x):
+        for axis, x in zip(CASTERS, self.caster_x, strict=True):
             if not abs(x) > self.trail:
                 raise PlantParameterError(
                     f"plant parameter caster_x = {self.caster_x}: the {axis} swivel axis "
@@ -216,7 +217,7 @@ class PlantParams:
         """The convex hull (counter-clockwise) of the driven-wheel contacts and
         the caster swivel axes, m."""
         points = [(0.0, 0.5 * self.gauge), (0.0, -0.5 * self.gauge)]
-        points += list(zip(self.caster_x, self.caster_y))
+        points += list(zip(self.caster_x, self.caster_y, strict=True))
         return _convex_hull(points)
 
     def _check_centre_of_gravity(self) -> None:
@@ -226,7 +227,7 @@ class PlantParams:
         margin = self.trail
         hull = self.support_polygon()
         inside = min((_edge_distance(a, b, (self.x_G, self.y_G))
-                      for a, b in zip(hull, hull[1:] + hull[:1])), default=-math.inf)
+                      for a, b in zip(hull, hull[1:] + hull[:1], strict=True)), default=-math.inf)
         if inside > margin:
             return
         allowed = _x_interval(hull, self.y_G, margin)
@@ -318,7 +319,7 @@ def _edge_distance(a: Point, b: Point, p: Point) -> float:
 def _x_interval(hull: list[Point], y: float, margin: float) -> tuple[float, float] | None:
     """The open x interval at height y that lies more than `margin` inside `hull`."""
     low, high = -math.inf, math.inf
-    for a, b in zip(hull, hull[1:] + hull[:1]):
+    for a, b in zip(hull, hull[1:] + hull[:1], strict=True):
         ex, ey = b[0] - a[0], b[1] - a[1]
         length = math.hypot(ex, ey)
         # inside: (ex (y - ay) - ey (x - ax)) / length > margin, linear in x

@@ -11,8 +11,8 @@ from __future__ import annotations
 import ctypes
 import math
 import os
-from ctypes import POINTER, Structure, byref, c_double, c_int
 from collections.abc import Sequence
+from ctypes import POINTER, Structure, byref, c_double, c_int
 from typing import Any, ClassVar
 
 import numpy as np
@@ -149,7 +149,7 @@ class Plant:
         self._sref = byref(self.state)
         for i in range(N_CASTERS):
             self.state.phi[i] = caster_angle
-        self.view = np.frombuffer(self.state, dtype=STATE_DTYPE, count=1)
+        self.view = np.frombuffer(self.state, dtype=STATE_DTYPE, count=1)  # type: ignore[call-overload]
         self._rng = np.random.default_rng(seed)
         self._noise_every = max(1, round(self.params.tau_xi / self.params.h))
         self._steps = 0

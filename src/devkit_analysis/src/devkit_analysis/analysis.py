@@ -157,7 +157,7 @@ def find_segments(bag: BagData) -> list[Segment]:
                                 float(c.t[last]), v_p, w_p,
                                 segments[-1].kind if segments else "",
                                 starts_in_bag=first > 0, ends_in_bag=stop < len(c)))
-    for seg, following in zip(segments, segments[1:] + [None]):
+    for seg, following in zip(segments, segments[1:] + [None], strict=True):
         seg.until = following.start if following is not None else seg.end + TAIL
     return segments
 
@@ -311,7 +311,7 @@ def _numbers(bag: BagData, seg: Segment, vehicle: Vehicle, measured: tuple) -> d
         gs = _window(g.t, seg.start, seg.until)
         if gs.any():
             times = flip_times(g.t[gs], np.column_stack([g[f"phi_{c}"][gs] for c in CASTERS]))
-            flips = {c: (x - seg.start if x is not None else None) for c, x in zip(CASTERS, times)}
+            flips = {c: (x - seg.start if x is not None else None) for c, x in zip(CASTERS, times, strict=True)}
     return {
         "peak_current_left_A": float(np.abs(il).max()), "peak_current_right_A": float(np.abs(ir).max()),
         "rms_current_A": float(np.sqrt(np.mean((il ** 2 + ir ** 2) / 2.0))),
@@ -403,7 +403,8 @@ def ratios(with_filter: list[SegmentMetrics], without: list[SegmentMetrics]) -> 
         with_filter, without: the metrics of the two runs, in segment order.
     """
     out = []
-    for a, b in zip(with_filter, without):
+    # not strict: a run cut short has fewer segments, and pairs end with it
+    for a, b in zip(with_filter, without, strict=False):
         if (a.kind, a.after) != (b.kind, b.after) or not (a.complete and b.complete):
             continue
         row: dict = {"index": a.index, "kind": a.kind, "after": a.after}

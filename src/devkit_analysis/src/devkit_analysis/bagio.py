@@ -18,13 +18,13 @@ import os
 import pathlib
 import re
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
-from collections.abc import Callable
 
 import numpy as np
 from rosbags.rosbag1 import Reader
-from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from .errors import BagError
@@ -347,7 +347,7 @@ def read_bag(path: str, time_source: str = "header",
         arr = np.array(data, dtype=float)
         t, values = _check_times(bag, topic, arr[:, 0], arr[:, 1:])
         name = ENGINE if topic in ENGINE_ALIASES else topic
-        bag.topics[name] = TopicData(name, t, dict(zip(FIELD_NAMES[types[topic]], values.T)))
+        bag.topics[name] = TopicData(name, t, dict(zip(FIELD_NAMES[types[topic]], values.T, strict=True)))
     if not bag.topics:
         bag.problems.append(f"{bag.path}: holds no message of /velDes, /velDesFil, /engine_data "
                             f"or /sim_truth: nothing to analyse")

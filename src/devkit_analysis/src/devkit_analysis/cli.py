@@ -30,8 +30,15 @@ from typing import NoReturn
 from .analysis import MAX_GAP, RunAnalysis, Vehicle, analyse_run, as_dict, ratios
 from .bagio import BagData, read_bag
 from .errors import AnalysisError, UsageError, VehicleError
-from .report import TABLE_KEYS, markdown, plot_currents, plot_state, write_json, write_table, \
-    write_topics
+from .report import (
+    TABLE_KEYS,
+    markdown,
+    plot_currents,
+    plot_state,
+    write_json,
+    write_table,
+    write_topics,
+)
 
 EXIT_STATUS = """exit status:
   0  every bag read and every segment analysed whole
@@ -320,7 +327,7 @@ def run(args: argparse.Namespace) -> int:
     out = output_folder(args.out)
     stems, same_names = topic_stems(bags)
     results = analyse_all([(p, args.time, vehicle, args.max_gap, out, s)
-                           for p, s in zip(bags, stems)], args.jobs)
+                           for p, s in zip(bags, stems, strict=True)], args.jobs)
     if sys.stderr.isatty():
         sys.stderr.write("\r")
     failed = [r for r in results if isinstance(r, str)]

@@ -4,8 +4,8 @@ from __future__ import annotations
 import csv
 import json
 import pathlib
-from typing import Any
 from collections.abc import Iterable, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -87,7 +87,7 @@ def _plt() -> Any:
 
 def _segment_start(run: RunAnalysis, kind: str, after: str | None = None) -> float | None:
     """The start of the run's first whole segment of that kind (after that kind)."""
-    for seg, m in zip(run.segments, run.metrics):
+    for seg, m in zip(run.segments, run.metrics, strict=True):
         if m.complete and seg.kind == kind and (after is None or seg.after == after):
             return seg.start
     return None

@@ -24,13 +24,19 @@ import functools
 import math
 import re
 import threading
-from typing import Any, Callable, TypeVar
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import rospy
 
 from . import fmu_file
-from .errors import (AdapterStateError, FMIAdapterError, StopTimeReached, UnknownVariableError,
-                     VariableUsageError)
+from .errors import (
+    AdapterStateError,
+    FMIAdapterError,
+    StopTimeReached,
+    UnknownVariableError,
+    VariableUsageError,
+)
 from .fmu_instance import BOOLEAN, INTEGER, REAL, FMUInstance
 from .input_series import InputSeries
 from .timebase import SAME_INSTANT, TimeLike, checked_step, nsec
@@ -52,7 +58,7 @@ def _open_only(method: F) -> F:
     name = method.__name__
 
     @functools.wraps(method)
-    def guarded(self: "FMIAdapter", *args: Any, **kwargs: Any) -> Any:
+    def guarded(self: FMIAdapter, *args: Any, **kwargs: Any) -> Any:
         with self._lock:
             if self._closed:
                 raise self._closed_error(name)
@@ -107,7 +113,9 @@ class FMIAdapter:
         self._lock = threading.Lock()
         self._closed = True
         self._initialized = False          # out of initialisation mode: may be terminated
-        self._instance: FMUInstance | None = None
+        # None only before the load and once released; every method checks
+        # _closed first, so the type says what a caller may rely on.
+        self._instance: FMUInstance = None  # type: ignore[assignment]
         self.fmu_path = str(fmu_path)
         self._opened = fmu_file.open_fmu(fmu_path, interface, tmp_path)  # cleans up on failure
         self.fmu_path = self._opened.path
@@ -158,7 +166,7 @@ class FMIAdapter:
         self._coalesce = coalesce_steps
         self._variables = {v.name: Variable(v, self._instance) for v in md.modelVariables}
         self._inputs: dict[str, InputSeries] = {}
-        self._initial_values: dict[str, object] = {}
+        self._initial_values: dict[str, float | int | bool] = {}
         self._in_initialization = False
         self._offset_ns = 0               # ROS time minus FMU time
         self._anchor = self._start_time   # FMU time = anchor + steps * step
@@ -185,7 +193,7 @@ class FMIAdapter:
     def _release(self) -> None:
         """Free the FMU (terminated first if initialised) and remove its folder."""
         self._closed = True
-        instance, self._instance = self._instance, None
+        instance, self._instance = self._instance, None  # type: ignore[assignment]
         try:
             if instance is not None:
                 instance.terminate_and_free(initialized=self._initialized)
@@ -209,7 +217,7 @@ class FMIAdapter:
         """Whether close() has been called (or construction failed)."""
         return self._closed
 
-    def __enter__(self) -> "FMIAdapter":
+    def __enter__(self) -> FMIAdapter:
         if self._closed:
             raise self._closed_error("with")
         return self
@@ -366,6 +374,7 @@ class FMIAdapter:
             raise VariableUsageError(f"{name!r} is a constant of {self.fmu_path} and cannot "
                                      "be set")
         value = var.convert(value)
+        assert var.write is not None  # a variable without a kind was refused above
         var.write((value,))
         self._initial_values[name] = value
 
@@ -482,7 +491,10 @@ class FMIAdapter:
         isfinite, lock = math.isfinite, self._lock
 
         def set_values(time: TimeLike, *values: float) -> None:
-            for name, value in zip(names, values):
+            if len(values) != len(names):
+                raise VariableUsageError(f"input_setter of {', '.join(names)} got "
+                                         f"{len(values)} values for {len(names)} inputs")
+            for name, value in zip(names, values, strict=True):
                 if not isfinite(value):
                     raise VariableUsageError(f"refused non-finite value {value} for input "
                                              f"{name!r}")
@@ -491,7 +503,7 @@ class FMIAdapter:
                     raise self._closed_error("input_setter's function")
                 self._require_initialized("input_setter's function")
                 t = self._sample_time(time)
-                for s, value in zip(series, values):
+                for s, value in zip(series, values, strict=True):
                     s.add(t, float(value))
                 self._inputs_set_at = None
         return set_values

@@ -9,14 +9,32 @@ from __future__ import annotations
 import logging
 import os
 from collections import deque
-from ctypes import (CFUNCTYPE, POINTER, byref, c_bool, c_double, c_int, c_int32, c_size_t,
-                    c_uint, c_void_p, cast)
+from ctypes import (
+    CFUNCTYPE,
+    POINTER,
+    byref,
+    c_bool,
+    c_double,
+    c_int,
+    c_int32,
+    c_size_t,
+    c_uint,
+    c_void_p,
+    cast,
+)
+from typing import Any
 
 from fmpy import platform as fmpy_platform
 from fmpy import sharedLibraryExtension
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+from fmpy.fmi2 import (
+    FMU2Model,
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from . import fmu_file
@@ -115,12 +133,12 @@ class FMUInstance:
                 self._raw_do_step.argtypes = [c_void_p, c_double, c_double, c_bool,
                                               POINTER(c_bool), POINTER(c_bool), POINTER(c_bool),
                                               POINTER(c_double)]
-                self._step_flags = [c_bool(), c_bool(), c_bool(), c_double()]
+                self._step_flags: list[Any] = [c_bool(), c_bool(), c_bool(), c_double()]
                 self._step_refs = [byref(f) for f in self._step_flags]
             else:
                 self._raw_do_step.argtypes = [c_void_p, c_double, c_double, c_int]
             self._raw_do_step.restype = c_int
-        self.solver = None
+        self.solver: Any = None  # CVodeSolver of a Model Exchange FMU, once initialised
         self.next_event_time: float | None = None
         self.terminated_by_fmu = False
         self.do_step = self._make_do_step()
@@ -136,9 +154,11 @@ class FMUInstance:
             def log_message(env, status, category, message):
                 self._log(status, category, message)
             if self.model_exchange:
-                call = lambda: self.fmu.instantiate(logMessage=log_message)
+                def call() -> None:
+                    self.fmu.instantiate(logMessage=log_message)
             else:
-                call = lambda: self.fmu.instantiate(logMessage=log_message, eventModeUsed=False)
+                def call() -> None:
+                    self.fmu.instantiate(logMessage=log_message, eventModeUsed=False)
         else:
             from fmpy import calloc, free
             self._callbacks = fmi2CallbackFunctions()
@@ -151,7 +171,8 @@ class FMUInstance:
                 addLoggerProxy(byref(self._callbacks))
             except Exception:  # pragma: no cover - fmpy without its logging helper
                 pass
-            call = lambda: self.fmu.instantiate(callbacks=self._callbacks)
+            def call() -> None:
+                self.fmu.instantiate(callbacks=self._callbacks)
         try:
             call()
         except Exception as error:

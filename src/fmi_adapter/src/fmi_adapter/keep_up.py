@@ -13,7 +13,8 @@ with the figures. Plain Python with an injectable clock: tested without ROS.
 from __future__ import annotations
 
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 CHUNK_STEPS = 2000  # steps between two looks at the clock (and two chances to close)
 

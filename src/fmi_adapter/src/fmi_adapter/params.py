@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import difflib
 import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 from .ros_time import shutting_down
 
@@ -222,9 +223,10 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
     import rospy
     rospy.init_node(name, anonymous=anonymous, disable_signals=True)
     install_shutdown_signals()
+    refused: tuple[type[BaseException], ...] = (ParameterError, *errors)
     try:
         node = build()
-    except (ParameterError, *errors) as error:
+    except refused as error:
         rospy.logfatal("%s: %s", rospy.get_name(), error)
         return 1
     except rospy.ROSInterruptException:
@@ -236,7 +238,7 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
         # asked for, not a fault
         if not shutting_down():
             raise
-    except (ParameterError, *errors) as error:
+    except refused as error:
         rospy.logfatal("%s: %s", rospy.get_name(), error)
         return 1
     finally:

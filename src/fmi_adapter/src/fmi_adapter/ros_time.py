@@ -17,7 +17,7 @@ so tests drive it without a master.
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 WAIT_REPORT_AFTER = 2.0  # s of wall time before a node says it waits for /clock
 

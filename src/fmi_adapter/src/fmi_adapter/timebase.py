@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any, Union
+from typing import Any
 
 import rospy
 
 from .errors import FMIAdapterError
 
-TimeLike = Union[rospy.Time, rospy.Duration, float, int]
+TimeLike = rospy.Time | rospy.Duration | float | int
 
 # ROS time has a resolution of 1 ns: a sample stamped within half of it of a
 # grid point is at that point (k * step, and k * step after a round trip

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -52,8 +53,9 @@ class Variable:
             self.write = instance.make_writer(self.kind, [self.vr], f"setting {self.name!r}")
 
     def _refuse(self, value: Any) -> VariableUsageError:
-        return VariableUsageError(f"variable {self.name!r} is a {self.kind.capitalize()}; "
-                                  f"{value!r} is not {_ALLOWED[self.kind]}")
+        kind = self.kind or "variable of no known type"
+        return VariableUsageError(f"variable {self.name!r} is a {kind.capitalize()}; "
+                                  f"{value!r} is not {_ALLOWED.get(kind, 'settable')}")
 
     def convert(self, value: Any) -> float | int | bool:
         """`value` as this variable's type.

@@ -19,8 +19,8 @@ import math
 import pathlib
 import xml.etree.ElementTree as ET
 import zipfile
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 # The allowed range of each parameter: (bound, open). None: any finite number.
 # The one rule that joins two parameters (|x_c| > trail_c) is CROSS_RULE.

@@ -47,7 +47,7 @@ class PathFilterParams:
         """The values by name."""
         return asdict(self)
 
-    def validate(self) -> "PathFilterParams":
+    def validate(self) -> PathFilterParams:
         """Check every rule (those of the FMU's model.c).
 
         Raises:
@@ -77,6 +77,11 @@ class PathFilter:
         self.eval()
 
     def set_inputs(self, v_des: float, w_des: float) -> None:
+        """The command for the next steps, in m/s and rad/s.
+
+        Raises:
+            PathFilterError: either value is NaN or infinite.
+        """
         if not (math.isfinite(v_des) and math.isfinite(w_des)):
             raise PathFilterError(f"refused a non-finite command (v_des={v_des}, w_des={w_des})")
         self.v_des, self.w_des = v_des, w_des

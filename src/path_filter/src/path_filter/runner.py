@@ -26,8 +26,9 @@ timers and calls this; the tests drive it with plain pytest.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from typing import Any
 
 from fmi_adapter import FMIAdapter, FMIAdapterError
 from fmi_adapter.params import Param, ParameterError, check_value
@@ -96,7 +97,7 @@ class RunnerSettings:
     instance_name: str = "path_filter"
     param_prefix: str = "~"  # how messages name the parameters (the node's resolved name)
 
-    def check(self) -> "RunnerSettings":
+    def check(self) -> RunnerSettings:
         """The rule the Param specs cannot say: 0, or a step of at least 1 us.
 
         Raises:
