@@ -141,7 +141,7 @@ def test_launch_file_runs_the_node(ros_master):
     (["_clock_master:=maybe"], "parameter /bad/clock_master = 'maybe' is invalid: it must be "
                                "true or false"),
     (["_real_time_factor:=-2.0"], "parameter /bad/real_time_factor = -2.0 is invalid"),
-    (["_step_size:=1e-12"], "_step_size = 1e-12 s is below 1 ns, the resolution of ROS time"),
+    (["_step_size:=1e-12"], "step_size = 1e-12 s is below 1 ns, the resolution of ROS time"),
     (["_step_size:=0.0015e-6"], "is not a whole number of nanoseconds"),
     (["_d:=-1"], "parameter d = -1 is invalid: the delay must be >= 0 s"),
     (["_d:=abc"], "ROS parameter /bad/d = 'abc' cannot set 'd': variable 'd' is a Real"),

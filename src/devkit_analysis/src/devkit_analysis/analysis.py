@@ -157,7 +157,8 @@ def find_segments(bag: BagData) -> list[Segment]:
                                 float(c.t[last]), v_p, w_p,
                                 segments[-1].kind if segments else "",
                                 starts_in_bag=first > 0, ends_in_bag=stop < len(c)))
-    for seg, following in zip(segments, segments[1:] + [None], strict=True):
+    # not strict: with no segment the list of followers is [None] alone
+    for seg, following in zip(segments, segments[1:] + [None], strict=False):
         seg.until = following.start if following is not None else seg.end + TAIL
     return segments
 
