@@ -173,7 +173,9 @@ ROSRUN_REFUSED = [
     (("path_filter", "path_filter_node"), ["_timeout:=0"], "timeout"),
     (("path_filter", "path_filter_node"), ["_timeout:=-1"], "timeout"),
     (("path_filter", "path_filter_node"), ["_w_max:=abc"], "w_max"),
-    (("path_filter", "path_filter_node"), ["_r_c:=5"], "r_c"),
+    # r_c = 5 m is allowed and honoured (tests/path_filter); 0 is no wheel
+    (("path_filter", "path_filter_node"), ["_r_c:=0"], "r_c"),
+    (("path_filter", "path_filter_node"), ["_trail_c:=0.5"], "trail_c"),  # |x_c| = 0.4 must exceed it
     (("path_filter", "path_filter_node"), ["_rate:=-1"], "rate"),
     (("path_filter", "path_filter_node"), ["_fmu_path:=/no/such.fmu"], "/no/such.fmu"),
     (("as_sim", "manual_input_node"), ["_mode:=mouse"], "mode"),
