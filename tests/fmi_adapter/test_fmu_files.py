@@ -104,3 +104,31 @@ def test_a_binary_without_the_fmi_functions(tmp_path):
     with pytest.raises(FMUFileError, match=r"nofmi.fmu: its binary "
                                            r"binaries/linux64/TransportDelay.so cannot be loaded"):
         FMIAdapter(path, 0.001)
+
+
+def test_unpack_folders_of_a_killed_process_are_removed_by_the_next(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    # A process killed with -9 cannot remove its unpack folder: the next
+    # FMIAdapter made in the same folder does, and leaves a live one's alone.
+    child = subprocess.Popen(
+        [sys.executable, "-c", "import fmi_adapter, sys, time; "
+         f"a = fmi_adapter.FMIAdapter({DELAY2!r}, 0.001, tmp_path={str(tmp_path)!r}); "
+         "print('up', flush=True); time.sleep(60)"],
+        stdout=subprocess.PIPE, text=True)
+    assert child.stdout is not None and child.stdout.readline() == "up\n"
+    left = [p for p in tmp_path.iterdir() if p.name.startswith(f"fmi_adapter_{child.pid}_")]
+    assert len(left) == 1
+    own = tmp_path / f"fmi_adapter_{os.getpid()}_kept"
+    own.mkdir()
+    old_style = tmp_path / "fmi_adapter_abc123"     # no pid in its name: whose, unknown
+    old_style.mkdir()
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait()
+    assert left[0].exists()
+    with FMIAdapter(DELAY2, 0.001, tmp_path=str(tmp_path)):
+        names = {p.name for p in tmp_path.iterdir()}
+    assert left[0].name not in names
+    assert own.exists() and old_style.exists()

@@ -62,6 +62,46 @@ def read_model_description(path: str) -> ModelDescription:
         raise FMUFileError(f"{path}: modelDescription.xml cannot be read: {error}") from error
 
 
+UNPACK_PREFIX = "fmi_adapter_"
+
+
+def remove_orphaned_unpack_folders(tmp_path: str | None = None) -> list[str]:
+    """Remove the unpack folders of processes that are gone; returns them.
+
+    A folder ``fmi_adapter_<pid>_*`` of ours (same user) whose process no
+    longer exists was left by a process killed before it could clean up. A
+    folder whose pid is alive is kept, whoever has that pid now: a folder
+    left a little longer is harmless, one removed under a running FMU is not.
+
+    Args:
+        tmp_path: the folder the unpack folders are made in (default: the
+            system's temporary folder).
+    """
+    base = tmp_path or tempfile.gettempdir()
+    removed = []
+    try:
+        entries = list(os.scandir(base))
+    except OSError:
+        return removed
+    for entry in entries:
+        name = entry.name
+        if not name.startswith(UNPACK_PREFIX):
+            continue
+        pid_text = name[len(UNPACK_PREFIX):].split("_", 1)[0]
+        if not pid_text.isdigit():
+            continue  # made before the pid was in the name: whose, we cannot tell
+        try:
+            if not entry.is_dir(follow_symlinks=False) or entry.stat().st_uid != os.getuid():
+                continue
+            os.kill(int(pid_text), 0)
+        except ProcessLookupError:
+            shutil.rmtree(entry.path, ignore_errors=True)
+            removed.append(entry.path)
+        except OSError:
+            continue  # alive but not ours to signal, or gone from under us
+    return removed
+
+
 def open_fmu(path: str, interface: str | None = None, tmp_path: str | None = None) -> OpenedFMU:
     """Check `path`, read its model description, choose the interface and unpack it.
 
@@ -124,8 +164,11 @@ def open_fmu(path: str, interface: str | None = None, tmp_path: str | None = Non
                            f"binaries it has: {has}.{hint}")
 
     # Each instance gets its own folder: an FMU's binary may keep global
-    # state per loaded library, and a library is loaded once per path.
-    unzip_dir = tempfile.mkdtemp(prefix="fmi_adapter_", dir=tmp_path)
+    # state per loaded library, and a library is loaded once per path. Its
+    # name carries our pid, so that the folders of a process that could not
+    # clean up (kill -9) are found and removed by the next one.
+    remove_orphaned_unpack_folders(tmp_path)
+    unzip_dir = tempfile.mkdtemp(prefix=f"{UNPACK_PREFIX}{os.getpid()}_", dir=tmp_path)
     try:
         fmpy.extract(path, unzipdir=unzip_dir)
     except Exception as error:
