@@ -78,7 +78,7 @@ def remove_orphaned_unpack_folders(tmp_path: str | None = None) -> list[str]:
             system's temporary folder).
     """
     base = tmp_path or tempfile.gettempdir()
-    removed = []
+    removed: list[str] = []
     try:
         entries = list(os.scandir(base))
     except OSError:
