@@ -34,6 +34,30 @@ def test_a_stale_command_stops_the_vehicle():
     assert abs(sim.plant.measured_motion()[0]) < 1e-3
 
 
+def test_a_clock_set_back_keeps_the_vehicle_and_stops_it_until_a_new_command():
+    sim = EngineSimulator(PlantParams(m=150), start=100.0, cmd_timeout=0.5)
+    for k in range(21):
+        sim.set_command(0.3, 0.0, 100.0 + 0.1 * k)
+    sim.advance_to(102.0)
+    moving = sim.plant.measured_motion()[0]
+    assert moving == pytest.approx(0.3, rel=0.05)
+    x_before, t_plant = sim.plant.state.X, sim.plant.t
+    # the clock restarts at 50 s: the vehicle neither jumps nor waits 52 s for its old time
+    sim.advance_to(50.0)
+    assert sim.clock_reset == (pytest.approx(102.0), 50.0)
+    assert sim.time == pytest.approx(50.0) and sim.plant.t == pytest.approx(t_plant)
+    assert sim.plant.state.X == pytest.approx(x_before)
+    sim.advance_to(51.0)          # one second on the new clock: plant time goes on by 1 s
+    assert sim.plant.t == pytest.approx(t_plant + 1.0)
+    # the old command (from 102 s, "in the future" now) would never time out: it is dropped
+    assert abs(sim.plant.measured_motion()[0]) < 0.05
+    sim.set_command(0.3, 0.0, 51.0)
+    sim.advance_to(51.4)
+    assert sim.plant.measured_motion()[0] > 0.1
+    sim.advance_to(53.0)          # and the new one times out on the new clock
+    assert sim.timed_out
+
+
 def test_nan_commands_are_refused_and_the_old_one_holds():
     sim = EngineSimulator(PlantParams(m=150), start=0.0)
     sim.set_command(0.2, 0.0, 0.0)

@@ -89,6 +89,47 @@ def test_simulated_time_drives_the_fmu_and_the_delay_runs_in_it(ros_master):
         rospy.set_param("/use_sim_time", False)
 
 
+def test_a_clock_reset_restarts_the_fmu_there(ros_master):
+    # A simulator started again (or rosbag play --loop) sets ROS time back: the
+    # node must not sit waiting for its old time, but start afresh at the new.
+    rospy.set_param("/use_sim_time", True)
+    clock = rospy.Publisher("/clock", Clock, queue_size=10)
+    try:
+        node = Node(ros_master, rosrun(f"_fmu_path:={DELAY2}", "_d:=0.5", "__name:=reset_node"))
+        with node, Collector("/reset_node/y", Float64) as y:
+            x = rospy.Publisher("/reset_node/x", Float64, queue_size=10)
+            sim = rospy.Time(100)
+            publish_until(clock, lambda: Clock(sim), lambda: x.get_num_connections() > 0,
+                          20.0, "reset_node started at 100 s")
+
+            def tick(until: float, value: float) -> None:
+                nonlocal sim
+                while sim < rospy.Time.from_sec(until):
+                    sim += rospy.Duration.from_sec(0.01)
+                    x.publish(Float64(value))
+                    clock.publish(Clock(sim))
+                    time.sleep(0.002)  # pacing the publisher, not an ordering
+            tick(100.2, 0.0)
+            tick(101.5, 4.0)
+            wait_for(lambda: y.messages and y.messages[-1][1].data == 4.0, 5.0, what="y = 4")
+            sim = rospy.Time(50)
+            publish_until(clock, lambda: Clock(sim),
+                          lambda: "ROS time jumped back from 101." in node.output(), 10.0,
+                          "the restart's warning")
+            assert "to 50.000 s: the FMU restarted there" in node.output()
+            # A fresh FMU: it follows x = 0 from the new start (the old one, stuck
+            # at 101.5 s, would go on showing 4), then x = 4 after the delay.
+            n = len(y.messages)
+            tick(50.3, 0.0)
+            wait_for(lambda: len(y.messages) > n + 5, 5.0, what="outputs after the reset")
+            assert y.messages[-1][1].data == 0.0
+            tick(51.0, 4.0)
+            wait_for(lambda: y.messages[-1][1].data == 4.0, 5.0, what="y = 4 after the reset")
+    finally:
+        clock.unregister()
+        rospy.set_param("/use_sim_time", False)
+
+
 def test_clock_master_publishes_its_clock_on_the_grid_and_ends_at_the_stop_time(ros_master):
     # TransportDelay's stop time is 10 s of FMU time; the clock master starts
     # it at ROS time 1 s and steps 50 ms periods (exact multiples, computed by

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from fmi_adapter.params import Param, ParameterError
+from fmi_adapter.ros_time import CLOCK_RESET_NS
 
 from .errors import CommandError, SettingError
 from .params import PlantParams, plant_spec
@@ -167,6 +168,7 @@ class EngineSimulator:
         self._stale = 0            # timeouts since the last notice
         self._told_at: float | None = None
         self._reports = 0  # reports made so far; the next is due at (n + 1) / rate
+        self.clock_reset: tuple[float, float] | None = None  # the last (from, to), untold
 
     @property
     def time(self) -> float:
@@ -198,6 +200,8 @@ class EngineSimulator:
             max_steps: do at most this many steps (a caller that must stay
                 responsive falls behind instead; see `behind`).
         """
+        if now < self.time - CLOCK_RESET_NS * 1e-9:
+            self._on_clock_reset(now)
         h = self.plant.params.h
         n = max(0, math.floor((now - self.time) / h + 1e-9))
         if max_steps is not None:
@@ -208,6 +212,17 @@ class EngineSimulator:
                 self._reports = math.floor(self.plant.t * self.rate + 1e-6)
                 on_report()
         return n
+
+    def _on_clock_reset(self, now: float) -> None:
+        """The caller's clock was set back (a simulator started again, a bag
+        looped). The vehicle cannot go back in time: it keeps its state and
+        its time continues from `now`. The command held came from the time
+        before, and its age on the new clock would be negative, so that it
+        never timed out: the vehicle stops until a new one arrives."""
+        self.clock_reset = (self.time, now)
+        self.start = now - self.plant.t
+        self.command = (0.0, 0.0)
+        self.command_time = None
 
     def behind(self, now: float) -> float:
         """How far the plant's time lags `now`, s (less than h when caught up)."""

@@ -112,6 +112,10 @@ class EngineSimNode:
         notice = self.sim.timeout_notice(time.monotonic())
         if notice:
             rospy.logwarn("%s: %s", self.name, notice)
+        if self.sim.clock_reset is not None:
+            (before, after), self.sim.clock_reset = self.sim.clock_reset, None
+            rospy.logwarn("%s: ROS time jumped back from %.3f s to %.3f s: the vehicle goes on "
+                          "from there, stopped until the next command", self.name, before, after)
         r = self.sim.report()
         msg = EngineData()
         msg.header.stamp = rospy.Time.from_sec(r.t)
@@ -155,7 +159,8 @@ class EngineSimNode:
             return
         period = 1.0 / self.config.rate
         self.max_steps = max(1, math.ceil(CATCH_UP_TICKS * period / self.config.params.h))
-        rospy.Timer(rospy.Duration.from_sec(period), self._on_timer)
+        # reset: a clock set back must not end the timer thread
+        rospy.Timer(rospy.Duration.from_sec(period), self._on_timer, reset=True)
         rospy.spin()
 
     def _advance(self, t: float) -> bool:

@@ -37,7 +37,7 @@ class CatchUp:
         if not budget > 0.0:
             raise ValueError(f"budget {budget} must be > 0 s")
         self.adapter, self.budget, self.chunk = adapter, budget, chunk
-        self._report, self._report_period, self._clock = report, report_period, clock
+        self.report, self._report_period, self._clock = report, report_period, clock
         self._last_report: float | None = None
         self.lag = 0.0  # s of ROS time the FMU was behind at the end of the last advance
 
@@ -61,13 +61,13 @@ class CatchUp:
         stepped = adapter.get_fmu_time() - sim_start
         target_s = target.to_sec() if hasattr(target, "to_sec") else float(target)
         self.lag = target_s - adapter.get_simulation_time().to_sec()
-        if self._report and (self._last_report is None
+        if self.report and (self._last_report is None
                              or now - self._last_report >= self._report_period):
             self._last_report = now
             wall = now - start
             rate = stepped / wall if wall > 0 else float("inf")
             step = adapter.get_step_size().to_sec()
-            self._report(f"falling behind real time: the FMU is {self.lag:.3f} s behind ROS "
+            self.report(f"falling behind real time: the FMU is {self.lag:.3f} s behind ROS "
                          f"time; it steps at {rate:.3g} s of FMU time per s of wall time "
                          f"({stepped / step:.0f} steps of {step:g} s in {wall:.3g} s); "
                          "a larger ~step_size keeps up")

@@ -34,7 +34,7 @@ from .errors import AdapterStateError, FMIAdapterError, FMUCallError, VariableUs
 from .fmu_instance import BOOLEAN, INTEGER, REAL
 from .keep_up import CHUNK_STEPS, CatchUp
 from .params import Param, read_params, run_node, warn_unknown
-from .ros_time import ClockMaster, shutting_down, wait_for_ros_time
+from .ros_time import CLOCK_RESET_NS, ClockMaster, shutting_down, wait_for_ros_time
 from .timebase import checked_step
 
 MESSAGE_OF_KIND = {REAL: Float64, INTEGER: Int32, BOOLEAN: Bool}
@@ -73,24 +73,37 @@ class FMIAdapterNode:
         self.real_time_factor = p["real_time_factor"]
         if p["step_size"] > 0.0:  # 0: the FMU's own; else named as the parameter it is
             checked_step(p["step_size"], f"parameter {rospy.resolve_name('~step_size')} =")
-        self.adapter = FMIAdapter(p["fmu_path"], p["step_size"], p["interpolate_input"],
-                                  interface=p["interface"] or None,
-                                  honour_stop_time=p["honour_stop_time"],
-                                  instance_name=rospy.get_name())
+        self.params = p
+        self.adapter = self._make_adapter()
         try:
+            a = self.adapter
+            warn_unknown([spec.name for spec in PARAMS]
+                         + sorted(a.rosified_names(a.get_all_variable_names())))
+            if self.applied:
+                rospy.loginfo("%s: initial values from parameters: %s", rospy.get_name(),
+                              self.applied)
             self._wire()
         except BaseException:
             self.adapter.close()
             raise
 
+    def _make_adapter(self) -> FMIAdapter:
+        """A new FMIAdapter from the parameters, its variables initialised from
+        the private parameters of their names (self.applied says which)."""
+        p = self.params
+        adapter = FMIAdapter(p["fmu_path"], p["step_size"], p["interpolate_input"],
+                             interface=p["interface"] or None,
+                             honour_stop_time=p["honour_stop_time"],
+                             instance_name=rospy.get_name())
+        try:
+            self.applied = adapter.initialize_from_ros_parameters("~")
+        except BaseException:
+            adapter.close()
+            raise
+        return adapter
+
     def _wire(self) -> None:
         a = self.adapter
-        rosified = a.rosified_names(a.get_all_variable_names())
-        warn_unknown([spec.name for spec in PARAMS] + sorted(rosified))
-        self.applied = a.initialize_from_ros_parameters("~")
-        if self.applied:
-            rospy.loginfo("%s: initial values from parameters: %s", rospy.get_name(),
-                          self.applied)
         self.outputs = []
         for name in a.get_output_variable_names():
             kind = a.get_variable_kind(name)
@@ -100,7 +113,7 @@ class FMIAdapterNode:
                 continue
             pub = rospy.Publisher("~" + a.rosify_name(name), MESSAGE_OF_KIND[kind],
                                   queue_size=10)
-            self.outputs.append((a.output_reader(name), pub, MESSAGE_OF_KIND[kind]))
+            self.outputs.append((name, a.output_reader(name), pub, MESSAGE_OF_KIND[kind]))
         self.subscribers: list = []
         self.timer: rospy.Timer | None = None
 
@@ -128,12 +141,13 @@ class FMIAdapterNode:
             pass  # closed at shutdown: the sample has nobody to go to
 
     def _publish_outputs(self) -> None:
-        for read, pub, msg_type in self.outputs:
+        for _, read, pub, msg_type in self.outputs:
             pub.publish(msg_type(read()[0]))
 
-    def _start(self, start: rospy.Time) -> None:
-        """Leave initialisation at ROS time `start`; the FMU's refusal names
-        the values that came from parameters."""
+    def _start(self, start: rospy.Time, subscribe: bool = True) -> None:
+        """Leave initialisation at ROS time `start` (and subscribe the inputs,
+        the first time); the FMU's refusal names the values that came from
+        parameters."""
         try:
             self.adapter.exit_initialization_mode(start)
         except FMUCallError as error:
@@ -141,7 +155,8 @@ class FMIAdapterNode:
                       if self.applied else "its start values")
             raise FMIAdapterError(f"the FMU refused {source}: {error}") from error
         self._publish_outputs()
-        self._subscribe_inputs()
+        if subscribe:
+            self._subscribe_inputs()
 
     # ------------------------------------------------------------------ run
     def run(self) -> None:
@@ -160,12 +175,17 @@ class FMIAdapterNode:
         self._start(start)
         self.catch_up = CatchUp(self.adapter, self.update_period,
                                 report=lambda m: rospy.logwarn("%s: %s", rospy.get_name(), m))
-        self.timer = rospy.Timer(rospy.Duration.from_sec(self.update_period), self._on_timer)
+        # reset: a clock set back (ROS time reset) must not end the timer thread
+        self.timer = rospy.Timer(rospy.Duration.from_sec(self.update_period), self._on_timer,
+                                 reset=True)
         rospy.spin()
 
     def _on_timer(self, event: Any) -> None:
+        now = rospy.Time.now()
         try:
-            self.catch_up.advance(rospy.Time.now())
+            if self.adapter.get_simulation_time() - now > rospy.Duration(0, CLOCK_RESET_NS):
+                self._restart(now)
+            self.catch_up.advance(now)
             self._publish_outputs()
             stop = self.adapter.reached_stop_time
         except AdapterStateError:
@@ -182,6 +202,22 @@ class FMIAdapterNode:
             if self.timer is not None:
                 self.timer.shutdown()
             rospy.signal_shutdown("FMU stop time reached")
+
+    def _restart(self, now: rospy.Time) -> None:
+        """ROS time jumped back (a reset clock): a fresh FMU from the same
+        parameters, started at `now`; the old one is freed. Inputs sampled
+        since are lost with it: they belong to the time before the reset."""
+        old = self.adapter
+        fmu_time = old.get_simulation_time()
+        self.adapter = self._make_adapter()  # the inputs' callbacks take it from here on
+        old.close()
+        self.outputs = [(name, self.adapter.output_reader(name), pub, msg_type)
+                        for name, _, pub, msg_type in self.outputs]
+        self._start(now, subscribe=False)
+        self.catch_up = CatchUp(self.adapter, self.update_period, report=self.catch_up.report)
+        rospy.logwarn("%s: ROS time jumped back from %.3f s to %.3f s: the FMU restarted there "
+                      "from its initial values", rospy.get_name(), fmu_time.to_sec(),
+                      now.to_sec())
 
     def _run_as_clock_master(self) -> None:
         master = ClockMaster(self._advance_to, self.update_period, self.real_time_factor,

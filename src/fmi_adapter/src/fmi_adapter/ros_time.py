@@ -20,6 +20,10 @@ import time
 from collections.abc import Callable
 
 WAIT_REPORT_AFTER = 2.0  # s of wall time before a node says it waits for /clock
+# ROS time this far behind a model means the clock was reset (a simulator or
+# `rosbag play --loop` started again), not a race between two callbacks:
+# the model restarts there.
+CLOCK_RESET_NS = 1_000_000_000
 
 
 def shutting_down() -> bool:

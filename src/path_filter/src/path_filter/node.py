@@ -69,8 +69,9 @@ class PathFilterNode:
 
             from path_filter.cfg import PathFilterConfig
             self.reconfigure = Server(PathFilterConfig, self._on_reconfigure)
+            # reset: a clock set back must not end the timer (and the watchdog)
             self.timer = rospy.Timer(rospy.Duration.from_sec(settings.timer_period()),
-                                     self._on_timer)
+                                     self._on_timer, reset=True)
         except BaseException:
             self.runner.close()
             raise

@@ -32,11 +32,11 @@ from typing import Any
 
 from fmi_adapter import FMIAdapter, FMIAdapterError
 from fmi_adapter.params import Param, ParameterError, check_value
+from fmi_adapter.ros_time import CLOCK_RESET_NS
 
 from .parameters import PARAMETERS, TUNING, PathFilterError, check
 
 NS = 1_000_000_000
-JUMP_BACK_NS = NS      # ROS time this far behind the filter means the clock was reset
 THROTTLE_NS = NS       # a repeated warning at most once per second of ROS time
 MIN_STEP_SIZE = 1e-6   # s: a communication step ROS time (1 ns) represents well
 
@@ -223,7 +223,7 @@ class PathFilterRunner:
             return True
         if not self.filter.is_after(now):
             return True
-        if not self.filter.is_after(Instant(now.ns + JUMP_BACK_NS)):
+        if not self.filter.is_after(Instant(now.ns + CLOCK_RESET_NS)):
             return False
         self._restart(dict(self.values), now.ns,
                       f"ROS time jumped back to {now.ns / NS:.3f} s")
