@@ -106,16 +106,14 @@ class ManualInput:
         start = rospy.Time.now()
         rospy.loginfo("%s: playing %s (%.0f s) from t = %.3f s", self.name, name,
                       profile.duration, start.to_sec())
-        rate = rospy.Rate(self.rate)
+        # reset: a clock set back must not end the loop (ROSTimeMovedBackwardsException)
+        rate = rospy.Rate(self.rate, reset=True)
         while not rospy.is_shutdown():
             t = (rospy.Time.now() - start).to_sec()
             if t > profile.duration:
                 break
             self.publish(*profile.command(t))
-            try:
-                rate.sleep()
-            except rospy.ROSTimeMovedBackwardsException:
-                pass
+            rate.sleep()
         if rospy.is_shutdown():  # interrupted: the engine driver's timeout stops the vehicle
             return
         self.stop()
@@ -132,7 +130,7 @@ class ManualInput:
         teleop = JoystickTeleop(c["device"], TeleopMapping(
             c["enable_button"], c["axis_linear"], c["scale_linear"], c["axis_angular"],
             c["scale_angular"]))
-        rate = rospy.Rate(self.rate)
+        rate = rospy.Rate(self.rate, reset=True)  # a clock set back is no end
         try:
             while not rospy.is_shutdown():
                 tick = teleop.tick()
