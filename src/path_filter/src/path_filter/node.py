@@ -21,7 +21,7 @@ from geometry_msgs.msg import TwistStamped
 
 from fmi_adapter import FMIAdapterError
 from fmi_adapter.params import read_params, run_node, warn_unknown
-from fmi_adapter.ros_time import wait_for_ros_time
+from fmi_adapter.ros_time import shutting_down, wait_for_ros_time
 
 from .parameters import TUNING, PathFilterError
 from .paths import default_fmu_path
@@ -90,7 +90,13 @@ class PathFilterNode:
         msg.header.frame_id = self.runner.frame_id
         msg.twist.linear.x = out[0]
         msg.twist.angular.z = out[1]
-        self.pub.publish(msg)
+        try:
+            self.pub.publish(msg)
+        except rospy.ROSException:
+            # a command's callback racing the shutdown, which closes the topic
+            # first: the end asked for (rospy would print it as a traceback)
+            if not shutting_down():
+                raise
 
     def _on_command(self, msg: TwistStamped) -> None:
         twist = msg.twist
