@@ -34,7 +34,8 @@ DEVEL_SHARE = ROOT / "devel" / "share"
 # subprocesses of Python (fmpy validate, a ROS-free CLI) do not count: they
 # need no master.
 _ROS_COMMAND = re.compile(r"^(roscore|rosrun|roslaunch|rostest|rosbag|rosnode|rostopic)(\s|$)")
-_ROS_NAMES = {"RosMaster", "ros_master", "Node"}
+# DevKitRun (tests/faults/faultrun.py): a roslaunch of the DevKit through run_launch.py
+_ROS_NAMES = {"RosMaster", "ros_master", "Node", "DevKitRun"}
 
 
 def built_fmu(package: str, relative: str) -> str:
