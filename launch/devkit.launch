@@ -20,6 +20,8 @@
   <arg name="real_time_factor" default="3" doc="with sim_speed:=fast, how much faster than real time (0: as fast as possible; above about 3 the message latencies, ten times larger in simulated time, begin to show in the currents)"/>
   <arg name="filter_params" default="$(find path_filter)/config/devkit.yaml" doc="rosparam YAML of the Path Filter"/>
   <arg name="seed" default="1" doc="seed of the simulated floor's micro-slip"/>
+  <arg name="compliance" default="0" doc="vehicle model: 0 rigid drive trains, 1 elastic (src/as_sim/doc/compliance.md)"/>
+  <arg name="load_transfer" default="0" doc="vehicle model: 0 static normal forces, 1 shifted by the body's acceleration"/>
   <arg name="device" default="/dev/input/js0" doc="joystick device for input:=joystick"/>
 
   <!-- Checked while the file loads, before a master or a node starts: a bad
@@ -57,6 +59,8 @@
     <remap if="$(arg path_filter)" from="velDes" to="/velDesFil"/>
     <param name="mass" value="$(arg mass)"/>
     <param name="seed" value="$(arg seed)"/>
+    <param name="compliance" value="$(arg compliance)"/>
+    <param name="load_transfer" value="$(arg load_transfer)"/>
     <param name="publish_clock" value="$(arg fast)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
   </node>

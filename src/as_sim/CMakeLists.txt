@@ -23,7 +23,7 @@ configure_file(cmake_mil_relay.in "${CATKIN_DEVEL_PREFIX}/bin/as_sim_mil" @ONLY
   FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
   WORLD_READ WORLD_EXECUTE)
 
-catkin_install_python(PROGRAMS nodes/mil nodes/engine_sim_node nodes/manual_input_node
+catkin_install_python(PROGRAMS nodes/mil nodes/fig12 nodes/engine_sim_node nodes/manual_input_node
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS as_plant LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(PROGRAMS "${CATKIN_DEVEL_PREFIX}/bin/as_sim_mil" DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})

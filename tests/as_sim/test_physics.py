@@ -1,5 +1,10 @@
 """The vehicle model against the design note's acceptance criteria (§8) and
-hand-computed cases (§2.6, §4.4, §6), plus properties every run must keep."""
+hand-computed cases (§2.6, §4.4, §6), plus properties every run must keep,
+for the rigid model and for the compliant one (compliance = 1,
+src/as_sim/doc/compliance.md): every test takes the `model` fixture, whose
+overrides every parameter set of the test carries. Where the compliant model
+differs on purpose (its drive mode rings), the test says so and asserts what
+the doc's §4 says instead."""
 from __future__ import annotations
 
 import math
@@ -14,11 +19,22 @@ from as_sim.mil import run_mil, summary
 from as_sim.plant import normal_forces
 
 CW_FINAL = [-0.9273, -2.0445, 1.0971, 2.2143]   # §2.6, exact steady state, d = 0.04
+MODELS = {"rigid": {}, "compliant": {"compliance": 1}}
 
 
-def turn(mass, filt="off", direction=-1, **overrides):
+@pytest.fixture(scope="module", params=list(MODELS))
+def model(request):
+    """The overrides of the model under test."""
+    return MODELS[request.param]
+
+
+def compliant(model):
+    return bool(model.get("compliance"))
+
+
+def turn(model, mass, filt="off", direction=-1, **overrides):
     return run_mil(scenario("S_TURN", direction=direction),
-                   PlantParams(m=mass).with_overrides(**overrides), filt)
+                   PlantParams(m=mass).with_overrides(**model, **overrides), filt)
 
 
 def window(run, t0, t1):
@@ -52,11 +68,11 @@ def bore_effort_and_energy(run, t0, t1):
 
 
 @pytest.fixture(scope="module")
-def runs():
+def runs(model):
     return {
-        "150": turn(150), "200": turn(200), "250": turn(250),
-        "200f": turn(200, "reference"), "250f": turn(250, "reference"),
-        "250fmu": turn(250, "fmu"), "150f": turn(150, "reference"),
+        "150": turn(model, 150), "200": turn(model, 200), "250": turn(model, 250),
+        "200f": turn(model, 200, "reference"), "250f": turn(model, 250, "reference"),
+        "250fmu": turn(model, 250, "fmu"), "150f": turn(model, 150, "reference"),
     }
 
 
@@ -89,13 +105,13 @@ def test_a1_2_250_kg_locks(runs):
     assert r.t[start] <= 5.5 and r.t[end] >= 10.5
 
 
-def test_a1_4_the_regularised_law_of_eq_4_cannot_hold_250_kg():
-    r = turn(250, k_stic=1000.0)
+def test_a1_4_the_regularised_law_of_eq_4_cannot_hold_250_kg(model):
+    r = turn(model, 250, k_stic=1000.0)
     assert breakaway(r) <= 5.6
 
 
-def test_a1_5_no_creep_under_constant_torques():
-    plant = Plant(PlantParams(m=250))
+def test_a1_5_no_creep_under_constant_torques(model):
+    plant = Plant(PlantParams(m=250, **model))
     for _ in range(10_000):
         plant.step_torque(5.0, -5.0)
     assert abs(plant.state.theta) < 1e-4
@@ -117,8 +133,8 @@ def test_a4_250_kg_turns_with_the_filter(runs, key):
     assert rms_current(r, 5.0, 7.0) <= 0.7 * rms_current(unfiltered, 5.0, 7.0)
 
 
-def test_a4_ccw_variant_turns_too():
-    r = turn(250, "reference", direction=+1)
+def test_a4_ccw_variant_turns_too(model):
+    r = turn(model, 250, "reference", direction=+1)
     assert r.state["theta"][-1] >= 0.9 * 2.5
 
 
@@ -165,10 +181,10 @@ def test_a5_at_150_kg_similar_ratios(runs):
 
 # ------------------------------------------------------------ A2: Fig. 7
 
-def test_a2_reversal_flips_late_and_at_random():
+def test_a2_reversal_flips_late_and_at_random(model):
     times, directions = [], []
     for seed in (1, 2, 3):
-        r = run_mil(scenario("S_REV"), PlantParams(m=250), "off", seed)
+        r = run_mil(scenario("S_REV"), PlantParams(m=250, **model), "off", seed)
         flips = summary(r)["flip_times_s"]
         assert all(t is not None for t in flips.values())
         times.append(list(flips.values()))
@@ -185,24 +201,24 @@ def test_a2_reversal_flips_late_and_at_random():
 
 # ------------------------------------------------------------ A8: unit physics
 
-def steady(v, w, seconds=10.0):
-    params = PlantParams(m=200, mu_bore=0.0, sigma_rel=0.0)
+def steady(model, v, w, seconds=10.0):
+    params = PlantParams(m=200, mu_bore=0.0, sigma_rel=0.0, **model)
     r = run_mil(Profile("const", (Segment(0.0, 1e9, v, w, ramp=0.0),), seconds), params)
     return r, params
 
 
 @pytest.mark.parametrize("v, w", [(0.0, -0.5), (0.0, 0.5), (0.3, 0.0)])
-def test_a8_casters_settle_into_the_exact_steady_state(v, w):
-    r, p = steady(v, w)
+def test_a8_casters_settle_into_the_exact_steady_state(model, v, w):
+    r, p = steady(model, v, w)
     for i in range(4):
         phi, w_c = caster_steady_state(v, w, p.caster_x[i], p.caster_y[i], p.r_c, p.trail)
         assert wrap_angle(r.state["phi"][-1, i] - phi) == pytest.approx(0.0, abs=1e-6)
         assert r.state["w_c"][-1, i] == pytest.approx(w_c, abs=1e-6)
 
 
-def test_a8_arcs_settle_near_it():
+def test_a8_arcs_settle_near_it(model):
     v, w = 0.3, -0.5
-    r, p = steady(v, w)
+    r, p = steady(model, v, w)
     for i in range(4):
         phi, w_c = caster_steady_state(v, w, p.caster_x[i], p.caster_y[i], p.r_c, p.trail)
         assert abs(wrap_angle(r.state["phi"][-1, i] - phi)) <= 5e-3
@@ -218,14 +234,14 @@ REFERENCE_FORCES = [
 
 
 @pytest.mark.parametrize("mass, phi, forces", REFERENCE_FORCES)
-def test_a8_normal_forces(mass, phi, forces):
-    f = normal_forces(PlantParams(m=mass), phi)
+def test_a8_normal_forces(model, mass, phi, forces):
+    f = normal_forces(PlantParams(m=mass, **model), phi)
     assert f == pytest.approx(forces, abs=0.01)
     assert f.sum() == pytest.approx(mass * 9.81, abs=1e-9)
 
 
-def test_a8_traction_limit_and_sliding():
-    p = PlantParams(m=150, mu_A=0.05, mu_S=0.04)
+def test_a8_traction_limit_and_sliding(model):
+    p = PlantParams(m=150, mu_A=0.05, mu_S=0.04, **model)
     r = run_mil(Profile("step", (Segment(0.0, 1e9, 0.3, 0.0, ramp=0.0),), 0.5), p)
     s = r.state
     f_long = np.abs(s["p"][:, [4, 6]]) / p.h
@@ -234,23 +250,25 @@ def test_a8_traction_limit_and_sliding():
     assert s["sliding"].max() == 1
 
 
-def test_a8_coasting_never_gains_energy():
-    plant = Plant(PlantParams(m=200))
+def test_a8_coasting_never_gains_energy(model):
+    # with compliance the drive trains' twist energy counts too (mechanical_energy)
+    plant = Plant(PlantParams(m=200, **model))
     plant.state.Vx = 0.3
     plant.state.Omega[:] = (3.0, 3.0)
-    energy = [plant.kinetic_energy()]
+    plant.state.Omega_m[:] = (3.0, 3.0)
+    energy = [plant.mechanical_energy()]
     for _ in range(3000):
         plant.step_torque(0.0, 0.0)
-        energy.append(plant.kinetic_energy())
+        energy.append(plant.mechanical_energy())
     assert np.all(np.diff(energy) <= 1e-12)
     assert energy[-1] < energy[0]
 
 
 @pytest.mark.parametrize("h", [0.0005, 0.002])
-def test_a8_outcomes_do_not_depend_on_the_step(h):
-    assert turn(150, h=h).state["theta"][-1] == pytest.approx(-2.5, rel=0.05)
-    assert abs(turn(250, h=h).state["theta"][-1]) < 0.005
-    assert abs(turn(250, "reference", h=h).state["theta"][-1]) >= 0.9 * 2.5
+def test_a8_outcomes_do_not_depend_on_the_step(model, h):
+    assert turn(model, 150, h=h).state["theta"][-1] == pytest.approx(-2.5, rel=0.05)
+    assert abs(turn(model, 250, h=h).state["theta"][-1]) < 0.005
+    assert abs(turn(model, 250, "reference", h=h).state["theta"][-1]) >= 0.9 * 2.5
 
 
 # ------------------------------------------------------------ properties
@@ -264,10 +282,10 @@ def test_every_step_keeps_weight_and_bore_limits(runs, key):
     assert np.all(np.abs(s["T_bore"]) <= limit + 1e-9)
 
 
-def test_the_static_threshold_hand_calculation():
+def test_the_static_threshold_hand_calculation(model):
     # §6: per-wheel torque to break away at phi = 0 is 40 T_max r_w / g; T_max per caster
     # at the mean caster load 0.5 m g / 4.
-    p = PlantParams()
+    p = PlantParams(**model)
     per_kg = 40 * 0.5 * 9.81 / 4 * p.mu_bore * p.s_rep * p.r_w / p.gauge
     assert 150 * per_kg == pytest.approx(5.41, abs=0.01)
     assert 250 * per_kg == pytest.approx(9.01, abs=0.01)
@@ -277,8 +295,8 @@ def test_the_static_threshold_hand_calculation():
 
 # ------------------------------------------------------------ A6, A7: the filter removes the randomness
 
-def flips_with_directions(name, mass, filt, seed):
-    r = run_mil(scenario(name), PlantParams(m=mass), filt, seed)
+def flips_with_directions(model, name, mass, filt, seed):
+    r = run_mil(scenario(name), PlantParams(m=mass, **model), filt, seed)
     times = summary(r)["flip_times_s"]
     directions = []
     for i, t in enumerate(times.values()):
@@ -288,19 +306,20 @@ def flips_with_directions(name, mass, filt, seed):
 
 
 @pytest.mark.parametrize("name, mass, command_start", [("S_REV", 250, 5.0), ("S_BF", 200, 5.0)])
-def test_a6_a7_with_the_filter_the_flips_no_longer_depend_on_the_seed(name, mass, command_start):
-    runs = [flips_with_directions(name, mass, "reference", seed) for seed in (1, 2, 3)]
+def test_a6_a7_with_the_filter_the_flips_no_longer_depend_on_the_seed(model, name, mass,
+                                                                      command_start):
+    runs = [flips_with_directions(model, name, mass, "reference", seed) for seed in (1, 2, 3)]
     for times, directions in runs[1:]:
         assert np.abs(times - runs[0][0]).max() < 0.002
         assert directions == runs[0][1]
     assert runs[0][0].max() <= command_start + 1.3        # soon after the direction changes
-    unfiltered = np.array([flips_with_directions(name, mass, "off", seed)[0]
+    unfiltered = np.array([flips_with_directions(model, name, mass, "off", seed)[0]
                            for seed in (1, 2, 3)])
     assert unfiltered.min() > runs[0][0].max()              # without it they come later ...
     assert np.ptp(unfiltered, axis=0).max() > 0.05          # ... and at seed-dependent times
 
 
-def test_a1_3_the_outcome_switches_between_about_210_and_240_kg():
+def test_a1_3_the_outcome_switches_between_about_210_and_240_kg(model):
     # §6: the static threshold is 222 kg; the prototype turned at 210 kg and locked at 240 kg.
-    assert abs(turn(210).state["theta"][-1]) >= 0.9 * 2.5
-    assert abs(turn(240).state["theta"][-1]) < 0.05
+    assert abs(turn(model, 210).state["theta"][-1]) >= 0.9 * 2.5
+    assert abs(turn(model, 240).state["theta"][-1]) < 0.05

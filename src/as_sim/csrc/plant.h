@@ -7,8 +7,18 @@
  * driven wheels. PI engine driver with clamping anti-windup, torque limit at
  * the wheel, static normal forces of a plate on six springs.
  *
+ * Two switches add what the rigid model leaves out (doc/compliance.md):
+ * compliance = 1 puts an elastic drive train (twist spring-damper between
+ * the motor's inertia and the wheel's) into every drive, condensed into the
+ * wheel's row of the same implicit step; load_transfer = 1 shifts the
+ * normal forces with the body's acceleration (CoG height z_G). Both 0 is
+ * the rigid model of the design note, bit for bit.
+ *
  * Called from Python (as_sim.plant) through ctypes: the structs below are
- * mirrored there field by field, in this order. Plain C99, no global state.
+ * mirrored there field by field, in this order. Fields are only ever
+ * appended, so that a library built from an older plant.h reads the same
+ * prefix (tests/as_sim/test_compliance.py runs the rigid baseline so).
+ * Plain C99, no global state.
  */
 #ifndef AS_SIM_PLANT_H
 #define AS_SIM_PLANT_H
@@ -27,6 +37,12 @@ typedef struct {
     double h;
     int pgs_sweeps;
     double pgs_tolerance;
+    /* appended: compliance (doc/compliance.md) */
+    int compliance;                /* 0 rigid drive trains, 1 elastic */
+    double J_motor;                /* reflected rotor inertia, part of J_w */
+    double k_drive, c_drive;       /* drive-train twist stiffness, damping (at the wheel) */
+    int load_transfer;             /* 0 static normal forces, 1 with inertial load transfer */
+    double z_G;                    /* CoG height */
 } PlantParams;
 
 typedef struct {
@@ -45,6 +61,11 @@ typedef struct {
     double F_N[N_SUPPORTS];        /* normal forces L, R, LF, RF, LB, RB */
     double slip[2];                /* driven-wheel combined slip speed */
     int sweeps;                    /* PGS sweeps used */
+    /* appended: compliance (doc/compliance.md) */
+    double Omega_m[2];             /* motor speeds, referred to the wheel (= Omega if rigid) */
+    double twist[2];               /* drive-train twist motor - wheel, at the wheel */
+    double T_drive[2];             /* torque the drive train passes to the wheel */
+    double a_G[2];                 /* CoG acceleration of the last step, body frame */
 } PlantState;
 
 /* Command modes of plant_step. */
@@ -56,6 +77,8 @@ typedef struct {
 #define PLANT_BAD_COMMAND 1  /* a or b is NaN or infinite */
 #define PLANT_NO_SUPPORT 2   /* the normal forces have no solution: the CoG (x_G, y_G)
                                 is outside the polygon of the supports */
+#define PLANT_TIPS 3         /* load_transfer: the last step's acceleration moves the
+                                effective CoG outside the supports (the vehicle tips) */
 
 int plant_step(const PlantParams *p, PlantState *s, int command_mode, double a, double b);
 
@@ -64,5 +87,11 @@ int plant_step(const PlantParams *p, PlantState *s, int command_mode, double a, 
    every force >= 0 (F_N is then all NaN: no number that looks valid). */
 int plant_normal_forces(const PlantParams *p, const double phi[N_CASTERS],
                         double F_N[N_SUPPORTS]);
+
+/* The same under the body acceleration (a_x, a_y) (body frame, at the CoG):
+   the inertial force -m a at the CoG height z_G moves the effective CoG by
+   -a z_G / g0 (doc/compliance.md §3); the sum stays m g0. */
+int plant_normal_forces_accelerated(const PlantParams *p, const double phi[N_CASTERS],
+                                    double a_x, double a_y, double F_N[N_SUPPORTS]);
 
 #endif

@@ -23,14 +23,16 @@ from .params import PlantParams, plant_spec
 EXIT_USAGE, EXIT_RUN, EXIT_INTERRUPTED = 2, 1, 130
 
 
-class _Parser(argparse.ArgumentParser):
+class Parser(argparse.ArgumentParser):
     """argparse with its errors in one line (the usage is one --help away)."""
 
     def error(self, message: str) -> NoReturn:
+        """Exit with status 2 and `message` in one line."""
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def _number(check: Callable[[float], bool], allowed: str, kind: type = float) -> Callable:
+def number(check: Callable[[float], bool], allowed: str, kind: type = float) -> Callable:
+    """An argparse type: `kind(text)` for which `check` holds, else a message naming `allowed`."""
     def convert(text: str) -> Any:
         try:
             value = kind(text)
@@ -42,7 +44,8 @@ def _number(check: Callable[[float], bool], allowed: str, kind: type = float) ->
     return convert
 
 
-def _mass(text: str) -> float:
+def mass(text: str) -> float:
+    """`--mass`: a mass the plant accepts (argparse type)."""
     from fmi_adapter.params import ParameterError, check_value
     spec = plant_spec("m")
     try:
@@ -52,7 +55,7 @@ def _mass(text: str) -> float:
             from None
 
 
-def _output(kind: str) -> Callable[[str], str]:
+def output(kind: str) -> Callable[[str], str]:
     """A file the run will write: its folder must exist and be writable."""
     def convert(path: str) -> str:
         folder = os.path.dirname(os.path.abspath(path))
@@ -77,80 +80,91 @@ def _output(kind: str) -> Callable[[str], str]:
 def parser() -> argparse.ArgumentParser:
     """The command line of `mil`."""
     names = ", ".join(PlantParams.names())
-    p = _Parser(
+    p = Parser(
         prog="mil", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=f"plant parameters for --set (SI units; the plant step is h): {names}")
     p.add_argument("--scenario", default="S_TURN", type=str.upper, choices=tuple(SCENARIOS),
                    help=f"one of {', '.join(SCENARIOS)}")
     p.add_argument("--direction", type=int, choices=(-1, 1), help="S_TURN: -1 CW, +1 CCW")
-    p.add_argument("--mass", type=_mass, default=250.0,
+    p.add_argument("--mass", type=mass, default=250.0,
                    help=f"total mass, kg ({plant_spec('m').allowed()})")
     p.add_argument("--filter", choices=FILTERS, default="off")
     p.add_argument("--fmu", help="the Path Filter FMU for --filter fmu (default: the built one)")
-    p.add_argument("--seed", type=_number(lambda s: s >= 0, "an integer >= 0", int),
+    p.add_argument("--seed", type=number(lambda s: s >= 0, "an integer >= 0", int),
                    default=1, help="seed of the micro-slip noise")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a plant parameter (repeatable)")
-    p.add_argument("--duration", type=_number(lambda d: math.isfinite(d) and d > 0.0,
+    p.add_argument("--duration", type=number(lambda d: math.isfinite(d) and d > 0.0,
                                               "a number of seconds > 0"),
                    help="s (default: the scenario's)")
-    p.add_argument("--csv", type=_output("csv"), help="write one row per 10 ms here")
-    p.add_argument("--plot", type=_output("plot"),
+    p.add_argument("--csv", type=output("csv"), help="write one row per 10 ms here")
+    p.add_argument("--plot", type=output("plot"),
                    help="write the Fig. 6/7/10-style plot here (.png)")
-    p.add_argument("--json", type=_output("json"), help="write the summary here")
+    p.add_argument("--json", type=output("json"), help="write the summary here")
     return p
 
 
-def _plant_params(p: argparse.ArgumentParser, args: argparse.Namespace) -> PlantParams:
-    overrides: dict[str, Any] = {"m": args.mass}
-    for item in args.set:
+def plant_params(p: argparse.ArgumentParser, mass: float, items: list[str],
+                 **fixed: Any) -> PlantParams:
+    """The plant parameters of `--mass` and the `--set NAME=VALUE` items (then
+    `fixed`), or a usage error naming --set (`p.error` exits)."""
+    overrides: dict[str, Any] = {"m": mass}
+    for item in items:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
             p.error(f"argument --set: {item!r}: expected NAME=VALUE")
         overrides[name.strip()] = value.strip()
+    overrides.update(fixed)
     try:
         return PlantParams().with_overrides(**overrides)
     except AsSimError as error:
         p.error(f"argument --set: {error}")
 
 
-def main(argv: list[str] | None = None) -> int:
-    """The command; returns the exit status (see the module's docstring)."""
+def run_command(prog: str, body: Callable[[list[str] | None], int],
+                argv: list[str] | None) -> int:
+    """`body(argv)` with the exit statuses of the module's docstring: a usage
+    error (argparse's SystemExit) 2, a refused run or an unwritable output 1
+    in one line, Ctrl-C 130."""
     try:
-        return _main(argv)
+        return body(argv)
     except SystemExit as done:  # argparse's way out: --help (0) or a usage error (2)
         return done.code if isinstance(done.code, int) else EXIT_USAGE
     except KeyboardInterrupt:
-        print("mil: interrupted; no output written", file=sys.stderr)
+        print(f"{prog}: interrupted; no output written", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except AsSimError as error:
+        print(f"{prog}: {error}", file=sys.stderr)
+        return EXIT_RUN
+    except OSError as error:
+        print(f"{prog}: cannot write {error.filename or 'an output'}: {error.strerror or error}",
+              file=sys.stderr)
+        return EXIT_RUN
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command; returns the exit status (see the module's docstring)."""
+    return run_command("mil", _main, argv)
 
 
 def _main(argv: list[str] | None) -> int:
     p = parser()
     args = p.parse_args(argv)
-    params = _plant_params(p, args)
+    params = plant_params(p, args.mass, args.set)
     try:
         kwargs = {"direction": args.direction} if args.direction is not None else {}
         profile = scenario(args.scenario, **kwargs)
         check_duration(profile.duration if args.duration is None else args.duration, params.h)
     except (ProfileError, AsSimError) as error:
         p.error(str(error))
-    try:
-        run = run_mil(profile, params, args.filter, args.seed, args.duration, args.fmu,
-                      progress=True)
-        result = summary(run)
-        for path, write in ((args.csv, write_csv), (args.plot, plot)):
-            if path:
-                write(run, path)
-        if args.json:
-            write_json(result, args.json)
-    except AsSimError as error:
-        print(f"mil: {error}", file=sys.stderr)
-        return EXIT_RUN
-    except OSError as error:
-        print(f"mil: cannot write {error.filename or 'an output'}: {error.strerror or error}",
-              file=sys.stderr)
-        return EXIT_RUN
+    run = run_mil(profile, params, args.filter, args.seed, args.duration, args.fmu,
+                  progress=True)
+    result = summary(run)
+    for path, write in ((args.csv, write_csv), (args.plot, plot)):
+        if path:
+            write(run, path)
+    if args.json:
+        write_json(result, args.json)
     flips = ", ".join(f"{k} {v:.2f} s" for k, v in result["flip_times_s"].items() if v) or "none"
     print(f"{result['scenario']} {result['mass_kg']:g} kg filter={result['filter']} "
           f"seed={result['seed']}: "

@@ -246,11 +246,12 @@ class EngineSimulator:
     def report(self) -> EngineReport:
         """The engine driver's report at the plant's current time."""
         s, p = self.plant.state, self.plant.params
-        return EngineReport(self.time, s.Omega[0] * p.N_g * RPM_PER_RAD_S,
-                            s.Omega[1] * p.N_g * RPM_PER_RAD_S, s.I[0], s.I[1], s.T[0], s.T[1])
+        left, right = self.plant.motor_speeds()
+        return EngineReport(self.time, left * p.N_g * RPM_PER_RAD_S,
+                            right * p.N_g * RPM_PER_RAD_S, s.I[0], s.I[1], s.T[0], s.T[1])
 
     def measured(self) -> tuple[float, float]:
-        """(v, w) from the wheel speeds, as the engine driver reports it (m/s, rad/s)."""
+        """(v, w) from the motor encoders, as the engine driver reports it (m/s, rad/s)."""
         return self.plant.measured_motion()
 
     def truth(self) -> TruthReport:

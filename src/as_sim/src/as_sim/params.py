@@ -31,6 +31,9 @@ ParameterError = PlantParameterError
 CASTERS = ("LF", "RF", "LB", "RB")
 SUPPORTS = ("L", "R", "LF", "RF", "LB", "RB")
 CASTER_RANGE = 2.0  # m: a swivel axis further than this from the reference point is a typo
+# The elastic drive train's defaults, chosen in doc/compliance.md §2.4.
+DRIVE_STIFFNESS = 500.0 # N m/rad at the wheel
+DRIVE_DAMPING = 0.5     # N m s/rad at the wheel
 Point = tuple[float, float]  # (x, y) in the AS frame, m
 
 
@@ -103,6 +106,19 @@ class PlantParams:
     pgs_tolerance: float = _non_negative(1e-12, "N s", 1.0, "Gauss-Seidel tolerance")
     sigma_rel: float = _non_negative(1e-4, "", 0.1, "micro-slip noise (§3.5)")
     tau_xi: float = _positive(0.01, "s", 10.0, "micro-slip noise hold time")
+    # compliance and load transfer (doc/compliance.md); 0, 0 is the rigid model
+    compliance: int = _p(0, "", 0, 1, kind=int,
+                         doc="0 rigid drive trains (bit for bit the design note's model), "
+                             "1 elastic: motor and wheel tied by k_drive, c_drive")
+    J_motor: float = _positive(0.01, "kg m^2", 10.0,
+                               "reflected rotor inertia N_g^2 J_rotor, the motor's part of J_w")
+    k_drive: float = _positive(DRIVE_STIFFNESS, "N m/rad", 1e7,
+                               "drive-train twist stiffness motor-wheel, at the wheel")
+    c_drive: float = _non_negative(DRIVE_DAMPING, "N m s/rad", 1e4,
+                                   "drive-train twist damping, at the wheel")
+    load_transfer: int = _p(0, "", 0, 1, kind=int,
+                            doc="0 static normal forces, 1 shifted by the body's acceleration")
+    z_G: float = _non_negative(0.35, "m", 2.0, "height of the centre of gravity (load_transfer)")
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -205,6 +221,11 @@ class PlantParams:
             raise PlantParameterError(
                 f"plant parameters v_adh_min = {self.v_adh_min:g}, v_slide_min = "
                 f"{self.v_slide_min:g} m/s: v_adh_min must not exceed v_slide_min")
+        if self.compliance and not self.J_motor < self.J_w:
+            raise PlantParameterError(
+                f"plant parameters J_motor = {self.J_motor:g}, J_w = {self.J_w:g} kg m^2: with "
+                "compliance = 1 the motor's inertia J_motor is the part of J_w on the motor "
+                "side of the drive train and must be less than J_w (the wheel keeps the rest)")
         for axis, x in zip(CASTERS, self.caster_x, strict=True):
             if not abs(x) > self.trail:
                 raise PlantParameterError(

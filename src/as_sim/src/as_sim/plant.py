@@ -25,7 +25,7 @@ __all__ = ["STATE_DTYPE", "Plant", "PlantError", "c_params", "library", "normal_
 N_CASTERS, N_ROWS, N_SUPPORTS = 4, 8, 6
 VELOCITY, TORQUE = 0, 1
 # plant_step's return codes (plant.h)
-PLANT_OK, PLANT_BAD_COMMAND, PLANT_NO_SUPPORT = 0, 1, 2
+PLANT_OK, PLANT_BAD_COMMAND, PLANT_NO_SUPPORT, PLANT_TIPS = 0, 1, 2, 3
 
 
 _Fields = list[tuple[str, Any]]
@@ -41,7 +41,9 @@ class CParams(Structure):
         ("caster_x", c_double * N_CASTERS), ("caster_y", c_double * N_CASTERS)] + [
         (name, c_double) for name in (
             "r_c", "trail", "l_cp", "w_cp", "mu_bore", "k_stic", "lambda_lim", "h")] + [
-        ("pgs_sweeps", c_int), ("pgs_tolerance", c_double)]
+        ("pgs_sweeps", c_int), ("pgs_tolerance", c_double),
+        ("compliance", c_int), ("J_motor", c_double), ("k_drive", c_double),
+        ("c_drive", c_double), ("load_transfer", c_int), ("z_G", c_double)]
 
 
 class CState(Structure):
@@ -53,7 +55,9 @@ class CState(Structure):
         ("u", c_double), ("v_y", c_double), ("T", c_double * 2), ("I", c_double * 2),
         ("w_c", c_double * N_CASTERS), ("T_bore", c_double * N_CASTERS),
         ("mode", c_int * N_CASTERS), ("F_N", c_double * N_SUPPORTS),
-        ("slip", c_double * 2), ("sweeps", c_int)]
+        ("slip", c_double * 2), ("sweeps", c_int),
+        ("Omega_m", c_double * 2), ("twist", c_double * 2), ("T_drive", c_double * 2),
+        ("a_G", c_double * 2)]
 
 
 STATE_DTYPE = np.dtype(CState)
@@ -184,8 +188,9 @@ class Plant:
         if not (math.isfinite(v_cmd) and math.isfinite(w_cmd)):
             raise PlantError(f"refused a non-finite command (v={v_cmd}, w={w_cmd})")
         self._draw_noise()
-        if self._step(self._pref, self._sref, VELOCITY, v_cmd, w_cmd) != PLANT_OK:
-            raise self._refusal("command", v_cmd, w_cmd)
+        code = self._step(self._pref, self._sref, VELOCITY, v_cmd, w_cmd)
+        if code != PLANT_OK:
+            raise self._refusal(code, "command", v_cmd, w_cmd)
 
     def step_torque(self, T_L: float, T_R: float) -> None:
         """One step h with the wheel torques applied directly (no controller).
@@ -194,13 +199,21 @@ class Plant:
             PlantError: as `step`.
         """
         self._draw_noise()
-        if self._step(self._pref, self._sref, TORQUE, T_L, T_R) != PLANT_OK:
-            raise self._refusal("torques", T_L, T_R)
+        code = self._step(self._pref, self._sref, TORQUE, T_L, T_R)
+        if code != PLANT_OK:
+            raise self._refusal(code, "torques", T_L, T_R)
 
-    def _refusal(self, what: str, a: float, b: float) -> PlantError:
+    def _refusal(self, code: int, what: str, a: float, b: float) -> PlantError:
         # the C step checks its command and the normal-force solve itself
-        if not (math.isfinite(a) and math.isfinite(b)):
+        if code == PLANT_BAD_COMMAND:
             return PlantError(f"refused non-finite {what} ({a}, {b})")
+        if code == PLANT_TIPS:
+            a_x, a_y = self.state.a_G
+            return PlantError(
+                f"the vehicle tips over: the acceleration (a_x, a_y) = ({a_x:.3g}, {a_y:.3g}) "
+                f"m/s^2 at the CoG height z_G = {self.params.z_G:g} m moves the effective centre "
+                "of gravity outside the supports (load_transfer = 1; the normal-force model "
+                "holds only while every wheel keeps contact)")
         return _no_support(self._cparams)
 
     # ------------------------------------------------------------ readings
@@ -214,14 +227,31 @@ class Plant:
         """The caster angles LF, RF, LB, RB, rad."""
         return np.array(self.state.phi)
 
+    def motor_speeds(self) -> tuple[float, float]:
+        """The motor speeds (L, R) referred to the wheel, rad/s: what the engine
+        driver's encoders measure. With rigid drive trains the wheel speeds."""
+        s = self.state
+        speeds = s.Omega_m if self.params.compliance else s.Omega
+        return speeds[0], speeds[1]
+
     def measured_motion(self) -> tuple[float, float]:
-        """(v, w) from the wheel speeds, as the engine driver reports it (§2.1)."""
+        """(v, w) from the motor encoders, as the engine driver reports it (§2.1)."""
         from as_core.kinematics import body_motion_from_wheels
-        return body_motion_from_wheels(self.state.Omega[0], self.state.Omega[1],
-                                       self.params.gauge, self.params.r_w)
+        left, right = self.motor_speeds()
+        return body_motion_from_wheels(left, right, self.params.gauge, self.params.r_w)
 
     def kinetic_energy(self) -> float:
-        """Body and wheel kinetic energy, J."""
+        """Body, wheel and (with compliance) motor kinetic energy, J."""
         s, p = self.state, self.params
-        return 0.5 * (p.m * (s.Vx ** 2 + s.Vy ** 2) + p.I_z * s.omega ** 2
-                      + p.J_w * (s.Omega[0] ** 2 + s.Omega[1] ** 2))
+        body = p.m * (s.Vx ** 2 + s.Vy ** 2) + p.I_z * s.omega ** 2
+        wheels = s.Omega[0] ** 2 + s.Omega[1] ** 2
+        if not p.compliance:
+            return 0.5 * (body + p.J_w * wheels)
+        motors = s.Omega_m[0] ** 2 + s.Omega_m[1] ** 2
+        return 0.5 * (body + (p.J_w - p.J_motor) * wheels + p.J_motor * motors)
+
+    def mechanical_energy(self) -> float:
+        """Kinetic energy plus the drive trains' twist energy (0 when rigid), J."""
+        s, p = self.state, self.params
+        spring = 0.5 * p.k_drive * (s.twist[0] ** 2 + s.twist[1] ** 2) if p.compliance else 0.0
+        return self.kinetic_energy() + spring
