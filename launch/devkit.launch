@@ -30,7 +30,8 @@
   <param name="devkit/run" command="$(dirname)/../.venv/bin/python $(dirname)/devkit_check.py
       --path_filter='$(arg path_filter)' --record='$(arg record)' --mass='$(arg mass)'
       --input='$(arg input)' --profile='$(arg profile)' --sim_speed='$(arg sim_speed)'
-      --bag_dir='$(arg bag_dir)'"/>
+      --bag_dir='$(arg bag_dir)' --compliance='$(arg compliance)'
+      --load_transfer='$(arg load_transfer)'"/>
 
   <arg name="fast" value="$(eval sim_speed == 'fast')"/>
   <arg name="filter_tag" value="$(eval 'on' if path_filter else 'off')"/>

@@ -10,7 +10,8 @@ Checked here: the arguments only the launch interprets (``path_filter``,
 ``record``, ``input``, ``sim_speed``), ``bag_dir`` (created if missing, so
 that rosbag never fails after the profile has started), and ``mass`` and
 ``profile`` through the very functions the nodes use (``as_sim`` plant
-parameters, ``as_core`` scenarios), so that no rule is written twice.
+parameters, ``as_core`` scenarios), so that no rule is written twice; so are
+the vehicle model's switches ``compliance`` and ``load_transfer`` (0 or 1).
 ``seed`` and ``real_time_factor`` are the engine simulator's own parameters:
 its parameter checks refuse them, and the launch ends because the node is
 required.
@@ -70,6 +71,20 @@ def check_mass(value: str) -> float:
         raise LaunchArgError("mass", value, str(error)) from None
 
 
+def check_model_switch(name: str, value: str) -> int:
+    """A vehicle-model switch (``compliance``, ``load_transfer``: 0 or 1),
+    judged by the plant's own parameter rules.
+
+    Raises:
+        LaunchArgError: naming the argument and the plant's objection.
+    """
+    from as_sim.params import ParameterError, PlantParams
+    try:
+        return getattr(PlantParams().with_overrides(**{name: value}), name)
+    except ParameterError as error:
+        raise LaunchArgError(name, value, str(error)) from None
+
+
 def check_profile(value: str) -> str:
     """The profile's name, if manual_input_node can play it.
 
@@ -116,9 +131,11 @@ def check(args: argparse.Namespace) -> str:
     mode = check_choice("input", args.input)
     speed = check_choice("sim_speed", args.sim_speed)
     mass = check_mass(args.mass)
+    model = [name.replace("_", " ") for name in ("compliance", "load_transfer")
+             if check_model_switch(name, getattr(args, name))]
     what = check_profile(args.profile) if mode == "profile" else mode
-    summary = (f"{what} at {mass:g} kg, Path Filter {'on' if path_filter else 'off'}, "
-               f"sim_speed {speed}")
+    summary = (f"{what} at {mass:g} kg{''.join(', ' + m for m in model)}, Path Filter "
+               f"{'on' if path_filter else 'off'}, sim_speed {speed}")
     if record:
         summary += f", bags in {prepare_bag_dir(args.bag_dir)}"
     return summary
@@ -129,6 +146,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="devkit.launch")
     for name in ("path_filter", "record", "mass", "input", "profile", "sim_speed", "bag_dir"):
         parser.add_argument("--" + name, required=True)
+    for name in ("compliance", "load_transfer"):   # the vehicle model's switches: rigid
+        parser.add_argument("--" + name, default="0")
     try:
         summary = check(parser.parse_args(argv))
     except LaunchArgError as error:

@@ -276,6 +276,7 @@ def test_fig12_command_writes_the_plot_and_the_numbers(tmp_path, capsys):
     (["--rigid-set", "nosuch=1"], "argument --set: unknown plant parameter 'nosuch'"),
     (["--mass", "0"], "argument --mass"),
     (["--filter", "off"], "argument --filter: invalid choice: 'off'"),
+    (["--set", "compliance=0"], "fig12 sets compliance itself"),
     (["--plot", "/no/such/dir/f.png"], "argument --plot: the folder /no/such/dir does not exist"),
 ])
 def test_fig12_usage_errors_are_one_line(argv, words, capsys):
@@ -333,3 +334,18 @@ def test_a_vehicle_that_would_tip_is_refused_with_the_figures():
             before = bytes(plant.state)
             plant.step_torque(8.0, 8.0)
     assert bytes(plant.state) == before                         # refused before any change
+
+
+# ------------------------------------------------------------ the engine driver's report
+
+def test_the_engine_driver_reports_the_motor_speeds():
+    from as_sim.engine_sim import RPM_PER_RAD_S, EngineSimConfig, EngineSimulator
+    config = EngineSimConfig.from_values({"mass": 200.0, "compliance": 1, "k_drive": 40.0})
+    sim = EngineSimulator(config.params, start=0.0)
+    sim.set_command(0.3, 0.0, 0.0)
+    sim.advance_to(0.3)                         # accelerating: the drive trains twist
+    s, p = sim.plant.state, sim.plant.params
+    report = sim.report()
+    assert report.speed_left == pytest.approx(s.Omega_m[0] * p.N_g * RPM_PER_RAD_S)
+    assert abs(s.twist[0]) > 0.01 and s.Omega_m[0] != s.Omega[0]
+    assert sim.measured()[0] == pytest.approx(p.r_w * (s.Omega_m[0] + s.Omega_m[1]) / 2)

@@ -165,3 +165,6 @@ def test_an_interrupted_write_leaves_no_file(tmp_path, fault):
         f.write("{}")
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
     assert target.read_text() == "{}"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~umask    # as open() makes it, not 0600

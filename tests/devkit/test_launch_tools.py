@@ -49,6 +49,8 @@ def test_without_recording_the_bag_dir_is_left_alone(tmp_path):
     ("--input=mouse", ["input:=mouse", "profile, joystick, keyboard"]),
     ("--profile=S_X", ["profile:=S_X", "S_FIELD"]),
     ("--path_filter=1", ["path_filter:=1", "true, false"]),
+    ("--compliance=yes", ["compliance:=yes", "plant parameter compliance = 'yes'"]),
+    ("--load_transfer=2", ["load_transfer:=2", "an integer in [0, 1]"]),
 ])
 def test_a_bad_argument_is_one_line_naming_it(arg, words, tmp_path, capsys):
     name = arg.split("=")[0]
@@ -121,3 +123,18 @@ def test_the_master_uri_takes_the_port(monkeypatch):
     monkeypatch.setenv("ROS_MASTER_URI", "http://127.0.0.1:11311")
     assert run_launch.master_uri(40000) == "http://127.0.0.1:40000"
     assert run_launch.master_uri(None) == "http://127.0.0.1:11311"
+
+
+def test_the_model_switches_are_in_the_summary(tmp_path, capsys):
+    assert check.main(VALID + ["--compliance=1", "--load_transfer=1",
+                               f"--bag_dir={tmp_path}"]) == 0
+    assert capsys.readouterr().out.startswith(
+        "S_TURN at 250 kg, compliance, load transfer, Path Filter on")
+
+
+def test_the_launch_passes_the_model_switches_to_the_engine_simulator(tmp_path):
+    import subprocess
+    out = subprocess.run(["roslaunch", "--dump-params", str(ROOT / "launch/devkit.launch"),
+                          "compliance:=1", "load_transfer:=1", f"bag_dir:={tmp_path}"],
+                         capture_output=True, text=True, timeout=60, check=True).stdout
+    assert "/engine_sim/compliance: 1" in out and "/engine_sim/load_transfer: 1" in out

@@ -8,7 +8,7 @@ remaps it to /velDesFil when the Path Filter runs) and publishes, at
   wheel torques. (The paper calls the topic /engine-data; a hyphen is not
   legal in a ROS name and rosbag refuses to record it, hence the underscore.)
 * ``measured_velocity``: geometry_msgs/TwistStamped, the vehicle state the
-  wheel speeds give (paper §5.1);
+  motor speeds give (paper §5.1; with rigid drive trains the wheel speeds);
 * ``sim_truth`` (as_sim/CasterTruth) and ``sim_odom`` (nav_msgs/Odometry):
   the simulator's ground truth, for analysis only.
 
