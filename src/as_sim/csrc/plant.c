@@ -210,7 +210,7 @@ int plant_step(const PlantParams *p, PlantState *s, int command_mode, double a, 
     /* 1-2. Engine driver: a PI speed controller per wheel, torque clipped at
        the wheel, clamping anti-windup. With elastic drive trains the
        controller acts on the motor and is solved with it in step 7. */
-    double T[2];
+    double T[2] = {0.0, 0.0};
     double Omega_des[2] = {0.0, 0.0};
     if (command_mode == PLANT_TORQUE) {
         T[0] = a;

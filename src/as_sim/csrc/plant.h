@@ -70,7 +70,8 @@ typedef struct {
 
 /* Command modes of plant_step. */
 #define PLANT_VELOCITY 0  /* a, b = v_cmd, w_cmd through the PI engine driver */
-#define PLANT_TORQUE 1    /* a, b = T_L, T_R applied directly (no controller) */
+#define PLANT_TORQUE 1    /* a, b = T_L, T_R applied directly (no controller); with
+                             compliance = 1 to the motors */
 
 /* What plant_step returns. On an error the state is left as it was. */
 #define PLANT_OK 0
