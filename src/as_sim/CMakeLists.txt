@@ -7,8 +7,9 @@ add_message_files(FILES EngineData.msg CasterTruth.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
-# The vehicle model's time step, loaded by as_sim.plant through ctypes.
-add_library(as_plant SHARED csrc/plant.c)
+# The vehicle model's time step, loaded by as_sim.plant through ctypes, and
+# the MiL loop of as_sim.mil that runs it with the Path Filter FMU in C.
+add_library(as_plant SHARED csrc/plant.c csrc/mil_loop.c)
 target_compile_options(as_plant PRIVATE -std=c99 -O2 -Wall -Wextra)
 # as_core/caster_kinematics.h, the kinematics the Path Filter FMU uses too
 # (included as "caster_kinematics.h", as in the FMU's flat sources/ folder)

@@ -4,6 +4,11 @@ project(path_filter C)
 find_package(catkin REQUIRED COMPONENTS fmi_adapter dynamic_reconfigure as_core)
 catkin_python_setup()
 generate_dynamic_reconfigure_options(cfg/PathFilter.cfg)
+# The .cfg reads its names and defaults from these two: a change to either
+# must regenerate it (dynamic_reconfigure knows only the .cfg itself).
+add_custom_command(OUTPUT "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_INCLUDE_DESTINATION}/PathFilterConfig.h"
+  APPEND DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/path_filter/parameters.py"
+                 "${CMAKE_CURRENT_SOURCE_DIR}/fmu/modelDescription.xml")
 catkin_package(CATKIN_DEPENDS fmi_adapter as_core)
 
 # as_core's caster kinematics in C, shared with the plant (as_sim).

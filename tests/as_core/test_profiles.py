@@ -38,3 +38,14 @@ def test_bad_names_and_parameters():
         scenario("S_TURN", direction=0)
     with pytest.raises(ProfileError, match="S_REV.*unexpected keyword"):
         scenario("S_REV", speed=1)
+
+
+@pytest.mark.parametrize("name", ["S_FIELD", "S_TURN", "S_REV", "S_BF"])
+def test_commands_at_many_times_are_command_at_each_bit_for_bit(name):
+    import numpy as np
+    p = scenario(name)
+    t = np.arange(round(p.duration / 0.001) + 3) * 0.001
+    many = p.commands(t)
+    one = np.array([p.command(float(x)) for x in t])
+    assert many.shape == (len(t), 2)
+    assert many.tobytes() == one.tobytes()     # sign of zero included

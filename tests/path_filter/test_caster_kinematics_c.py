@@ -20,6 +20,9 @@ double t_wrap(double a) { return wrap_angle(a); }
 void t_wheels(double v, double w, double g, double r, double *o) {
     wheel_speeds(v, w, g, r, o, o + 1);
 }
+void t_from_wheels(double l, double r, double g, double rw, double *o) {
+    body_motion_from_wheels(l, r, g, rw, o, o + 1);
+}
 void t_swivel(double v, double w, double x, double y, double vy, double *o) {
     swivel_velocity(v, w, x, y, vy, o, o + 1);
 }
@@ -48,6 +51,7 @@ def c(tmp_path_factory):
     pair = ctypes.POINTER(d)
     so.t_wheels.argtypes = [d] * 4 + [pair]
     so.t_swivel.argtypes = [d] * 5 + [pair]
+    so.t_from_wheels.argtypes = [d] * 4 + [pair]
     so.t_steady.argtypes = [d] * 8 + [pair]
     so.t_body.argtypes = [d] * 6 + [pair]
 
@@ -89,6 +93,13 @@ def test_driven_wheel_map_and_swivel_velocity_bit_for_bit(c):
         got = c.call("t_swivel", v, w, 0.4, -0.25, 0.02)
         want = py.swivel_velocity(v, w, 0.4, -0.25, 0.02)
         assert all(same_bits(g, x) for g, x in zip(got, want, strict=True)), (v, w)
+        omega = py.wheel_speeds(v, w, 0.4, 0.1)
+        got = c.call("t_from_wheels", *omega, 0.4, 0.1)
+        assert all(same_bits(g, x) for g, x in
+                   zip(got, py.body_motion_from_wheels(*omega, 0.4, 0.1), strict=True)), (v, w)
+    # design note §2.1: CW on the spot at 0.5 rad/s, gauge 0.4 m, r_w 0.1 m is
+    # Omega_L = +1, Omega_R = -1 rad/s, and back
+    assert c.call("t_from_wheels", 1.0, -1.0, 0.4, 0.1) == (0.0, -0.5)
     # hand-computed: the RF swivel point of a CW turn on the spot moves forward and right
     assert c.call("t_swivel", 0.0, -0.5, 0.4, -0.25, 0.0) == (-0.125, -0.2)
     assert c.call("t_wheels", 0.3, 0.0, 0.5, 0.1) == pytest.approx((3.0, 3.0), abs=1e-15)

@@ -22,12 +22,17 @@ def test_interface_as_specified():
         assert a.fmi_version == "2.0" and a.interface == "CoSimulation"
         assert a.get_default_experiment_step().to_sec() == 0.001
         assert a.can_handle_variable_communication_step_size()
-        assert a.get_input_variable_names() == ["v_des", "w_des"]
+        assert a.get_input_variable_names() == ["v_des", "w_des", "v_meas", "w_meas"]
         assert a.get_output_variable_names() == ["v_fil", "w_fil", "phi_hat", "w_hat"]
         assert a.get_parameter_names() == ["x_c", "y_c", "r_c", "trail_c", "w_max", "T_phi",
-                                           "T_w", "phi_hat_init", "w_hat_init", "h_int", "v_eps"]
+                                           "T_w", "phi_hat_init", "w_hat_init", "h_int", "v_eps",
+                                           "estimator", "mass", "T_max", "torque_share", "r_w",
+                                           "gauge", "k_z", "lead_angle", "flip_curvature",
+                                           "T_yaw"]
         md = {v.name: v for v in a.model_description.modelVariables}
         assert md["w_max"].unit == "rad/s" and md["T_phi"].unit == "s"
+        assert md["estimator"].type == "Integer" and a.get_value("estimator") == 0
+        assert md["T_max"].unit == "N m" and md["flip_curvature"].unit == "rad/m"
         assert all(md[n].description for n in a.get_all_variable_names())
 
 

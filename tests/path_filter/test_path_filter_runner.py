@@ -38,7 +38,8 @@ def runner(start=T0, values=None, **settings) -> tuple[PathFilterRunner, Said]:
 
 def tuning(**changes):
     t = {"w_max": 100.0, "T_phi": 0.01, "T_w": 0.01, "x_c": 0.4, "y_c": -0.25, "r_c": 0.05,
-         "trail_c": 0.0}
+         "trail_c": 0.0, "mass": 250.0, "torque_share": 0.4, "lead_angle": 0.5,
+         "flip_curvature": 0.04, "T_yaw": 0.5}
     t.update(changes)
     return t
 
@@ -181,7 +182,8 @@ def test_an_invalid_tuning_is_refused_said_and_the_good_one_kept(change, message
     [(level, text)] = said
     assert level == "error" and message in text
     assert text.startswith("tuning refused, keeping w_max=100, T_phi=0.01, T_w=0.01, x_c=0.4, "
-                           "y_c=-0.25, r_c=0.05, trail_c=0:")
+                           "y_c=-0.25, r_c=0.05, trail_c=0, mass=250, torque_share=0.4, "
+                           "lead_angle=0.5, flip_curvature=0.04, T_yaw=0.5:")
     # not restarted: it goes on exactly as the filter that never saw the request
     assert r.command(T0 + 6 * MS, 0.0, -0.5) == clean.command(T0 + 6 * MS, 0.0, -0.5)
 
@@ -272,3 +274,83 @@ def test_a_repeated_command_skipped_gives_the_same_outputs_bit_for_bit():
         # repr: -0.0 and 0.0 differ there
         fed = feeding.command(now, v, w, stamp_ns=now)
         assert repr(skipping.command(now, v, w)) == repr(fed), k
+
+
+# ------------------------------------------------- the feedback filter's input
+FEEDBACK = {**defaults(), "estimator": 1, "trail_c": 0.04, "w_max": 1.0}
+
+
+def test_measured_velocity_reaches_the_fmu_as_the_reference_gets_it():
+    # the command every 1 ms, the measured motion every 10 ms (a crude vehicle:
+    # the filter's own output 20 ms before), both at their arrival
+    r, said = runner(values=FEEDBACK)
+    ref = PathFilter(estimator=1, trail_c=0.04, w_max=1.0)
+    outputs = []
+    for k in range(600):
+        now = T0 + k * MS
+        v_des, w_des = (0.3 * min(1.0, k / 200), 0.0) if k < 300 else (0.0, -0.5)
+        if k % 10 == 0:
+            v_m, w_m = outputs[-20] if len(outputs) >= 20 else (0.0, 0.0)
+            r.measured_velocity(now, v_m, w_m)
+            ref.set_measured(v_m, w_m)
+        v, w, _ = r.command(now, v_des, w_des)
+        ref.set_inputs(v_des, w_des)
+        assert (v, w) == pytest.approx(ref.outputs(), abs=1e-12), k
+        assert r.filter.get_value("phi_hat") == pytest.approx(ref.phi_hat, abs=1e-12), k
+        outputs.append((v, w))
+        ref.do_step(0.001)
+    assert ref.phi_hat < -0.1 and ref.reversal == 0   # the estimate follows the turn
+    assert said == []                  # measurements all along: nothing to say
+
+
+def test_without_measured_velocity_the_feedback_filter_says_so_and_publishes_zero():
+    r, said = runner(values=FEEDBACK, measured_timeout=0.1)
+    for k in range(3):                 # none yet: zero, said once
+        assert r.command(T0 + k * MS, 0.3, 0.0) == (0.0, 0.0, T0 + k * MS)
+    assert said.count("no measured_velocity yet: the feedback filter (estimator measured) "
+                      "cannot see the vehicle, so it publishes zero") == 1
+    assert r.filter.get_value("v_des") == 0.0      # its FMU held at rest
+    r.measured_velocity(T0 + 3 * MS, 0.0, 0.0)     # it comes: filtering again
+    assert said.count("measured_velocity again: filtering") == 1
+    r.command(T0 + 4 * MS, 0.3, 0.0)
+    v, _, _ = r.command(T0 + 5 * MS, 0.3, 0.0)   # (its output is a state: a step later)
+    assert v > 0.0
+    # it stops while commands go on: the timer stops the vehicle once it is due
+    for k in range(6, 100):
+        assert r.command(T0 + k * MS, 0.3, 0.0)[0] > 0.0
+    out = r.tick(T0 + 200 * MS)
+    assert out == (0.0, 0.0, T0 + 200 * MS)
+    assert said.count("no measured_velocity for 0.20 s") == 1
+    assert r.command(T0 + 201 * MS, 0.3, 0.0)[:2] == (0.0, 0.0)
+    assert said.count("no measured_velocity") == 2  # not again and again
+
+
+def test_the_papers_filter_ignores_measured_velocity_and_needs_none():
+    r, said = runner()
+    r.measured_velocity(T0, float("nan"), 1.0)
+    r.measured_velocity(T0, 0.3, 0.0)
+    assert r.command(T0, 0.0, -0.5)[:2] == pytest.approx(GOLDEN[0], abs=1e-12)
+    assert r.filter.get_value("v_meas") == 0.0 and said == []
+
+
+def test_a_non_finite_measured_velocity_is_refused_throttled():
+    r, said = runner(values=FEEDBACK)
+    r.measured_velocity(T0, 0.1, 0.0)
+    for k in range(1, 4):
+        r.measured_velocity(T0 + k * MS, math.nan, 0.0)
+    assert said.count("refused a non-finite measured_velocity (v=nan, w=0.0)") == 1
+    assert r.filter.get_value("v_meas") == 0.1 or r.command(T0 + 5 * MS, 0.0, 0.0)
+
+
+def test_a_new_tuning_keeps_the_feedback_filters_caster_estimate():
+    r, said = runner(values=FEEDBACK)
+    for k in range(400):                        # a CW turn on the spot, measured as commanded
+        if k % 10 == 0:
+            r.measured_velocity(T0 + k * MS, 0.0, -0.5)
+        r.command(T0 + k * MS, 0.0, -0.5)
+    phi = r.filter.get_value("phi_hat")
+    assert phi < -0.5                           # the caster has swung round
+    r.reconfigure(True, tuning(trail_c=0.04, w_max=2.0), T0 + 400 * MS)
+    assert said.count("filter restarted (new tuning w_max=2)") == 1
+    assert r.filter.get_value("phi_hat") == phi and r.values["phi_hat_init"] == 0.0
+    assert r.filter.get_value("w_max") == 2.0

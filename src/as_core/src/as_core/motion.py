@@ -63,6 +63,49 @@ def motion_spans(v: np.ndarray, w: np.ndarray,
     return list(zip(np.flatnonzero(step == 1).tolist(), np.flatnonzero(step == -1).tolist(), strict=True))
 
 
+def command_segments(v: np.ndarray, w: np.ndarray,
+                     still: float = STILL) -> list[tuple[str, int, int, float, float]]:
+    """The motion segments of a sampled command, with their kind and plateau.
+
+    Args:
+        v, w: the command samples, in time order.
+        still: the rest threshold (see STILL).
+
+    Returns:
+        (kind, first, stop, v_plateau, w_plateau) per span of motion_spans
+        that asks for motion with finite values: the plateau is the largest
+        |v| and |w| of the span (NaN and infinite samples count as 0 there).
+    """
+    v, w = np.asarray(v, dtype=float), np.asarray(w, dtype=float)
+    out = []
+    for first, stop in motion_spans(v, w, still):
+        last = min(stop, len(v) - 1)
+        vs = np.nan_to_num(v[first:last + 1], nan=0.0, posinf=0.0, neginf=0.0)
+        ws = np.nan_to_num(w[first:last + 1], nan=0.0, posinf=0.0, neginf=0.0)
+        if not (np.any(np.abs(vs) > still) or np.any(np.abs(ws) > still)):
+            continue    # NaN commands at rest: no motion
+        v_p, w_p = float(vs[np.argmax(np.abs(vs))]), float(ws[np.argmax(np.abs(ws))])
+        out.append((motion_kind(v_p, w_p, still), first, stop, v_p, w_p))
+    return out
+
+
+def _first_flips(phi: np.ndarray) -> list[int | None]:
+    """Per column of `phi`, the first sample whose |phi| lies on the other
+    side of pi/2 than the first sample's, or None."""
+    angles = np.asarray(phi, dtype=float)
+    if angles.ndim == 1:
+        angles = angles[:, None]
+    out: list[int | None] = []
+    for column in angles.T:
+        if not column.size:
+            out.append(None)
+            continue
+        behind = np.abs(column) > math.pi / 2
+        crossed = np.flatnonzero(behind != behind[0])
+        out.append(int(crossed[0]) if crossed.size else None)
+    return out
+
+
 def flip_times(t: np.ndarray, phi: np.ndarray) -> list[float | None]:
     """The first time each caster flips.
 
@@ -76,15 +119,69 @@ def flip_times(t: np.ndarray, phi: np.ndarray) -> list[float | None]:
         than at the first sample, or None when it never does (or there is no
         sample).
     """
+    return [None if k is None else float(t[k]) for k in _first_flips(phi)]
+
+def flip_directions(t: np.ndarray, phi: np.ndarray) -> list[int | None]:
+    """The way each caster swings at its first flip (see flip_times).
+
+    Args:
+        t: sample times, s, increasing (as for flip_times; not needed here).
+        phi: caster angles, rad, one row per sample and one column per caster.
+
+    Returns:
+        Per caster, the sign of its angle at the first sample past the flip
+        (+1: it swung round through +pi/2, -1: through -pi/2), or None when it
+        never flips. A caster leaving 0 at +1 turned CCW; one leaving +-pi at
+        +1 turned CW.
+    """
     angles = np.asarray(phi, dtype=float)
     if angles.ndim == 1:
         angles = angles[:, None]
-    out: list[float | None] = []
-    for column in angles.T:
-        if not column.size:
-            out.append(None)
-            continue
-        behind = np.abs(column) > math.pi / 2
-        crossed = np.flatnonzero(behind != behind[0])
-        out.append(float(t[crossed[0]]) if crossed.size else None)
-    return out
+    return [None if k is None else int(math.copysign(1.0, angles[k, i]))
+            for i, k in enumerate(_first_flips(angles))]
+
+def current_metrics(current_left: np.ndarray, current_right: np.ndarray,
+                    torque_left: np.ndarray, torque_right: np.ndarray, torque_limit: float,
+                    period: float) -> dict[str, float]:
+    """The motor-current figures of a stretch of engine data (paper Fig. 12).
+
+    Args:
+        current_left, current_right: motor currents, A.
+        torque_left, torque_right: wheel torques, N m.
+        torque_limit: the drives' limit at the wheel, N m.
+        period: s per sample.
+
+    Returns:
+        peak_current_left_A, peak_current_right_A (peak |I| per side),
+        rms_current_A (over both sides) and time_at_torque_limit_s (samples
+        where either wheel is at the limit, within 1e-6 N m, times `period`).
+    """
+    il, ir = np.asarray(current_left, dtype=float), np.asarray(current_right, dtype=float)
+    torque = np.abs(np.column_stack([torque_left, torque_right]))
+    at_limit = np.any(torque >= torque_limit - 1e-6, axis=1)
+    return {"peak_current_left_A": float(np.abs(il).max()),
+            "peak_current_right_A": float(np.abs(ir).max()),
+            "rms_current_A": float(np.sqrt(np.mean((il ** 2 + ir ** 2) / 2.0))),
+            "time_at_torque_limit_s": float(at_limit.sum() * period)}
+
+
+def turn_metrics(t_command: np.ndarray, w_command: np.ndarray, x: np.ndarray, y: np.ndarray,
+                 theta: np.ndarray) -> dict[str, float | None]:
+    """How a turn on the spot went: the yaw reached as a share of the yaw
+    commanded, and how far the vehicle's centre travelled meanwhile.
+
+    Args:
+        t_command, w_command: the commanded yaw rate over the turn's window.
+        x, y, theta: the vehicle's pose (world frame) over the same window.
+
+    Returns:
+        yaw_fraction (theta's change over the commanded integral of w, None
+        when nothing was commanded) and centre_travel_m (the path length of
+        the reference point O, m).
+    """
+    commanded = float(np.trapezoid(w_command, t_command)) if len(t_command) > 1 else 0.0
+    theta = np.asarray(theta, dtype=float)
+    reached = float(theta[-1] - theta[0]) if theta.size else 0.0
+    travel = float(np.sum(np.hypot(np.diff(x), np.diff(y)))) if len(x) > 1 else 0.0
+    return {"yaw_fraction": reached / commanded if commanded else None,
+            "centre_travel_m": travel}

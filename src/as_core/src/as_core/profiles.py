@@ -11,6 +11,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import pairwise
 
+import numpy as np
+
 from .motion import motion_kind
 
 
@@ -65,6 +67,22 @@ class Profile:
                 g = s.gain(t)
                 return g * s.v, g * s.w
         return 0.0, 0.0
+
+    def commands(self, t: np.ndarray) -> np.ndarray:
+        """`command` at each of the times `t`, as an (n, 2) array of (v, w):
+        the same numbers (min picks one of its arguments, as in Segment.gain)."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros((len(t), 2))
+        for s in self.segments:
+            inside = (t > s.start) & (t < s.end)
+            ti = t[inside]
+            if s.ramp <= 0.0:
+                g = np.ones_like(ti)
+            else:
+                g = np.minimum(np.minimum(1.0, (ti - s.start) / s.ramp), (s.end - ti) / s.ramp)
+            out[inside, 0] = g * s.v
+            out[inside, 1] = g * s.w
+        return out
 
 
 def _segments(spec, ramp: float) -> tuple[Segment, ...]:

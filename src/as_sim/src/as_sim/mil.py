@@ -1,9 +1,18 @@
 """Offline model-in-the-loop runs, like the paper's Modelica MiL simulations:
-a command profile, optionally through the Path Filter (the Python reference
-or the FMU through FMIAdapter), into the vehicle model. No ROS master.
+a command profile, optionally through the Path Filter (the FMU, or its Python
+reference; the paper's filter or the feedback filter), into the vehicle
+model. No ROS master.
 
 Per tick (design note §7.5): filter inputs <- command(t_n); (v, w) <- filter
-outputs; plant step; filter step.
+outputs; plant step; filter step. The feedback filter (estimator 1) also gets
+the measured motion from the driven wheels' speeds at the engine-data rate,
+one sample late, as the DevKit's engine driver reports it: every
+1/measured_rate s it gets the sample taken 1/measured_rate s before.
+
+Without a filter or with the FMU the steps run in C (csrc/mil_loop.c, the
+FMU's own functions handed over by FMIAdapter), at a few hundred times real
+time; with the Python reference in Python. ``loop="python"`` runs the FMU in
+the Python loop too: the tests hold the two equal bit for bit.
 """
 from __future__ import annotations
 
@@ -14,7 +23,7 @@ import os
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,15 +34,66 @@ from as_core.profiles import Profile
 
 from .errors import MilError
 from .params import CASTERS, PlantParams
-from .plant import STATE_DTYPE, Plant
+from .plant import STATE_DTYPE, MilFilter, MilFilterFailure, Plant
 
-FILTERS = ("off", "reference", "fmu")
+# The filters of a run: none, the paper's (PathFilter.fmu with its defaults,
+# or the Python reference), the feedback filter (the same FMU or reference
+# with path_filter's config/feedback.yaml).
+FILTERS = ("off", "fmu", "feedback", "reference", "feedback-reference")
+FMU_FILTERS = ("fmu", "feedback")
+FEEDBACK_FILTERS = ("feedback", "feedback-reference")
+MEASURED_RATE = 100.0  # Hz: the DevKit's engine data, whose motor speeds give the measured motion
 MAX_STEPS = 2_000_000  # a run records every step (~0.45 kB each): about 0.9 GB at most
+CHUNK = 5000           # steps per call of the C loop: the progress bar and Ctrl-C get a look in
+
+
+def filter_values(kind: str, overrides: Mapping[str, float] | None = None) -> dict[str, float]:
+    """The Path Filter parameters of a run's filter: the FMU's defaults (the
+    paper's filter), the feedback settings for the feedback filter, and
+    `overrides` (a tuning) on top.
+
+    Raises:
+        MilError: an unknown parameter or a value its rules refuse (naming it).
+    """
+    from path_filter.parameters import (
+        BY_NAME,
+        PathFilterError,
+        check,
+        defaults,
+        estimator_code,
+        feedback_settings,
+    )
+    values: dict[str, float] = dict(defaults())
+    try:
+        if kind in FEEDBACK_FILTERS:
+            values.update(feedback_settings())
+        for name, value in (overrides or {}).items():
+            if name not in BY_NAME:
+                import difflib
+                close = difflib.get_close_matches(name, list(BY_NAME), n=3)
+                hint = f"; did you mean {', '.join(close)}?" if close else ""
+                raise PathFilterError(f"unknown Path Filter parameter {name!r}{hint}")
+            if name == "estimator":
+                values[name] = estimator_code(value)
+                continue
+            try:
+                values[name] = float(value)
+            except (TypeError, ValueError):
+                raise PathFilterError(f"parameter {name} = {value!r} is not a number") from None
+        check(values)
+    except PathFilterError as error:
+        raise MilError(f"filter {kind}: {error}") from None
+    return values
 
 
 class _NoFilter:
+    measured = False
+
     def outputs(self, t: float, v: float, w: float) -> tuple[float, float]:
         return v, w
+
+    def measure(self, t: float, v: float, w: float) -> None:
+        pass
 
     def step(self, h: float) -> None:
         pass
@@ -43,27 +103,39 @@ class _NoFilter:
 
 
 class _ReferenceFilter(_NoFilter):
-    def __init__(self, phi_hat_init: float):
+    def __init__(self, values: dict[str, float]):
         from path_filter import PathFilter
-        self.filter = PathFilter(phi_hat_init=phi_hat_init)
+        from path_filter.parameters import MEASURED
+        self.filter = PathFilter(None, **values)
+        self.measured = values["estimator"] == MEASURED
 
     def outputs(self, t: float, v: float, w: float) -> tuple[float, float]:
         self.filter.set_inputs(v, w)
         return self.filter.outputs()
+
+    def measure(self, t: float, v: float, w: float) -> None:
+        self.filter.set_measured(v, w)
 
     def step(self, h: float) -> None:
         self.filter.do_step(h)
 
 
 class _FmuFilter(_NoFilter):
-    def __init__(self, phi_hat_init: float, h: float, fmu_path: str | None):
+    def __init__(self, values: dict[str, float], h: float, fmu_path: str | None):
         from fmi_adapter import FMIAdapter
+        from path_filter.parameters import MEASURED
         if fmu_path is None:
             from path_filter.paths import default_fmu_path
             fmu_path = default_fmu_path()
         self.adapter = FMIAdapter(fmu_path, h, interpolate_input=False, coalesce_steps=True)
-        self.adapter.set_initial_value("phi_hat_init", phi_hat_init)
-        self.adapter.exit_initialization_mode(0.0)
+        try:
+            for name, value in values.items():
+                self.adapter.set_initial_value(name, int(value) if name == "estimator" else value)
+            self.adapter.exit_initialization_mode(0.0)
+        except BaseException:
+            self.adapter.close()
+            raise
+        self.measured = values["estimator"] == MEASURED
 
     def outputs(self, t: float, v: float, w: float) -> tuple[float, float]:
         # held inputs from t on; stepping to t applies them: outputs are g(x(t), u(t))
@@ -71,28 +143,49 @@ class _FmuFilter(_NoFilter):
         self.adapter.do_steps_until(t)
         return self.adapter.get_output_value("v_fil"), self.adapter.get_output_value("w_fil")
 
+    def measure(self, t: float, v: float, w: float) -> None:
+        self.adapter.set_input_values(t, {"v_meas": v, "w_meas": w})
+
+    def hand_over(self, measured_every: int) -> MilFilter:
+        """The FMU for the C loop (the adapter steps it no more)."""
+        raw = self.adapter.hand_over_stepping()
+        vr = raw.value_references
+        mf = MilFilter()
+        mf.component, mf.set_real, mf.get_real, mf.do_step = \
+            raw.component, raw.set_real, raw.get_real, raw.do_step
+        mf.vr_command[:] = vr["v_des"], vr["w_des"]
+        mf.vr_output[:] = vr["v_fil"], vr["w_fil"]
+        mf.vr_measured[:] = vr["v_meas"], vr["w_meas"]
+        mf.measured_every = measured_every if self.measured else 0
+        mf.start_time = raw.start_time
+        return mf
+
     def close(self) -> None:
         self.adapter.close()
 
 
-def make_filter(kind: str, profile: Profile, h: float, fmu_path: str | None = None) -> _NoFilter:
-    """The filter of a run: "off", "reference" or "fmu".
+def make_filter(kind: str, profile: Profile, h: float, fmu_path: str | None = None,
+                filter_params: Mapping[str, float] | None = None) -> _NoFilter:
+    """The filter of a run (one of FILTERS), with `filter_params` on top of its settings.
 
     Raises:
-        MilError: an unknown kind, or an FMU that is missing or will not load.
+        MilError: an unknown kind or parameter, or an FMU that is missing or
+            will not load or start.
     """
+    if kind not in FILTERS:
+        raise MilError(f"unknown filter {kind!r}; use one of {', '.join(FILTERS)}")
     if kind == "off":
         return _NoFilter()
-    if kind == "reference":
-        return _ReferenceFilter(profile.filter_phi_init)
-    if kind == "fmu":
-        from fmi_adapter import FMIAdapterError
-        try:
-            return _FmuFilter(profile.filter_phi_init, h, fmu_path)
-        except FMIAdapterError as error:
-            raise MilError(f"--filter fmu: the Path Filter FMU cannot be used: {error}") \
-                from None
-    raise MilError(f"unknown filter {kind!r}; use one of {', '.join(FILTERS)}")
+    values = filter_values(kind, {"phi_hat_init": profile.filter_phi_init,
+                                  **(filter_params or {})})
+    if kind in ("reference", "feedback-reference"):
+        return _ReferenceFilter(values)
+    from fmi_adapter import FMIAdapterError
+    try:
+        return _FmuFilter(values, h, fmu_path)
+    except FMIAdapterError as error:
+        raise MilError(f"--filter {kind}: the Path Filter FMU cannot be used: {error}") \
+            from None
 
 
 @dataclass
@@ -116,50 +209,67 @@ class MilRun:
         return (self.t[-1] if len(self.t) else 0.0) / max(self.wall_time, 1e-9)
 
 
+def measured_every(rate: float, h: float) -> int:
+    """Plant steps between two measured samples at `rate` Hz.
+
+    Raises:
+        MilError: a rate that is not a number in (0, 1/h] Hz or not a whole
+            number of steps.
+    """
+    if not (isinstance(rate, (int, float)) and math.isfinite(rate) and 0.0 < rate):
+        raise MilError(f"measured rate {rate!r} Hz is invalid: it must be a number > 0")
+    every = round(1.0 / (rate * h))
+    if every < 1 or abs(every * rate * h - 1.0) > 1e-9:
+        raise MilError(f"measured rate {rate:g} Hz is invalid at the plant step h = {h:g} s: "
+                       f"1/rate must be a whole number of steps")
+    return every
+
+
 def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "off",
             seed: int = 1, duration: float | None = None, fmu_path: str | None = None,
-            progress: bool = False) -> MilRun:
+            progress: bool = False, filter_params: Mapping[str, float] | None = None,
+            measured_rate: float = MEASURED_RATE, loop: str = "c") -> MilRun:
     """Run `profile` on the vehicle model.
 
     Args:
         profile: the command profile (as_core.profiles).
         params: plant parameters (default: §5 at 250 kg).
-        filter: "off", "reference" (Python Path Filter) or "fmu" (PathFilter.fmu).
+        filter: one of FILTERS: "off"; "fmu" / "reference" the paper's Path
+            Filter (PathFilter.fmu / the Python reference); "feedback" /
+            "feedback-reference" the feedback filter.
         seed: seed of the micro-slip noise.
         duration: how long, s (default: the profile's).
         fmu_path: the Path Filter FMU (default: the one the build made).
         progress: draw a progress bar on stderr.
+        filter_params: Path Filter parameters on top of the filter's settings
+            (a tuning: path_filter.parameters names them).
+        measured_rate: Hz of the measured motion the feedback filter gets.
+        loop: "c" (the steps in C where the filter allows) or "python".
 
     Raises:
-        MilError: an unknown filter, a missing FMU or a bad duration.
+        MilError: an unknown filter or parameter, a missing FMU, a bad
+            duration or rate, an FMU call that failed.
         PlantError: the model refused a step.
     """
     params = params or PlantParams()
     duration = profile.duration if duration is None else duration
     n = check_duration(duration, params.h)
     h = params.h
+    every = measured_every(measured_rate, h)
+    if loop not in ("c", "python"):
+        raise MilError(f"loop {loop!r} is invalid: use 'c' or 'python'")
     plant = Plant(params, seed, caster_angle=profile.caster_angle)
-    filt = make_filter(filter, profile, h, fmu_path)
-    t = np.empty(n)
-    des = np.empty((n, 2))
+    filt = make_filter(filter, profile, h, fmu_path, filter_params)
+    command = profile.commands(np.arange(n) * h)
     cmd = np.empty((n, 2))
     state = np.empty(n, dtype=STATE_DTYPE)
-    view = plant.view
-    command = profile.command
     bar = _Progress(n) if progress else None
     started = time.perf_counter()
     try:
-        for k in range(n):
-            tk = k * h
-            v_des, w_des = command(tk)
-            v, w = filt.outputs(tk, v_des, w_des)
-            plant.step(v, w)
-            filt.step(h)
-            des[k] = v_des, w_des
-            cmd[k] = v, w
-            state[k] = view[0]
-            if bar is not None and k % 500 == 0:
-                bar.update(k)
+        if loop == "c" and (filter == "off" or isinstance(filt, _FmuFilter)):
+            _run_in_c(plant, filt, command, state, cmd, every, bar)
+        else:
+            _run_in_python(plant, filt, command, state, cmd, every, h, bar)
         if bar is not None:
             bar.done()
     finally:
@@ -167,8 +277,46 @@ def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "
         if bar is not None:
             bar.end_line()
     wall = time.perf_counter() - started
-    t[:] = state["t"]
-    return MilRun(profile, params, filter, seed, t, des, cmd, state, wall)
+    return MilRun(profile, params, filter, seed, state["t"].copy(), command, cmd, state, wall,
+                  extra={"filter_params": dict(filter_params or {})})
+
+
+def _run_in_c(plant: Plant, filt: _NoFilter, command: np.ndarray, state: np.ndarray,
+              cmd: np.ndarray, every: int, bar: _Progress | None) -> None:
+    mf = filt.hand_over(every) if isinstance(filt, _FmuFilter) else None
+    n = len(command)
+    for first in range(0, n, CHUNK):
+        last = min(n, first + CHUNK)
+        try:
+            plant.run_steps(command[first:last], state[first:last], cmd[first:last], mf)
+        except MilFilterFailure as failure:
+            assert isinstance(filt, _FmuFilter)
+            log = "; ".join(filt.adapter.fmu_log()) or "the FMU logged nothing"
+            t = (first + failure.done) * plant.params.h
+            raise MilError(f"the Path Filter FMU failed at t = {t:.3f} s: {failure} ({log})") \
+                from None
+        if bar is not None:
+            bar.update(last)
+
+
+def _run_in_python(plant: Plant, filt: _NoFilter, command: np.ndarray, state: np.ndarray,
+                   cmd: np.ndarray, every: int, h: float, bar: _Progress | None) -> None:
+    view = plant.view
+    measured = filt.measured
+    pending = (0.0, 0.0)
+    for k, (v_des, w_des) in enumerate(command.tolist()):
+        tk = k * h
+        if measured and k % every == 0:
+            # one sample late: the filter gets the last sample, this one comes next
+            filt.measure(tk, *pending)
+            pending = plant.measured_motion()
+        v, w = filt.outputs(tk, v_des, w_des)
+        plant.step(v, w)
+        filt.step(h)
+        cmd[k] = v, w
+        state[k] = view[0]
+        if bar is not None and k % 500 == 0:
+            bar.update(k)
 
 
 def check_duration(duration: float, h: float) -> int:

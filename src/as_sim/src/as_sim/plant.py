@@ -12,7 +12,7 @@ import ctypes
 import math
 import os
 from collections.abc import Sequence
-from ctypes import POINTER, Structure, byref, c_double, c_int
+from ctypes import POINTER, Structure, byref, c_double, c_int, c_long, c_uint, c_void_p
 from typing import Any, ClassVar
 
 import numpy as np
@@ -20,12 +20,16 @@ import numpy as np
 from .errors import PlantError
 from .params import PlantParams
 
-__all__ = ["STATE_DTYPE", "Plant", "PlantError", "c_params", "library", "normal_forces"]
+__all__ = ["STATE_DTYPE", "MilFilter", "Plant", "PlantError", "c_params", "library",
+           "normal_forces"]
 
 N_CASTERS, N_ROWS, N_SUPPORTS = 4, 8, 6
 VELOCITY, TORQUE = 0, 1
-# plant_step's return codes (plant.h)
+# plant_step's return codes (plant.h), and mil_run's own (mil_loop.h)
 PLANT_OK, PLANT_BAD_COMMAND, PLANT_NO_SUPPORT = 0, 1, 2
+MIL_FILTER_FAILED = 10
+MIL_CALLS = {1: "fmi2SetReal of the measured motion", 2: "fmi2SetReal of the command",
+             3: "fmi2GetReal of the outputs", 4: "fmi2DoStep"}
 
 
 _Fields = list[tuple[str, Any]]
@@ -57,6 +61,16 @@ class CState(Structure):
 
 
 STATE_DTYPE = np.dtype(CState)
+
+
+class MilFilter(Structure):
+    """mil_loop.h's MilFilter: a Path Filter FMU handed over to the C MiL loop."""
+
+    _fields_: ClassVar[_Fields] = [
+        ("component", c_void_p), ("set_real", c_void_p), ("get_real", c_void_p),
+        ("do_step", c_void_p), ("vr_command", c_uint * 2), ("vr_output", c_uint * 2),
+        ("vr_measured", c_uint * 2), ("measured_every", c_long), ("start_time", c_double),
+        ("pending", c_double * 2), ("status", c_int), ("call", c_int)]
 
 
 def _find_library() -> str:
@@ -97,6 +111,10 @@ def library() -> ctypes.CDLL:
         lib.plant_normal_forces.argtypes = [POINTER(CParams), POINTER(c_double * N_CASTERS),
                                             POINTER(c_double * N_SUPPORTS)]
         lib.plant_normal_forces.restype = c_int
+        lib.mil_run.argtypes = [POINTER(CParams), POINTER(CState), c_long, c_long, c_void_p,
+                                c_void_p, c_long, POINTER(MilFilter), c_void_p, c_void_p,
+                                POINTER(c_long)]
+        lib.mil_run.restype = c_int
         _LIB = lib
     return _LIB
 
@@ -122,6 +140,20 @@ def normal_forces(params: PlantParams, phi: Sequence[float]) -> np.ndarray:
     if library().plant_normal_forces(byref(cp), byref(angles), byref(out)) == 0:
         raise _no_support(cp)
     return np.array(out)
+
+
+class MilFilterFailure(PlantError):
+    """A call of the Path Filter FMU in the C MiL loop returned fmi2Discard or worse.
+
+    Args:
+        call: which call.
+        status: its fmi2Status.
+        done: the steps recorded before it.
+    """
+
+    def __init__(self, call: str, status: int, done: int):
+        super().__init__(f"{call} returned fmi2Status {status} after {done} steps")
+        self.call, self.status, self.done = call, status, done
 
 
 def _no_support(cp: CParams) -> PlantError:
@@ -196,6 +228,60 @@ class Plant:
         self._draw_noise()
         if self._step(self._pref, self._sref, TORQUE, T_L, T_R) != PLANT_OK:
             raise self._refusal("torques", T_L, T_R)
+
+    def run_steps(self, command: np.ndarray, record: np.ndarray, sent: np.ndarray,
+                  mil_filter: MilFilter | None = None) -> int:
+        """Steps with the commands `command` (n x 2: v, w per step), in C: the
+        MiL loop of mil_loop.h, through the handed-over Path Filter FMU
+        `mil_filter` if given. The same states, bit for bit, as `step` per
+        command with the filter called in between (as_sim.mil's Python loop).
+
+        Args:
+            command: float64, C-contiguous, (n, 2).
+            record: STATE_DTYPE, n: the state after each step.
+            sent: float64, C-contiguous, (n, 2): what reached the engine driver.
+            mil_filter: the filter (its `pending` measured sample is carried on).
+
+        Returns:
+            The number of steps made: n, unless a step failed (then raised).
+
+        Raises:
+            PlantError: a non-finite command or a centre of gravity the
+                supports cannot carry (the steps before it are recorded).
+            MilFilterFailure: a call of the filter FMU failed; its `done`
+                says how many steps were recorded.
+        """
+        n = len(command)
+        if not (command.dtype == np.float64 and command.shape == (n, 2)
+                and command.flags.c_contiguous and sent.shape == (n, 2)
+                and sent.dtype == np.float64 and sent.flags.c_contiguous
+                and record.dtype == STATE_DTYPE and len(record) == n
+                and record.flags.c_contiguous):
+            raise PlantError("run_steps: command and sent must be C-contiguous float64 (n, 2) "
+                             "and record STATE_DTYPE of length n")
+        every = self._noise_every
+        first = self._steps
+        draws = (first + n - 1) // every - (first - 1) // every if n else 0
+        if self.params.sigma_rel > 0.0:
+            noise = self._rng.normal(0.0, self.params.sigma_rel, (draws, N_CASTERS))
+        else:
+            noise = np.zeros((draws, N_CASTERS))
+        noise = np.ascontiguousarray(noise, dtype=np.float64)
+        done = c_long(0)
+        status = self._lib.mil_run(self._pref, self._sref, first, n, command.ctypes.data,
+                                   noise.ctypes.data, every,
+                                   byref(mil_filter) if mil_filter is not None else None,
+                                   record.ctypes.data, sent.ctypes.data, byref(done))
+        self._steps = first + done.value
+        if status == MIL_FILTER_FAILED:
+            assert mil_filter is not None
+            raise MilFilterFailure(MIL_CALLS.get(mil_filter.call, "a call"), mil_filter.status,
+                                   done.value)
+        if status != PLANT_OK:
+            k = done.value
+            raise self._refusal("command", *command[k]) if status == PLANT_BAD_COMMAND \
+                else _no_support(self._cparams)
+        return done.value
 
     def _refusal(self, what: str, a: float, b: float) -> PlantError:
         # the C step checks its command and the normal-force solve itself

@@ -24,7 +24,14 @@ from typing import Any
 import numpy as np
 
 from as_core.kinematics import body_motion_from_wheels
-from as_core.motion import STILL, flip_times, motion_kind, motion_spans
+from as_core.motion import (
+    STILL,
+    command_segments,
+    current_metrics,
+    flip_directions,
+    flip_times,
+    turn_metrics,
+)
 from as_sim.params import PlantParams
 
 from .bagio import COMMAND, ENGINE, FILTERED, GAP_FACTOR, TRUTH, BagData
@@ -117,6 +124,9 @@ class SegmentMetrics:
     oscillation_amplitude: float | None = None
     oscillation_decay: float | None = None
     flip_times_s: dict = field(default_factory=dict)
+    flip_directions: dict = field(default_factory=dict)
+    yaw_fraction: float | None = None
+    centre_travel_m: float | None = None
     incomplete: list[str] = field(default_factory=list)
 
 
@@ -144,20 +154,13 @@ def find_segments(bag: BagData) -> list[Segment]:
     """
     c = bag.topics[COMMAND]
     segments: list[Segment] = []
-    for first, stop in motion_spans(c["v"], c["w"]):
+    for kind, first, stop, v_p, w_p in command_segments(c["v"], c["w"]):
         last = min(stop, len(c) - 1)
-        # the plateau of the finite commands (a NaN one makes the segment
-        # incomplete in check_segment, not its kind unknown)
-        v = np.nan_to_num(c["v"][first:last + 1], nan=0.0, posinf=0.0, neginf=0.0)
-        w = np.nan_to_num(c["w"][first:last + 1], nan=0.0, posinf=0.0, neginf=0.0)
-        if not (np.any(np.abs(v) > STILL) or np.any(np.abs(w) > STILL)):
-            continue    # NaN commands at rest: no motion, the window they fall in says so
-        v_p, w_p = float(v[np.argmax(np.abs(v))]), float(w[np.argmax(np.abs(w))])
-        segments.append(Segment(motion_kind(v_p, w_p, STILL), float(c.t[first]),
-                                float(c.t[last]), v_p, w_p,
+        segments.append(Segment(kind, float(c.t[first]), float(c.t[last]), v_p, w_p,
                                 segments[-1].kind if segments else "",
                                 starts_in_bag=first > 0, ends_in_bag=stop < len(c)))
-    for seg, following in zip(segments, segments[1:] + [None], strict=True):
+    following_of: list[Segment | None] = [*segments[1:], None] if segments else []
+    for seg, following in zip(segments, following_of, strict=True):
         seg.until = following.start if following is not None else seg.end + TAIL
     return segments
 
@@ -287,10 +290,10 @@ def _numbers(bag: BagData, seg: Segment, vehicle: Vehicle, measured: tuple) -> d
     e = bag.topics[ENGINE]
     t_m, v_m, w_m = measured
     sel = _window(e.t, seg.start, seg.until)
-    il, ir = e["current_left"][sel], e["current_right"][sel]
-    torque = np.abs(np.column_stack([e["torque_left"][sel], e["torque_right"][sel]]))
-    at_limit = np.any(torque >= vehicle.torque_limit - 1e-6, axis=1)
     period = float(np.median(np.diff(e.t))) if len(e.t) > 1 else 0.0
+    currents = current_metrics(e["current_left"][sel], e["current_right"][sel],
+                               e["torque_left"][sel], e["torque_right"][sel],
+                               vehicle.torque_limit, period)
     turning = seg.kind.startswith("turn")
     target = seg.w if turning else seg.v
     in_window = _window(t_m, seg.start, seg.until)
@@ -306,18 +309,27 @@ def _numbers(bag: BagData, seg: Segment, vehicle: Vehicle, measured: tuple) -> d
         if len(peaks) >= 2:
             decay = float(excess[peaks[1]] / excess[peaks[0]])
     flips: dict[str, float | None] = {}
+    ways: dict[str, int | None] = {}
+    turn: dict[str, float | None] = {}
     if TRUTH in bag.topics:
         g = bag.topics[TRUTH]
         gs = _window(g.t, seg.start, seg.until)
         if gs.any():
-            times = flip_times(g.t[gs], np.column_stack([g[f"phi_{c}"][gs] for c in CASTERS]))
-            flips = {c: (x - seg.start if x is not None else None) for c, x in zip(CASTERS, times, strict=True)}
+            phi = np.column_stack([g[f"phi_{c}"][gs] for c in CASTERS])
+            times = flip_times(g.t[gs], phi)
+            flips = {c: (x - seg.start if x is not None else None)
+                     for c, x in zip(CASTERS, times, strict=True)}
+            ways = dict(zip(CASTERS, flip_directions(g.t[gs], phi), strict=True))
+            if turning:
+                c = bag.topics[COMMAND]
+                cs = _window(c.t, seg.start, seg.until)
+                turn = turn_metrics(c.t[cs], c["w"][cs], g["x"][gs], g["y"][gs], g["theta"][gs])
     return {
-        "peak_current_left_A": float(np.abs(il).max()), "peak_current_right_A": float(np.abs(ir).max()),
-        "rms_current_A": float(np.sqrt(np.mean((il ** 2 + ir ** 2) / 2.0))),
-        "time_at_torque_limit_s": float(at_limit.sum() * period),
+        **currents,
         "time_to_command_s": float(ts[reach[0]] - seg.start) if reach.size else None,
-        "oscillation_amplitude": amplitude, "oscillation_decay": decay, "flip_times_s": flips}
+        "oscillation_amplitude": amplitude, "oscillation_decay": decay, "flip_times_s": flips,
+        "flip_directions": ways, "yaw_fraction": turn.get("yaw_fraction"),
+        "centre_travel_m": turn.get("centre_travel_m")}
 
 
 def segment_metrics(bag: BagData, segments: list[Segment], vehicle: Vehicle,

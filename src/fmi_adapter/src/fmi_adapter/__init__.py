@@ -1,5 +1,5 @@
 """The FMI-Adapter: any FMI 2.0/3.0 FMU as (a part of) a ROS node."""
-from .adapter import FMIAdapter
+from .adapter import FMIAdapter, RawStepping
 from .errors import (
                      AdapterStateError,
                      FMIAdapterError,
@@ -11,5 +11,5 @@ from .errors import (
                      VariableUsageError,
 )
 
-__all__ = ["FMIAdapter", "FMIAdapterError", "FMUFileError", "FMUCallError", "UnknownVariableError",
+__all__ = ["FMIAdapter", "RawStepping", "FMIAdapterError", "FMUFileError", "FMUCallError", "UnknownVariableError",
            "VariableUsageError", "AdapterStateError", "StopTimeReached", "FMUValidationWarning"]

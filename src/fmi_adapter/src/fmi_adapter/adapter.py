@@ -25,6 +25,7 @@ import math
 import re
 import threading
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 import rospy
@@ -42,7 +43,7 @@ from .input_series import InputSeries
 from .timebase import SAME_INSTANT, TimeLike, checked_step, nsec
 from .variables import Variable
 
-__all__ = ["FMIAdapter", "TimeLike", "SAME_INSTANT", "DEFAULT_MAX_STEPS"]
+__all__ = ["FMIAdapter", "RawStepping", "TimeLike", "SAME_INSTANT", "DEFAULT_MAX_STEPS"]
 
 _NON_ROS_CHARS = re.compile(r"[^A-Za-z0-9_]")
 # More steps than this in one do_steps_until is a mistake (a step far too
@@ -64,6 +65,27 @@ def _open_only(method: F) -> F:
                 raise self._closed_error(name)
             return method(self, *args, **kwargs)
     return guarded  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class RawStepping:
+    """An FMI 2.0 co-simulation FMU handed over to a caller that steps it
+    itself, from C (see :meth:`FMIAdapter.hand_over_stepping`).
+
+    Attributes:
+        component: the fmi2Component (an address).
+        set_real, get_real, do_step: the addresses of the FMU's fmi2SetReal,
+            fmi2GetReal and fmi2DoStep.
+        start_time: the FMU time the caller's first step starts at.
+        value_references: the value reference of each Real variable, by name.
+    """
+
+    component: int
+    set_real: int
+    get_real: int
+    do_step: int
+    start_time: float
+    value_references: dict[str, int]
 
 
 class FMIAdapter:
@@ -168,6 +190,7 @@ class FMIAdapter:
         self._inputs: dict[str, InputSeries] = {}
         self._initial_values: dict[str, float | int | bool] = {}
         self._in_initialization = False
+        self._handed_over = False         # hand_over_stepping: the caller steps the FMU
         self._offset_ns = 0               # ROS time minus FMU time
         self._anchor = self._start_time   # FMU time = anchor + steps * step
         self._steps = 0
@@ -435,6 +458,57 @@ class FMIAdapter:
             raise AdapterStateError(f"{function} in initialization mode: samples are in ROS "
                                     "time, which starts at exit_initialization_mode; use "
                                     "set_initial_value before it")
+        if self._handed_over:
+            raise self._handed_over_error(function)
+
+    def _handed_over_error(self, function: str) -> AdapterStateError:
+        return AdapterStateError(f"{function}: the stepping of {self.fmu_path} was handed over "
+                                 "(hand_over_stepping), so the adapter no longer knows its "
+                                 "time or inputs; read values with get_value, or make a new "
+                                 "FMIAdapter")
+
+    @_open_only
+    def fmu_log(self) -> list[str]:
+        """What the FMU logged last (up to 8 messages), oldest first: for a
+        caller that calls the FMU itself (hand_over_stepping) and must say
+        why a call failed."""
+        return list(self._instance.messages)
+
+    @_open_only
+    def hand_over_stepping(self) -> RawStepping:
+        """Hand the FMU's stepping to the caller, for a loop in C that calls
+        fmi2SetReal, fmi2GetReal and fmi2DoStep itself (as_sim.mil's MiL
+        loop): the adapter's per-call cost is what such a loop saves.
+
+        The inputs are set to their values at the current FMU time first.
+        Afterwards the adapter steps and feeds nothing (AdapterStateError);
+        get_value and the parameters' values still read the FMU, and close()
+        frees it as always. The caller must not use the addresses after close().
+
+        Raises:
+            AdapterStateError: before exit_initialization_mode, or handed over already.
+            FMIAdapterError: the FMU is not FMI 2.0 co-simulation.
+        """
+        if self._in_initialization:
+            raise AdapterStateError("hand_over_stepping in initialization mode: call "
+                                    "exit_initialization_mode first")
+        if self._handed_over:
+            raise self._handed_over_error("hand_over_stepping")
+        instance = self._instance
+        if instance.fmi3 or instance.model_exchange:
+            raise FMIAdapterError(f"hand_over_stepping needs an FMI 2.0 co-simulation FMU; "
+                                  f"{self.fmu_path} runs as FMI {self.fmi_version} "
+                                  f"{self.interface}")
+        self._apply_inputs_at(self._fmu_time)
+        self._handed_over = True
+        from ctypes import c_void_p, cast
+        dll = instance.fmu.dll
+
+        def address(function: str) -> int:
+            return int(cast(getattr(dll, function), c_void_p).value or 0)
+        vrs = {name: var.vr for name, var in self._variables.items() if var.kind == REAL}
+        return RawStepping(int(instance.component), address("fmi2SetReal"),
+                           address("fmi2GetReal"), address("fmi2DoStep"), self._fmu_time, vrs)
 
     @_open_only
     def set_input_value(self, name: str, time: TimeLike, value: Any) -> None:
@@ -586,6 +660,8 @@ class FMIAdapter:
         if self._in_initialization:
             raise AdapterStateError(f"{function} in initialization mode: "
                                     "call exit_initialization_mode first")
+        if self._handed_over:
+            raise self._handed_over_error(function)
 
     @_open_only
     def do_step(self, step: TimeLike | None = None) -> rospy.Time:
@@ -657,7 +733,7 @@ class FMIAdapter:
         with self._lock:
             if self._closed:
                 raise self._closed_error("do_steps_until")
-            if self._in_initialization:
+            if self._in_initialization or self._handed_over:
                 self._require_stepping("do_steps_until")
             target = (nsec(time) - self._offset_ns) * 1e-9  # as _to_fmu_time
             h, slack = self._step, self._slack

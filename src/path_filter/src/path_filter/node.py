@@ -8,7 +8,10 @@ kept). The watchdog (``~timeout``), the fixed rate (``~rate``), the A/B
 switch (``~enabled``), the tuning through dynamic_reconfigure and the restart
 on a clock reset are path_filter.runner's: this shell reads the parameters
 (README.md lists them), wires topics, a timer and dynamic_reconfigure, and
-serialises the callbacks, which rospy runs in several threads.
+serialises the callbacks, which rospy runs in several threads. With
+``~estimator:=measured`` (the feedback filter) it also subscribes
+``measured_velocity`` (TwistStamped: the vehicle's motion from its driven
+wheels' speeds) and says when none comes.
 """
 from __future__ import annotations
 
@@ -23,9 +26,9 @@ from fmi_adapter import FMIAdapterError
 from fmi_adapter.params import read_params, run_node, warn_unknown
 from fmi_adapter.ros_time import wait_for_ros_time
 
-from .parameters import TUNING, PathFilterError
+from .parameters import ESTIMATORS, TUNING, PathFilterError
 from .paths import default_fmu_path
-from .runner import FILTER_PARAMS, NODE_PARAMS, NS, Output, PathFilterRunner, RunnerSettings
+from .runner import NODE_PARAMS, NS, ROS_FILTER_PARAMS, Output, PathFilterRunner, RunnerSettings
 
 _LOG = {"info": rospy.loginfo, "warn": rospy.logwarn, "error": rospy.logerr}
 
@@ -41,8 +44,9 @@ class PathFilterNode:
 
     def __init__(self):
         name = rospy.get_name()
-        values = read_params(NODE_PARAMS + FILTER_PARAMS)
-        warn_unknown([spec.name for spec in NODE_PARAMS + FILTER_PARAMS])
+        values = read_params(NODE_PARAMS + ROS_FILTER_PARAMS)
+        warn_unknown([spec.name for spec in NODE_PARAMS + ROS_FILTER_PARAMS])
+        values["estimator"] = ESTIMATORS[values["estimator"]]
         node_values = {spec.name: values[spec.name] for spec in NODE_PARAMS}
         settings = RunnerSettings(**{**node_values,
                                      "fmu_path": node_values["fmu_path"] or default_fmu_path()},
@@ -57,7 +61,7 @@ class PathFilterNode:
                        else lambda: rospy.Time.now().to_nsec())
         self.header_stamps = settings.use_header_stamp
         self.runner = PathFilterRunner(
-            settings, {spec.name: values[spec.name] for spec in FILTER_PARAMS},
+            settings, {spec.name: values[spec.name] for spec in ROS_FILTER_PARAMS},
             start.to_nsec(), log=lambda level, message: _LOG[level]("%s: %s", name, message))
         try:
             self.pub = rospy.Publisher("velDesFil", TwistStamped, queue_size=10)
@@ -65,6 +69,11 @@ class PathFilterNode:
             # tcp_nodelay: a control path must not wait for Nagle's algorithm (up to 40 ms)
             self.sub = rospy.Subscriber("velDes", TwistStamped, self._on_command, queue_size=10,
                                         tcp_nodelay=True)
+            self.measured_sub = None
+            if self.runner.measured:
+                self.measured_sub = rospy.Subscriber("measured_velocity", TwistStamped,
+                                                     self._on_measured, queue_size=10,
+                                                     tcp_nodelay=True)
             from dynamic_reconfigure.server import Server
 
             from path_filter.cfg import PathFilterConfig
@@ -78,8 +87,10 @@ class PathFilterNode:
         # node: the collector, which may run inside a command's callback,
         # need not walk it again and again.
         gc.freeze()
-        rospy.loginfo("%s: %s, filter %s, %s; %s", name, settings.fmu_path,
+        rospy.loginfo("%s: %s, filter %s, estimator %s, %s; %s", name, settings.fmu_path,
                       "on" if self.runner.enabled else "off (pass-through)",
+                      f"measured (from {rospy.resolve_name('measured_velocity')})"
+                      if self.runner.measured else "paper",
                       f"{settings.rate:g} Hz" if settings.rate > 0 else "published per command",
                       ", ".join(f"{k}={v:g}" for k, v in self.runner.values.items()))
 
@@ -99,6 +110,12 @@ class PathFilterNode:
                                       msg.header.frame_id)
             if out is not None:
                 self._publish(out)
+
+    def _on_measured(self, msg: TwistStamped) -> None:
+        stamp = msg.header.stamp.to_nsec() if self.header_stamps else 0
+        with self.lock:
+            self.runner.measured_velocity(self.now_ns(), msg.twist.linear.x, msg.twist.angular.z,
+                                          stamp)
 
     def _on_timer(self, event) -> None:
         with self.lock:

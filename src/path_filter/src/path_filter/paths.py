@@ -26,3 +26,19 @@ def default_fmu_path() -> str:
         raise FMUNotFoundError("PathFilter.fmu is not in any workspace of CMAKE_PREFIX_PATH: "
                                "build the workspace (make build) or set ~fmu_path")
     return found[0]
+
+
+def installed_config(name: str) -> str:
+    """A file of path_filter's config/ in the devel or install space (an
+    install space has no source tree).
+
+    Raises:
+        FileNotFoundError: no workspace holds it.
+    """
+    from catkin.find_in_workspaces import find_in_workspaces
+    found = find_in_workspaces(search_dirs=["share"], project="path_filter",
+                               path=f"config/{name}", first_match_only=True)
+    if not found:
+        raise FileNotFoundError(f"path_filter's config/{name} is not in any workspace of "
+                                "CMAKE_PREFIX_PATH")
+    return found[0]

@@ -14,7 +14,13 @@ nanoseconds of ROS time:
 * :meth:`~PathFilterRunner.reconfigure`: the A/B switch (disabled passes the
   commands through while the filter keeps running on them) and a new tuning,
   checked and refused with a message (the last good one stays), or applied
-  by restarting the filter from its initial estimates.
+  by restarting the filter from its initial estimates (the feedback filter
+  keeps its caster estimate, which it tracks from the measured motion).
+* :meth:`~PathFilterRunner.measured_velocity` for each message on
+  ``measured_velocity`` when the filter's estimator is ``measured``: the
+  FMU's v_meas, w_meas. Without one for ``measured_timeout`` the filter cannot
+  see the vehicle: it says so once and publishes zero (and holds its FMU at
+  rest) until measurements come again, which it says too.
 
 Output stamps never go backwards. ROS time a second or more behind the
 filter is a reset clock (a restarted simulation): the filter restarts there
@@ -33,7 +39,7 @@ from typing import Any
 from fmi_adapter import FMIAdapter, FMIAdapterError
 from fmi_adapter.params import Param, ParameterError, check_value
 
-from .parameters import PARAMETERS, TUNING, PathFilterError, check
+from .parameters import ESTIMATORS, MEASURED, PARAMETERS, TUNING, PathFilterError, check
 
 NS = 1_000_000_000
 JUMP_BACK_NS = NS      # ROS time this far behind the filter means the clock was reset
@@ -51,11 +57,23 @@ NODE_PARAMS: tuple[Param, ...] = (
           doc="no command for that long: publish zero once"),
     Param("rate", 0.0, float, "Hz", 0.0, 1000.0, doc="> 0: publish at that rate; 0: per command"),
     Param("enabled", True, bool, doc="false: pass velDes through (the A/B test)"),
+    Param("measured_timeout", 0.1, float, "s", 0.001, 60.0,
+          doc="estimator measured: no measured_velocity for that long: publish zero"),
 )
+# The FMU's parameters, as the FMU takes them (estimator an Integer, 0 or 1).
 FILTER_PARAMS: tuple[Param, ...] = tuple(
-    Param(p.name, p.default, float, p.unit, p.low, low_open=p.low_open, doc=p.description)
+    Param(p.name, p.default, p.kind, p.unit, p.low, p.high, low_open=p.low_open,
+          high_open=p.high_open, choices=tuple(ESTIMATORS.values()) if p.kind is int else None,
+          doc=p.description)
     for p in PARAMETERS)
 FILTER_SPEC: dict[str, Param] = {spec.name: spec for spec in FILTER_PARAMS}
+# The node's ~estimator takes the estimators' names; ROS_FILTER_PARAMS are the
+# FMU's parameters as the node reads them (estimator_code maps the name).
+ESTIMATOR_PARAM = Param("estimator", "paper", str, choices=tuple(ESTIMATORS),
+                        doc="paper: the two first-order lags; measured: the caster kinematics "
+                            "driven by measured_velocity (the feedback filter)")
+ROS_FILTER_PARAMS: tuple[Param, ...] = tuple(
+    ESTIMATOR_PARAM if spec.name == "estimator" else spec for spec in FILTER_PARAMS)
 
 Log = Callable[[str, str], None]  # log(level, message), level "info", "warn" or "error"
 Output = tuple  # (v, w, stamp_ns): what to publish
@@ -94,6 +112,7 @@ class RunnerSettings:
     timeout: float = 0.5
     rate: float = 0.0
     enabled: bool = True
+    measured_timeout: float = 0.1
     instance_name: str = "path_filter"
     param_prefix: str = "~"  # how messages name the parameters (the node's resolved name)
 
@@ -129,7 +148,8 @@ class PathFilterRunner:
 
     Args:
         settings: the node's parameters (checked here).
-        values: all 11 FMU parameters by name (path_filter.parameters).
+        values: all the FMU's parameters by name (path_filter.parameters;
+            estimator as the FMU's Integer).
         start_ns: ROS time at which the filter starts (not zero).
         log: called with (level, message) for what the node should say.
 
@@ -151,7 +171,12 @@ class PathFilterRunner:
         for name, value in values.items():
             check_value(FILTER_SPEC[name], value, settings.param_prefix + name)
         check(values)
-        self.values = {name: float(values[name]) for name in FILTER_SPEC}
+        self.values = {name: (int(values[name]) if spec.kind is int else float(values[name]))
+                       for name, spec in FILTER_SPEC.items()}
+        self.measured = self.values["estimator"] == MEASURED
+        self.measured_timeout_ns = int(round(settings.measured_timeout * NS))
+        self.last_measured_ns: int | None = None
+        self.blind = False  # estimator measured, and no recent measured_velocity
         self.timeout_ns = int(round(settings.timeout * NS))
         self.rate_mode = settings.rate > 0.0
         self.enabled = settings.enabled
@@ -187,6 +212,7 @@ class PathFilterRunner:
             adapter.exit_initialization_mode(Instant(start_ns))
             # the per-command calls, with their look-ups done once
             set_command = adapter.input_setter("v_des", "w_des")
+            set_measured = adapter.input_setter("v_meas", "w_meas")
             read_output = adapter.output_reader("v_fil", "w_fil")
         except BaseException:
             adapter.close()
@@ -197,19 +223,28 @@ class PathFilterRunner:
         # exit_initialization_mode): a stamp without building a rospy.Time
         self._offset_ns = start_ns - round(adapter.get_fmu_time() * 1e9)
         self._set_command = set_command
+        self._set_measured = set_measured
         self._read_output = read_output
         self._fed = (adapter.get_value("v_des"), adapter.get_value("w_des"))  # held now
 
-    def _restart(self, values: dict[str, float], now_ns: int, why: str) -> None:
-        """Replace the FMU by a fresh one from `values`; the old one stays on failure."""
+    def _restart(self, values: dict[str, float], now_ns: int, why: str,
+                 keep_estimate: bool = False) -> None:
+        """Replace the FMU by a fresh one from `values`; the old one stays on
+        failure. `keep_estimate`: the feedback filter starts from the caster
+        angle it has tracked (it measures it; the paper's filter guesses it)."""
         old, old_values = self.filter, self.values
-        old_calls = (self._set_command, self._read_output)
+        old_calls = (self._set_command, self._set_measured, self._read_output)
         self.values = values
+        start_values = values
+        if keep_estimate and self.measured:
+            start_values = {**values, "phi_hat_init": old.get_value("phi_hat")}
         try:
+            self.values = start_values
             self._start(now_ns)
+            self.values = values
         except BaseException:
             self.filter, self.values = old, old_values
-            self._set_command, self._read_output = old_calls
+            self._set_command, self._set_measured, self._read_output = old_calls
             raise
         old.close()
         self.log("warn", f"filter restarted ({why})")
@@ -228,6 +263,7 @@ class PathFilterRunner:
         self._restart(dict(self.values), now.ns,
                       f"ROS time jumped back to {now.ns / NS:.3f} s")
         self.last_command_ns = None
+        self.last_measured_ns = None
         self.last_v = self.last_w = 0.0
         self.stale = False
         self.last_stamp_ns = 0  # stamps start anew with the clock
@@ -249,7 +285,7 @@ class PathFilterRunner:
         return v, w, stamp_ns
 
     def _current(self, now_ns: int) -> Output:
-        if self.stale:
+        if self.stale or (self.enabled and self.blind):
             return self._stamped(0.0, 0.0, now_ns)
         if not self.enabled:
             return self._stamped(self.last_v, self.last_w, now_ns)
@@ -262,7 +298,51 @@ class PathFilterRunner:
             self._throttled[key] = now_ns
             self.log(level, message)
 
+    def _blind(self, now_ns: int) -> bool:
+        """Whether the feedback filter has no recent measured motion (said
+        once when it starts; measured_velocity says when it ends). Blind, the
+        filter holds its FMU at rest and the node publishes zero."""
+        if not self.measured:
+            return False
+        last = self.last_measured_ns
+        if last is not None and now_ns - last <= self.measured_timeout_ns:
+            return self.blind
+        if not self.blind:
+            self.blind = True
+            since = "yet" if last is None else f"for {(now_ns - last) / NS:.2f} s"
+            self.log("warn", f"no measured_velocity {since}: the feedback filter (estimator "
+                             "measured) cannot see the vehicle, so it publishes zero until "
+                             "measured_velocity comes (does the engine driver publish it?)")
+        return True
+
     # ---------------------------------------------------------------- calls
+    def measured_velocity(self, now_ns: int, v: float, w: float, stamp_ns: int = 0) -> None:
+        """The measured body motion (twist.linear.x, twist.angular.z of
+        ``measured_velocity``) arriving at ROS time `now_ns`; ignored unless
+        the estimator is ``measured``.
+
+        Args:
+            now_ns: ROS time of arrival, ns.
+            v, w: m/s and rad/s.
+            stamp_ns: its header stamp (used with ~use_header_stamp; 0: none).
+        """
+        if self.closed or not self.measured:
+            return
+        if not (math.isfinite(v) and math.isfinite(w)):
+            self._say_throttled("warn", "non-finite measured", now_ns,
+                                f"refused a non-finite measured_velocity (v={v}, w={w})")
+            return
+        stamp = stamp_ns if self.use_header_stamp and stamp_ns else now_ns
+        try:
+            self._set_measured(Instant(stamp), v, w)
+        except FMIAdapterError as error:
+            self._say_throttled("error", "measured", now_ns, str(error))
+            return
+        self.last_measured_ns = now_ns
+        if self.blind:
+            self.blind = False
+            self.log("info", "measured_velocity again: filtering")
+
     def command(self, now_ns: int, v: float, w: float, stamp_ns: int = 0,
                 frame_id: str = "") -> Output | None:
         """A command (v, w) arriving at ROS time `now_ns`.
@@ -292,9 +372,11 @@ class PathFilterRunner:
             self.last_command_ns = now_ns
             self.last_v, self.last_w = v, w
             self.frame_id = frame_id
-            if not (self._skip_repeats and v == self._fed[0] and w == self._fed[1]):
-                self._set_command(now if stamp == now_ns else Instant(stamp), v, w)
-                self._fed = (v, w)
+            blind = self.enabled and self._blind(now_ns)
+            fed = (0.0, 0.0) if blind else (v, w)
+            if not (self._skip_repeats and fed == self._fed):
+                self._set_command(now if stamp == now_ns else Instant(stamp), *fed)
+                self._fed = fed
             if steppable:
                 self._step_to(now)
         except FMIAdapterError as error:
@@ -304,8 +386,19 @@ class PathFilterRunner:
             return None
         if not self.enabled:
             return self._stamped(v, w, stamp)
+        if blind:
+            return self._stamped(0.0, 0.0, now_ns)
         v_fil, w_fil = self._read_output()
         return self._stamped(v_fil, w_fil, self._filter_time_ns())
+
+    def _stop(self, now_ns: int) -> Output | None:
+        """The filter brought to standstill too; the zero to publish (None at a fixed rate)."""
+        try:
+            self._set_command(Instant(now_ns), 0.0, 0.0)
+            self._fed = (0.0, 0.0)
+        except FMIAdapterError as error:
+            self.log("error", str(error))
+        return None if self.rate_mode else self._stamped(0.0, 0.0, now_ns)
 
     def tick(self, now_ns: int) -> Output | None:
         """The timer at ROS time `now_ns`: watchdog, catching up, fixed-rate output.
@@ -317,17 +410,15 @@ class PathFilterRunner:
         if self.closed:
             return None
         out = None
+        if self.last_command_ns is not None and not self.stale and self.enabled \
+                and not self.blind and self._blind(now_ns):
+            # measurements stopped while commands come: stop the vehicle now
+            out = self._stop(now_ns)
         if (self.last_command_ns is not None and not self.stale
                 and now_ns - self.last_command_ns > self.timeout_ns):
             self.stale = True
             self.log("warn", f"no command for {self.settings.timeout:.2f} s: publishing zero")
-            try:  # bring the filter itself to standstill too
-                self._set_command(Instant(now_ns), 0.0, 0.0)
-                self._fed = (0.0, 0.0)
-            except FMIAdapterError as error:
-                self.log("error", str(error))
-            if not self.rate_mode:
-                out = self._stamped(0.0, 0.0, now_ns)
+            out = self._stop(now_ns)
         try:
             # Keep the FMU near the present even without commands, so that a
             # command after a pause does not wait for a long catch-up.
@@ -352,7 +443,7 @@ class PathFilterRunner:
 
         Args:
             enabled: the filter on (False: pass-through).
-            tuning: the values of TUNING by name.
+            tuning: the values of TUNING by name (one left out keeps its value).
             now_ns: ROS time, ns: where a restarted filter starts.
 
         Returns:
@@ -366,7 +457,7 @@ class PathFilterRunner:
             return self.tuning
         old = self.tuning
         try:
-            asked = {name: check_value(FILTER_SPEC[name], tuning[name],
+            asked = {name: check_value(FILTER_SPEC[name], tuning.get(name, old[name]),
                                        self.settings.param_prefix + name) for name in TUNING}
             check({**self.values, **asked})
         except (ParameterError, PathFilterError) as error:
@@ -376,15 +467,17 @@ class PathFilterRunner:
             return old
         changed = {name: value for name, value in asked.items() if value != old[name]}
         try:
-            self._restart({**self.values, **asked}, now_ns, "new tuning " + _describe(changed))
+            self._restart({**self.values, **asked}, now_ns, "new tuning " + _describe(changed),
+                          keep_estimate=True)
         except FMIAdapterError as error:
             self.log("error", f"tuning refused, keeping {_describe(old)}: {error}")
             return old
         if self.last_command_ns is not None and not self.stale:
-            # the new filter goes on with the command in force
+            # the new filter goes on with the command in force (at rest while blind)
+            fed = (0.0, 0.0) if self.enabled and self.blind else (self.last_v, self.last_w)
             try:
-                self._set_command(Instant(now_ns), self.last_v, self.last_w)
-                self._fed = (self.last_v, self.last_w)
+                self._set_command(Instant(now_ns), *fed)
+                self._fed = fed
             except FMIAdapterError as error:
                 self.log("error", str(error))
         return self.tuning

@@ -1,0 +1,67 @@
+/* mil_loop.c: see mil_loop.h. */
+#include <string.h>
+
+#include "caster_kinematics.h"
+#include "mil_loop.h"
+
+#define FMI2_DISCARD 2
+
+int mil_run(const PlantParams *p, PlantState *s, long first, long n, const double *command,
+            const double *noise, long noise_every, MilFilter *f, PlantState *record,
+            double *sent, long *done) {
+    const double h = p->h;
+    long draw = 0;
+    *done = 0;
+    for (long k = 0; k < n; k++) {
+        const long step = first + k;
+        if (step % noise_every == 0) {
+            memcpy(s->xi, noise + 4 * draw, sizeof s->xi);
+            draw++;
+        }
+        double out[2] = {command[2 * k], command[2 * k + 1]};
+        const double t = f ? f->start_time + (double)step * h : 0.0;
+        if (f) {
+            int status;
+            if (f->measured_every > 0 && step % f->measured_every == 0) {
+                status = f->set_real(f->component, f->vr_measured, 2, f->pending);
+                if (status >= FMI2_DISCARD) {
+                    f->status = status;
+                    f->call = MIL_CALL_SET_MEASURED;
+                    return MIL_FILTER_FAILED;
+                }
+                body_motion_from_wheels(s->Omega[0], s->Omega[1], p->gauge, p->r_w,
+                                        &f->pending[0], &f->pending[1]);
+            }
+            status = f->set_real(f->component, f->vr_command, 2, out);
+            if (status < FMI2_DISCARD) {
+                status = f->get_real(f->component, f->vr_output, 2, out);
+                if (status >= FMI2_DISCARD) f->call = MIL_CALL_GET_OUTPUT;
+            } else {
+                f->call = MIL_CALL_SET_COMMAND;
+            }
+            if (status >= FMI2_DISCARD) {
+                f->status = status;
+                return MIL_FILTER_FAILED;
+            }
+        }
+        const int result = plant_step(p, s, PLANT_VELOCITY, out[0], out[1]);
+        if (result != PLANT_OK) return result;
+        if (f) {
+            const int status = f->do_step(f->component, t, h, 1);
+            if (status >= FMI2_DISCARD) {
+                f->status = status;
+                f->call = MIL_CALL_DO_STEP;
+                *done = k + 1;
+                record[k] = *s;
+                sent[2 * k] = out[0];
+                sent[2 * k + 1] = out[1];
+                return MIL_FILTER_FAILED;
+            }
+        }
+        record[k] = *s;
+        sent[2 * k] = out[0];
+        sent[2 * k + 1] = out[1];
+        *done = k + 1;
+    }
+    return PLANT_OK;
+}

@@ -1,0 +1,68 @@
+/*
+ * mil_loop.h: the model-in-the-loop co-simulation of as_sim.mil in one C
+ * loop: the command, the Path Filter FMU (its own FMI 2.0 functions, called
+ * through pointers the importer hands over), the engine driver and the
+ * vehicle, step after step, recording every state.
+ *
+ * The per-step order is that of design note §7.5, and of as_sim.mil's Python
+ * loop, which the tests hold this one equal to bit for bit:
+ *   every `measured_every` steps: the filter gets the measured motion of the
+ *   last sample (one sample late, as a DevKit's engine data arrive), and this
+ *   step's measurement becomes the next sample;
+ *   filter inputs <- command(t_k); (v, w) <- filter outputs;
+ *   plant step; filter doStep(t_k, h).
+ * The Python side (as_sim.mil) loads and initialises the FMU, draws the
+ * micro-slip noise in its order and reports what failed.
+ */
+#ifndef AS_SIM_MIL_LOOP_H
+#define AS_SIM_MIL_LOOP_H
+
+#include <stddef.h>
+
+#include "plant.h"
+
+/* fmi2SetReal, fmi2GetReal and fmi2DoStep as fmi2FunctionTypes.h types them
+   (fmi2Component, fmi2ValueReference = unsigned int, fmi2Real = double,
+   fmi2Boolean = int, fmi2Status = int). */
+typedef int (*MilSetReal)(void *component, const unsigned int vr[], size_t nvr,
+                          const double value[]);
+typedef int (*MilGetReal)(void *component, const unsigned int vr[], size_t nvr, double value[]);
+typedef int (*MilDoStep)(void *component, double t, double h, int no_set_prior_state);
+
+typedef struct {
+    void *component;
+    MilSetReal set_real;
+    MilGetReal get_real;
+    MilDoStep do_step;
+    unsigned int vr_command[2];   /* v_des, w_des */
+    unsigned int vr_output[2];    /* v_fil, w_fil */
+    unsigned int vr_measured[2];  /* v_meas, w_meas (used when measured_every > 0) */
+    long measured_every;          /* steps between measured samples; 0: none fed */
+    double start_time;            /* the FMU's time at step 0 */
+    double pending[2];            /* the measured sample the filter gets next (in, out) */
+    int status;                   /* out: the failing call's fmi2Status */
+    int call;                     /* out: which call failed (MIL_CALL_...) */
+} MilFilter;
+
+#define MIL_CALL_SET_MEASURED 1
+#define MIL_CALL_SET_COMMAND 2
+#define MIL_CALL_GET_OUTPUT 3
+#define MIL_CALL_DO_STEP 4
+
+/* What mil_run returns besides plant_step's codes. */
+#define MIL_FILTER_FAILED 10  /* a call of the FMU returned fmi2Discard or worse */
+
+/*
+ * Runs steps first .. first + n - 1 (global step numbers: step k ends at
+ * (k + 1) h). command: 2 n values, (v, w) of each step; noise: the held
+ * micro-slip draws, 4 per draw, taken at the steps whose number is a
+ * multiple of noise_every, in order; filter: NULL for none. After each step
+ * the state goes to record[k] and what reached the engine driver to
+ * sent[2k], sent[2k + 1]. *done is the number of steps completed: all n, or
+ * those before the step that failed (its state left as it was).
+ */
+int mil_run(const PlantParams *p, PlantState *s, long first, long n, const double *command,
+            const double *noise, long noise_every, MilFilter *filter, PlantState *record,
+            double *sent, long *done);
+
+#endif
