@@ -6,11 +6,14 @@
        roslaunch launch/devkit.launch                      drives S_FIELD once at 200 kg with the
                                                            filter, records a bag, then exits
        roslaunch launch/devkit.launch path_filter:=false   the same without the filter
+       roslaunch launch/devkit.launch path_filter:=feedback   with the feedback filter
+                                                           (estimator measured: it also
+                                                           gets /measured_velocity)
 
        roslaunch's exit status is 0 however the run ended; for one that says
        whether the profile was played (1: a node died, 130: Ctrl-C):
        scripts/run_launch.py with done-by manual_input (see the README) -->
-  <arg name="path_filter" default="true" doc="insert the Path Filter between /velDes and the engine driver"/>
+  <arg name="path_filter" default="true" doc="insert the Path Filter between /velDes and the engine driver: true (the paper's filter), feedback (the feedback filter, fed /measured_velocity) or false"/>
   <arg name="mass" default="200" doc="vehicle mass, kg (150, 200, 250 or any the plant accepts)"/>
   <arg name="input" default="profile" doc="manual-mode input: profile, joystick or keyboard"/>
   <arg name="profile" default="S_FIELD" doc="the profile played in input:=profile (S_FIELD, S_TURN, S_REV, S_BF)"/>
@@ -31,7 +34,10 @@
       --bag_dir='$(arg bag_dir)'"/>
 
   <arg name="fast" value="$(eval sim_speed == 'fast')"/>
-  <arg name="filter_tag" value="$(eval 'on' if path_filter else 'off')"/>
+  <!-- path_filter as checked above: true / false (roslaunch may give them as
+       booleans) or feedback; the bags say which: filter-on, -off, -feedback -->
+  <arg name="filter_tag" value="$(eval {'true': 'on', 'false': 'off', 'feedback': 'feedback'}[str(path_filter).lower()])"/>
+  <arg name="filter_on" value="$(eval filter_tag != 'off')"/>
   <param name="use_sim_time" value="$(arg fast)"/>
 
   <!-- required: a node the run cannot do without ends the launch when it ends
@@ -47,14 +53,18 @@
   </node>
 
   <!-- The Path Filter is the paper's two-line change: one node added ... -->
-  <node if="$(arg path_filter)" name="PathFilter" pkg="path_filter" type="path_filter_node" output="screen">
+  <node if="$(arg filter_on)" name="PathFilter" pkg="path_filter" type="path_filter_node" output="screen">
     <rosparam command="load" file="$(arg filter_params)"/>
+    <!-- the feedback filter: estimator measured, on top of the same tuning;
+         it subscribes measured_velocity, which engine_sim publishes -->
+    <rosparam if="$(eval filter_tag == 'feedback')" command="load"
+              file="$(find path_filter)/config/feedback.yaml"/>
   </node>
 
   <!-- the vehicle, and in sim_speed:=fast the clock: without it the rest waits for /clock -->
   <node name="engine_sim" pkg="as_sim" type="engine_sim_node" output="screen" required="true">
     <!-- ... and one remap: the engine driver listens to the filtered command. -->
-    <remap if="$(arg path_filter)" from="velDes" to="/velDesFil"/>
+    <remap if="$(arg filter_on)" from="velDes" to="/velDesFil"/>
     <param name="mass" value="$(arg mass)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="publish_clock" value="$(arg fast)"/>
@@ -65,5 +75,5 @@
        768 KB): a recorder killed with -9 loses at most about half a second
        of simulated data instead of the whole run so far. -->
   <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="screen" required="true"
-        args="--lz4 --chunksize=32 -o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag) /velDes /velDesFil /engine_data /sim_truth"/>
+        args="--lz4 --chunksize=32 -o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag) /velDes /velDesFil /engine_data /measured_velocity /sim_truth"/>
 </launch>

@@ -27,7 +27,7 @@ import sys
 CHOICES = {
     "input": ("profile", "joystick", "keyboard"),
     "sim_speed": ("fast", "realtime"),
-    "path_filter": ("true", "false"),
+    "path_filter": ("true", "false", "feedback"),
     "record": ("true", "false"),
 }
 
@@ -111,14 +111,14 @@ def check(args: argparse.Namespace) -> str:
     Raises:
         LaunchArgError: the first invalid argument.
     """
-    path_filter = check_choice("path_filter", args.path_filter) == "true"
+    path_filter = check_choice("path_filter", args.path_filter)
     record = check_choice("record", args.record) == "true"
     mode = check_choice("input", args.input)
     speed = check_choice("sim_speed", args.sim_speed)
     mass = check_mass(args.mass)
     what = check_profile(args.profile) if mode == "profile" else mode
-    summary = (f"{what} at {mass:g} kg, Path Filter {'on' if path_filter else 'off'}, "
-               f"sim_speed {speed}")
+    words = {"true": "on", "false": "off", "feedback": "feedback"}[path_filter]
+    summary = f"{what} at {mass:g} kg, Path Filter {words}, sim_speed {speed}"
     if record:
         summary += f", bags in {prepare_bag_dir(args.bag_dir)}"
     return summary

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The main job (paper §5): drive the DevKit test profile twice in simulated
-# time, without and with the Path Filter, record both bags, analyse them and
-# print the summary table with the filter / no-filter ratios.
+# The main job (paper §5): drive the DevKit test profile three times in
+# simulated time, without a filter, with the paper's Path Filter and with the
+# feedback filter (issue 10), record the bags, analyse them and print the
+# summary table, the filter / no-filter ratios and the one table comparing
+# both filters with the unfiltered run.
 #   make demo                          200 kg, simulated time faster than real time
 #   make demo MASS=250 SIM_SPEED=realtime
 # Each launch gets a roscore of its own on a free loopback port, and runs
@@ -18,7 +20,7 @@ export ROS_IP=127.0.0.1 ROS_HOSTNAME=127.0.0.1
 export ROS_HOME="${ROS_HOME:-$OUT/ros_home}"
 free_port() { "$ROOT/.venv/bin/python" -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
 
-for filter in false true; do
+for filter in false true feedback; do
   port=$(free_port)
   echo "demo: $PROFILE at $MASS kg, path_filter:=$filter, sim_speed:=$SIM_SPEED (roscore on port $port)"
   log="$OUT/launch_filter-$filter.log"

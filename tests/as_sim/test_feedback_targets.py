@@ -68,3 +68,33 @@ def test_the_papers_filter_is_still_what_the_issue_measured_at_200_kg():
     assert f["reversal_peak_ratio"] == pytest.approx(2.4, abs=0.05)
     assert {key.split(":")[0] for key in target_failures(f)} >= {
         TARGETS["time_at_torque_limit_s"][2], TARGETS["reversal_peak_ratio"][2]}
+
+
+def test_a_case_refuses_what_it_cannot_run_naming_it():
+    from as_sim.errors import MilError, PlantParameterError
+    with pytest.raises(MilError, match="unknown filter 'fmu'; use one of off, paper, feedback"):
+        run_case(Case(filter="fmu"))
+    with pytest.raises(MilError, match="seed -1 is invalid: it must be an integer >= 0"):
+        run_case(Case(seed=-1))
+    with pytest.raises(MilError, match="unknown scenario 'S_X'"):
+        run_case(Case(scenario="S_X"))
+    with pytest.raises(PlantParameterError, match="plant parameter m = 0"):
+        run_case(Case(mass=0.0))
+    with pytest.raises(MilError, match="filter off takes no filter parameters"):
+        run_case(Case(filter="off", filter_params={"w_max": 2.0}))
+    with pytest.raises(MilError, match="unknown Path Filter parameter 'w_maxx'; did you mean "
+                                       "w_max"):
+        run_case(Case(filter_params={"w_maxx": 2.0}))
+
+
+def test_a_tuning_is_a_case_and_its_measures_are_json_ready():
+    import json
+    loose = run_case(Case("S_FIELD", 200.0, 1, "feedback", {"torque_share": 1.0}))
+    assert loose["filter_params"] == {"torque_share": 1.0}
+    json.dumps(loose)
+    base = measured("off", 200.0, 1)
+    # a budget of all of T_max: the turn starts harder than at the default 0.4
+    assert target_measures(loose, base)["turn_peak_ratio"] > \
+        figures("feedback", 200.0, 1)["turn_peak_ratio"]
+    assert {"transfer_time_s", "segments", "turn_cw_after_forward_peak_current_A",
+            "backward_after_forward_flip_directions"} <= set(loose)

@@ -34,6 +34,20 @@ def test_cli_writes_csv_json_and_plot(tmp_path, capsys):
     assert (tmp_path / "run.png").stat().st_size > 10_000
 
 
+def test_cli_runs_the_feedback_filter_and_a_tuning_of_it(tmp_path, capsys):
+    assert main(["--scenario", "S_FIELD", "--mass", "250", "--filter", "feedback",
+                 "--json", str(tmp_path / "fb.json")]) == 0
+    line = capsys.readouterr().out
+    assert "S_FIELD 250 kg filter=feedback seed=1: turned" in line
+    assert "0.00 s at the torque limit" in line
+    summary = json.loads((tmp_path / "fb.json").read_text())
+    assert summary["time_at_torque_limit_s"] == 0.0 and summary["peak_torque_Nm"] < 8.0
+    assert main(["--scenario", "S_TURN", "--mass", "250", "--filter", "feedback",
+                 "--filter-set", "torque_share=0.2", "--json", str(tmp_path / "t.json")]) == 0
+    assert json.loads((tmp_path / "t.json").read_text())["filter_params"] == \
+        {"torque_share": "0.2"}
+
+
 def test_cli_names_a_bad_parameter(capsys):
     assert main(["--set", "mass_kg=3"]) == 2
     assert "unknown plant parameter 'mass_kg'" in capsys.readouterr().err
@@ -76,6 +90,20 @@ USAGE = 2
     (["--json", "{tmp}"], "argument --json: {tmp} is a directory"),
     (["--scenario", "S_NONE"], "argument --scenario: invalid choice: 'S_NONE'"),
     (["--filter", "fmi"], "argument --filter: invalid choice: 'fmi'"),
+    (["--filter", "feedback", "--filter-set", "torque_shar=0.3"],
+     "argument --filter-set: filter feedback: unknown Path Filter parameter 'torque_shar'; did "
+     "you mean torque_share?"),
+    (["--filter", "feedback", "--filter-set", "w_max=fast"],
+     "argument --filter-set: filter feedback: parameter w_max = 'fast' is not a number"),
+    (["--filter", "feedback", "--filter-set", "lead_angle=2"],
+     "parameter lead_angle = 2 is invalid: it must be in (0, 1.5708) rad"),
+    (["--filter", "feedback", "--filter-set", "T_yaw"], "argument --filter-set: 'T_yaw': expected "
+                                                        "NAME=VALUE"),
+    (["--filter-set", "w_max=5"], "argument --filter-set: --filter off has no parameters"),
+    (["--filter", "fmu", "--filter-set", "estimator=measured"],
+     "estimator 1 needs trail_c > 0 m"),
+    (["--filter", "feedback", "--filter-set", "estimator=kalman"],
+     "estimator = 'kalman' is invalid: it must be one of 'paper', 'measured'"),
     (["--scenario", "S_REV", "--direction", "1"], "S_REV"),
 ])
 def test_a_usage_error_is_one_line_naming_the_option(argv, words, tmp_path, capsys):

@@ -32,7 +32,7 @@ def launch(tmp_path, **args) -> str:
 @pytest.fixture(scope="module")
 def turn_bags(tmp_path_factory):
     return {f: launch(tmp_path_factory.mktemp(f"turn_{f}"), path_filter=f, mass=250,
-                      profile="S_TURN") for f in ("true", "false")}
+                      profile="S_TURN") for f in ("true", "false", "feedback")}
 
 
 def test_with_the_filter_the_250_kg_turn_on_the_spot_completes(turn_bags):
@@ -40,6 +40,14 @@ def test_with_the_filter_the_250_kg_turn_on_the_spot_completes(turn_bags):
     assert "devkit_250kg_filter-on_" in bag.path
     theta = bag.topics["/sim_truth"]["theta"]
     assert theta[-1] <= -0.9 * 2.5          # S_TURN commands -2.5 rad
+
+
+def test_with_the_feedback_filter_too_and_never_at_the_torque_limit(turn_bags):
+    bag = read_bag(turn_bags["feedback"])
+    assert "devkit_250kg_filter-feedback_" in bag.path
+    assert bag.topics["/sim_truth"]["theta"][-1] <= -0.95 * 2.5
+    engine = bag.topics["/engine_data"]
+    assert np.abs(engine["torque_left"]).max() < 8.0 and np.abs(engine["torque_right"]).max() < 8.0
 
 
 def test_without_it_the_casters_lock(turn_bags):

@@ -36,6 +36,12 @@ def test_valid_arguments_give_the_summary_and_create_the_bag_dir(tmp_path, capsy
         f"S_TURN at 250 kg, Path Filter on, sim_speed fast, bags in {bag_dir}")
 
 
+def test_the_feedback_filter_is_a_choice_of_path_filter(tmp_path, capsys):
+    args = [a for a in VALID if not a.startswith("--path_filter")]
+    assert check.main(args + ["--path_filter=Feedback", f"--bag_dir={tmp_path}"]) == 0
+    assert "Path Filter feedback" in capsys.readouterr().out
+
+
 def test_without_recording_the_bag_dir_is_left_alone(tmp_path):
     args = [a for a in VALID if not a.startswith("--record")]
     assert check.main(args + ["--record=false", f"--bag_dir={tmp_path / 'x'}"]) == 0
@@ -48,7 +54,7 @@ def test_without_recording_the_bag_dir_is_left_alone(tmp_path):
     ("--sim_speed=Fast", ["sim_speed:=Fast", "fast, realtime"]),
     ("--input=mouse", ["input:=mouse", "profile, joystick, keyboard"]),
     ("--profile=S_X", ["profile:=S_X", "S_FIELD"]),
-    ("--path_filter=1", ["path_filter:=1", "true, false"]),
+    ("--path_filter=1", ["path_filter:=1", "true, false, feedback"]),
 ])
 def test_a_bad_argument_is_one_line_naming_it(arg, words, tmp_path, capsys):
     name = arg.split("=")[0]

@@ -2,6 +2,7 @@
 bad bags give messages that name the bag and the topic."""
 from __future__ import annotations
 
+import csv
 import json
 import pathlib
 
@@ -56,7 +57,8 @@ def test_ratios_of_a_run_with_half_the_current(tmp_path, bag):
     half = tmp_path / "devkit_200kg_filter-on_x.bag"
     write_bag(half, scale=0.5)
     on, off = read_bag(str(half)), read_bag(bag)
-    assert run_facts(on) == {"mass_kg": 200.0, "filter": True}
+    assert run_facts(on) == {"mass_kg": 200.0, "filter": True, "side": "on",
+                             "filter_kind": "paper"}
     m_on = segment_metrics(on, find_segments(on), Vehicle())
     m_off = segment_metrics(off, find_segments(off), Vehicle())
     r = ratios(m_on, m_off)
@@ -166,3 +168,25 @@ def test_the_vehicle_constants_are_the_plants():
                                                r"finite number > 0") as caught:
             Vehicle(gauge=bad)
         assert isinstance(caught.value, AnalysisError) and caught.value.name == "gauge"
+
+
+def test_one_table_compares_both_filters_with_the_unfiltered_run(tmp_path, bag, capsys):
+    paper = tmp_path / "devkit_200kg_filter-on_z.bag"
+    feedback = tmp_path / "devkit_200kg_filter-feedback_z.bag"
+    write_bag(paper, scale=0.5)
+    write_bag(feedback, scale=0.25)
+    assert run_facts(read_bag(str(feedback)))["filter_kind"] == "feedback"
+    out = tmp_path / "out"
+    assert main([bag, str(paper), str(feedback), "--out", str(out), "--jobs", "1"]) == 0
+    printed = capsys.readouterr().out
+    assert "Without a filter, with the paper's and with the feedback filter" in printed
+    with open(out / "comparison.csv") as f:
+        rows = list(csv.DictReader(f))
+    turn = next(r for r in rows if r["kind"] == "turn_cw")
+    assert float(turn["peak paper/none"]) == 0.5 and float(turn["peak feedback/none"]) == 0.25
+    assert float(turn["rms feedback/none"]) == 0.25
+    assert float(turn["peak_A none"]) == 4 * float(turn["peak_A feedback"])
+    doc = json.loads((out / "summary.json").read_text())
+    assert {r["filter"] for r in doc["ratios_filter_over_no_filter"]} == {"paper", "feedback"}
+    assert {r["filter_kind"] for r in doc["runs"]} == {"none", "paper", "feedback"}
+    assert (out / "plots" / "fig13_state_200kg_turn_cw_after_forward.png").stat().st_size > 5000

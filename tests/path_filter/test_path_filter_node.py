@@ -170,6 +170,13 @@ def test_nan_command_is_refused_with_a_warning_and_no_output(ros_master):
     ("_T_phi:=-0.5", "parameter /pf_bad/T_phi = -0.5 is invalid: it must be a number > 0 s"),
     ("_x_c:=0", "parameter x_c = 0 is invalid: |x_c| must exceed trail_c"),
     ("_fmu_path:=/no/such.fmu", "/no/such.fmu"),
+    ("_estimator:=kalman", "parameter /pf_bad/estimator = 'kalman' is invalid: it must be one "
+                           "of 'paper', 'measured'"),
+    ("_estimator:=1", "parameter /pf_bad/estimator = 1 is invalid: it must be one of 'paper'"),
+    ("_estimator:=measured", "parameter trail_c = 0 is invalid: estimator 1 needs trail_c > 0 m"),
+    ("_torque_share:=1.5", "parameter /pf_bad/torque_share = 1.5 is invalid: it must be a "
+                           "number in (0, 1]"),
+    ("_measured_timeout:=0", "parameter /pf_bad/measured_timeout = 0 is invalid"),
 ])
 def test_invalid_parameter_ends_the_node_with_one_fatal_line(ros_master, arg, message):
     try:
@@ -214,3 +221,50 @@ def test_reconfigure_refuses_an_invalid_tuning_and_returns_the_good_one(ros_mast
         assert client.update_configuration({"T_phi": 20.0})["T_phi"] == 20.0   # old max was 10
         wait_for(lambda: "filter restarted (new tuning T_phi=20)" in node.output(), 10.0,
                  what="the restart")
+
+
+FEEDBACK = ["_estimator:=measured", "_trail_c:=0.04", "_w_max:=1.0", "_timeout:=60"]
+
+
+def test_the_feedback_filter_needs_measured_velocity_and_says_when_it_has_none(ros_master):
+    node = Node(ros_master, rosrun("__name:=pf_fb", *FEEDBACK, "velDes:=/fb/velDes",
+                                   "velDesFil:=/fb/velDesFil",
+                                   "measured_velocity:=/fb/measured_velocity"))
+    with node, Collector("/fb/velDesFil", TwistStamped) as out:
+        pub = rospy.Publisher("/fb/velDes", TwistStamped, queue_size=10)
+        meas = rospy.Publisher("/fb/measured_velocity", TwistStamped, queue_size=10)
+        connected(pub, out)
+        wait_for(lambda: "estimator measured (from /fb/measured_velocity)" in node.output(),
+                 20.0, what="node ready")
+        # commands, but nothing measured yet: it says so and keeps the vehicle at rest
+        publish_until(pub, lambda: command(0.3, 0.0), lambda: len(out.messages) > 5, 10.0,
+                      "outputs without measurements")
+        assert all(m.twist.linear.x == 0.0 for _, m in out.messages)
+        wait_for(lambda: "no measured_velocity yet: the feedback filter (estimator measured) "
+                         "cannot see the vehicle" in node.output(), 10.0, what="the warning")
+        # the vehicle's motion comes: it filters, accelerating within its budget
+        wait_for(lambda: meas.get_num_connections() > 0, 20.0, what="measured subscribed")
+        n = len(out.messages)
+
+        def both():
+            meas.publish(command(0.0, 0.0))    # the vehicle at rest, measured
+            return command(0.3, 0.0)
+        publish_until(pub, both, lambda: any(m.twist.linear.x > 0.0 for _, m in out.messages[n:]),
+                      10.0, "a moving output")
+        wait_for(lambda: "measured_velocity again: filtering" in node.output(), 10.0,
+                 what="filtering again")
+        moving = [m.twist.linear.x for _, m in out.messages[n:] if m.twist.linear.x > 0.0]
+        assert all(0.0 < v < 0.3 for v in moving[:5])     # it ramps, it does not jump
+        # the measurements stop: within measured_timeout (0.1 s) it is zero again
+        stream(pub, 0.3, 0.0, 1.0)
+        assert out.messages[-1][1].twist.linear.x == 0.0
+        assert node.output().count("no measured_velocity") == 2
+
+
+def test_the_papers_filter_subscribes_no_measured_velocity(ros_master):
+    with Node(ros_master, rosrun("__name:=pf_paper", "measured_velocity:=/pp/measured")) as node:
+        wait_for(lambda: "estimator paper" in node.output(), 20.0, what="node ready")
+        import rosgraph
+        state = rosgraph.Master("/probe").getSystemState()
+        subscribed = {topic for topic, nodes in state[1] if "/pf_paper" in nodes}
+        assert "/pp/measured" not in subscribed

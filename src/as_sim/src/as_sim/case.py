@@ -85,13 +85,15 @@ def run_case(case: Case, fmu_path: str | None = None) -> dict[str, Any]:
         measures(run) of the run (see there).
 
     Raises:
-        MilError: an unknown scenario or filter, a parameter its rules refuse,
-            a missing FMU.
+        MilError: an unknown scenario or filter, a seed that is no integer
+            >= 0, a parameter its rules refuse, a missing FMU.
         PlantParameterError: a plant parameter out of its range.
         PlantError: the model refused a step.
     """
     if case.filter not in CASE_FILTERS:
         raise MilError(f"unknown filter {case.filter!r}; use one of {', '.join(CASE_FILTERS)}")
+    if isinstance(case.seed, bool) or not isinstance(case.seed, int) or case.seed < 0:
+        raise MilError(f"seed {case.seed!r} is invalid: it must be an integer >= 0")
     try:
         profile = scenario(case.scenario)
     except ProfileError as error:
@@ -255,3 +257,78 @@ def target_failures(figures: Mapping[str, Any]) -> list[str]:
         if not ok:
             failed.append(f"{words}: {key} = {value:.4g}")
     return failed
+
+
+# The worst of the seeds is what a target must survive: the largest of the
+# figures bounded from above, the smallest of those bounded from below.
+def _worst(key: str, values: list[Any]) -> Any:
+    values = [v for v in values if v is not None]
+    if not values:
+        return None
+    return min(values) if TARGETS[key][0] == ">=" else max(values)
+
+
+def target_table(masses: list[float], seeds: list[int],
+                 filters: tuple[str, ...] = ("paper", "feedback", "off")) -> list[dict[str, Any]]:
+    """Issue 10's target figures on S_FIELD, per filter and mass, the worst
+    over `seeds` (the unfiltered run against itself gives its own figures:
+    ratios of 1).
+
+    Returns:
+        One row per (filter, mass): filter, mass_kg, seeds, every key of
+        TARGETS, and flips_agree (every seed's casters flipped the same ways).
+    """
+    rows = []
+    for kind in filters:
+        for mass in masses:
+            figs = []
+            for seed in seeds:
+                base = run_case(Case("S_FIELD", mass, seed, "off"))
+                case = base if kind == "off" else run_case(Case("S_FIELD", mass, seed, kind))
+                figs.append(target_measures(case, base))
+            row: dict[str, Any] = {"filter": kind, "mass_kg": mass,
+                                   "seeds": ",".join(str(s) for s in seeds)}
+            for key in TARGETS:
+                row[key] = _worst(key, [f[key] for f in figs])
+            ways = [f["reversal_flip_directions"] for f in figs]
+            row["flips_agree"] = all(w == ways[0] for w in ways)
+            row["misses"] = len(target_failures(row))
+            rows.append(row)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m as_sim.case`: issue 10's target table as Markdown.
+
+    Returns:
+        0; 2 for a bad command line; 130 interrupted.
+    """
+    import argparse
+    import sys
+    p = argparse.ArgumentParser(prog="python -m as_sim.case", description=target_table.__doc__)
+    p.add_argument("--mass", default="150,200,250", help="kg, comma-separated")
+    p.add_argument("--seed", default="1,2,3", help="comma-separated")
+    args = p.parse_args(argv)
+    try:
+        masses = [float(x) for x in args.mass.split(",")]
+        seeds = [int(x) for x in args.seed.split(",")]
+    except ValueError:
+        p.error("--mass takes numbers, --seed integers, comma-separated")
+    try:
+        rows = target_table(masses, seeds)
+    except (MilError, ValueError) as error:
+        p.error(str(error))
+    except KeyboardInterrupt:
+        print("python -m as_sim.case: interrupted", file=sys.stderr)
+        return 130
+    keys = ["filter", "mass_kg", *TARGETS, "flips_agree", "misses"]
+    print("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys))
+    for row in rows:
+        cells = [("–" if row[k] is None else f"{row[k]:.3g}" if isinstance(row[k], float)
+                  else str(row[k])) for k in keys]
+        print("| " + " | ".join(cells) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -85,8 +85,16 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--direction", type=int, choices=(-1, 1), help="S_TURN: -1 CW, +1 CCW")
     p.add_argument("--mass", type=_mass, default=250.0,
                    help=f"total mass, kg ({plant_spec('m').allowed()})")
-    p.add_argument("--filter", choices=FILTERS, default="off")
-    p.add_argument("--fmu", help="the Path Filter FMU for --filter fmu (default: the built one)")
+    p.add_argument("--filter", choices=FILTERS, default="off",
+                   help="off; fmu or reference: the paper's Path Filter (PathFilter.fmu, or "
+                        "its Python reference); feedback or feedback-reference: the feedback "
+                        "filter (estimator measured, path_filter's config/feedback.yaml), fed "
+                        "the measured motion at 100 Hz, one sample late")
+    p.add_argument("--fmu", help="the Path Filter FMU for --filter fmu or feedback (default: the "
+                                 "built one)")
+    p.add_argument("--filter-set", action="append", default=[], metavar="NAME=VALUE",
+                   help="a Path Filter parameter on top of the filter's settings (repeatable; "
+                        "path_filter_node's parameters, e.g. torque_share=0.3)")
     p.add_argument("--seed", type=_number(lambda s: s >= 0, "an integer >= 0", int),
                    default=1, help="seed of the micro-slip noise")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -114,6 +122,24 @@ def _plant_params(p: argparse.ArgumentParser, args: argparse.Namespace) -> Plant
         p.error(f"argument --set: {error}")
 
 
+def _filter_params(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, str]:
+    values: dict[str, str] = {}
+    for item in args.filter_set:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            p.error(f"argument --filter-set: {item!r}: expected NAME=VALUE")
+        values[name.strip()] = value.strip()
+    if values and args.filter == "off":
+        p.error("argument --filter-set: --filter off has no parameters; choose a filter")
+    if values:
+        from .mil import filter_values
+        try:
+            filter_values(args.filter, values)
+        except AsSimError as error:
+            p.error(f"argument --filter-set: {error}")
+    return values
+
+
 def main(argv: list[str] | None = None) -> int:
     """The command; returns the exit status (see the module's docstring)."""
     try:
@@ -129,6 +155,7 @@ def _main(argv: list[str] | None) -> int:
     p = parser()
     args = p.parse_args(argv)
     params = _plant_params(p, args)
+    filter_params = _filter_params(p, args)
     try:
         kwargs = {"direction": args.direction} if args.direction is not None else {}
         profile = scenario(args.scenario, **kwargs)
@@ -137,7 +164,7 @@ def _main(argv: list[str] | None) -> int:
         p.error(str(error))
     try:
         run = run_mil(profile, params, args.filter, args.seed, args.duration, args.fmu,
-                      progress=True)
+                      progress=True, filter_params=filter_params)
         result = summary(run)
         for path, write in ((args.csv, write_csv), (args.plot, plot)):
             if path:
@@ -156,6 +183,7 @@ def _main(argv: list[str] | None) -> int:
           f"seed={result['seed']}: "
           f"{ {True: 'turned', False: 'did not turn', None: 'no turn commanded'}[result['turned']]}, "
           f"yaw {result['yaw_reached_rad']:+.3f} of {result['yaw_desired_rad']:+.3f} rad, "
-          f"peak current {max(result['peak_current_A']):.1f} A, flips: {flips}, "
+          f"peak current {max(result['peak_current_A']):.1f} A, "
+          f"{result['time_at_torque_limit_s']:.2f} s at the torque limit, flips: {flips}, "
           f"{result['real_time_factor']:.0f}x real time")
     return 0

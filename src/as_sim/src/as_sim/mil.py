@@ -47,7 +47,7 @@ MAX_STEPS = 2_000_000  # a run records every step (~0.45 kB each): about 0.9 GB 
 CHUNK = 5000           # steps per call of the C loop: the progress bar and Ctrl-C get a look in
 
 
-def filter_values(kind: str, overrides: Mapping[str, float] | None = None) -> dict[str, float]:
+def filter_values(kind: str, overrides: Mapping[str, Any] | None = None) -> dict[str, float]:
     """The Path Filter parameters of a run's filter: the FMU's defaults (the
     paper's filter), the feedback settings for the feedback filter, and
     `overrides` (a tuning) on top.
@@ -165,7 +165,7 @@ class _FmuFilter(_NoFilter):
 
 
 def make_filter(kind: str, profile: Profile, h: float, fmu_path: str | None = None,
-                filter_params: Mapping[str, float] | None = None) -> _NoFilter:
+                filter_params: Mapping[str, Any] | None = None) -> _NoFilter:
     """The filter of a run (one of FILTERS), with `filter_params` on top of its settings.
 
     Raises:
@@ -227,7 +227,7 @@ def measured_every(rate: float, h: float) -> int:
 
 def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "off",
             seed: int = 1, duration: float | None = None, fmu_path: str | None = None,
-            progress: bool = False, filter_params: Mapping[str, float] | None = None,
+            progress: bool = False, filter_params: Mapping[str, Any] | None = None,
             measured_rate: float = MEASURED_RATE, loop: str = "c") -> MilRun:
     """Run `profile` on the vehicle model.
 
@@ -393,9 +393,12 @@ def summary(run: MilRun) -> dict:
         "peak_current_A": [round(float(current[:, 0].max()), 3),
                            round(float(current[:, 1].max()), 3)],
         "peak_torque_Nm": round(float(np.abs(s["T"]).max()), 3),
+        "time_at_torque_limit_s": round(float(
+            np.any(np.abs(s["T"]) >= run.params.T_max - 1e-6, axis=1).sum() * h), 6),
         "flip_times_s": dict(zip(CASTERS, flip_times(run.t, run.state["phi"]), strict=True)),
         "final_caster_angles_rad": [round(float(a), 4) for a in s["phi"][-1]],
         "real_time_factor": round(run.real_time_factor, 1),
+        "filter_params": run.extra.get("filter_params", {}),
     }
 
 

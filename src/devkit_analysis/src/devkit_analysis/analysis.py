@@ -38,7 +38,10 @@ from .bagio import COMMAND, ENGINE, FILTERED, GAP_FACTOR, TRUTH, BagData
 from .errors import VehicleError
 
 CASTERS = ("LF", "RF", "LB", "RB")
-FILTER_TAG = r"filter-(on|off)(?![A-Za-z0-9])"   # in a bag's name, as the launch writes it
+FILTER_TAG = r"filter-(on|off|feedback)(?![A-Za-z0-9])"  # in a bag's name, as the launch writes it
+# The filter of a run by its tag: none, the paper's Path Filter, the feedback filter.
+FILTER_KINDS = {"off": "none", "on": "paper", "feedback": "feedback"}
+SIDES = ("off", "on", "feedback")  # a run's side in a comparison, as its tag says
 TAIL = 1.0
 """s after the last segment's return to rest that its window runs on: the
 vehicle stops, and its currents settle, within it."""
@@ -173,12 +176,15 @@ def run_facts(bag: BagData) -> dict:
         bag: the run.
 
     Returns:
-        {"mass_kg": float or None, "filter": bool}
+        {"mass_kg": float or None, "filter": bool, "side": "off", "on" or
+        "feedback" (SIDES), "filter_kind": "none", "paper" or "feedback"}; a
+        run whose name does not tell, with /velDesFil, counts as the paper's.
     """
     m = re.search(r"(\d+(?:\.\d+)?)kg", bag.name)
     on = re.search(FILTER_TAG, bag.name)
-    filtered = on.group(1) == "on" if on else FILTERED in bag.topics
-    return {"mass_kg": float(m.group(1)) if m else None, "filter": filtered}
+    side = on.group(1) if on else ("on" if FILTERED in bag.topics else "off")
+    return {"mass_kg": float(m.group(1)) if m else None, "filter": side != "off",
+            "side": side, "filter_kind": FILTER_KINDS[side]}
 
 
 def filter_notes(bag: BagData, facts: dict) -> list[str]:
@@ -191,8 +197,8 @@ def filter_notes(bag: BagData, facts: dict) -> list[str]:
     has = FILTERED in bag.topics
     said = re.search(FILTER_TAG, bag.name)
     if said and facts["filter"] and not has:
-        return [(f"{bag.path}: named filter-on but holds no {FILTERED}: the Path Filter "
-                 f"published nothing, so no segment of it has the filtered command")]
+        return [(f"{bag.path}: named filter-{facts['side']} but holds no {FILTERED}: the Path "
+                 f"Filter published nothing, so no segment of it has the filtered command")]
     if said and not facts["filter"] and has:
         return [(f"{bag.path}: named filter-off but holds {FILTERED}: taken as a run without "
                  f"the Path Filter, as its name says")]

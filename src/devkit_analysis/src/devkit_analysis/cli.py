@@ -27,7 +27,15 @@ import sys
 from dataclasses import fields
 from typing import NoReturn
 
-from .analysis import MAX_GAP, RunAnalysis, Vehicle, analyse_run, as_dict, ratios
+from .analysis import (
+    FILTER_KINDS,
+    MAX_GAP,
+    RunAnalysis,
+    Vehicle,
+    analyse_run,
+    as_dict,
+    ratios,
+)
 from .bagio import BagData, read_bag
 from .errors import AnalysisError, UsageError, VehicleError
 from .report import (
@@ -48,7 +56,7 @@ EXIT_STATUS = """exit status:
   130 interrupted (Ctrl-C)"""
 
 PROG = "analyze_bags"
-RATIO_KEYS = ("mass_kg", "with", "without", "index", "kind", "after",
+RATIO_KEYS = ("mass_kg", "filter", "with", "without", "index", "kind", "after",
               "peak_current_left_A", "peak_current_right_A", "rms_current_A",
               "time_at_torque_limit_s", "time_to_command_s", "oscillation_amplitude")
 
@@ -248,8 +256,10 @@ def analyse_all(jobs: list[tuple], n_jobs: int) -> list[RunAnalysis | str]:
 
 
 def pair_ratios(runs: list[RunAnalysis]) -> tuple[dict, list[dict], list[str]]:
-    """Runs paired by mass (with / without the filter), the ratio rows of each
-    pair, and a line for every run left unpaired because another took its place.
+    """Runs grouped by mass (without a filter, with the paper's, with the
+    feedback filter: SIDES), the ratio rows of each filtered run against the
+    unfiltered one, and a line for every run left out because another of its
+    side took its place.
 
     Args:
         runs: the analysed runs.
@@ -257,20 +267,72 @@ def pair_ratios(runs: list[RunAnalysis]) -> tuple[dict, list[dict], list[str]]:
     pairs: dict = {}
     notes = []
     for r in runs:
-        side = "on" if r.facts["filter"] else "off"
+        side = r.facts["side"]
         pair = pairs.setdefault(r.facts["mass_kg"], {})
         if side in pair:
-            notes.append(f"{r.bag.path}: a second run {'with' if side == 'on' else 'without'} "
-                         f"the filter at this mass; the ratios use {pair[side].bag.path}")
+            notes.append(f"{r.bag.path}: a second run {SIDE_WORDS[side]} at this mass; the "
+                         f"comparison uses {pair[side].bag.path}")
             continue
         pair[side] = r
     rows = []
     for mass, pair in pairs.items():
-        if "on" in pair and "off" in pair:
-            for row in ratios(pair["on"].metrics, pair["off"].metrics):
-                rows.append({"mass_kg": mass, "with": pair["on"].bag.name,
-                             "without": pair["off"].bag.name, **row})
+        for side in ("on", "feedback"):
+            if side in pair and "off" in pair:
+                for row in ratios(pair[side].metrics, pair["off"].metrics):
+                    rows.append({"mass_kg": mass, "filter": FILTER_KINDS[side],
+                                 "with": pair[side].bag.name, "without": pair["off"].bag.name,
+                                 **row})
     return pairs, rows, notes
+
+
+def comparison(pairs: dict) -> list[dict]:
+    """One row per mass and segment: the unfiltered run, the paper's filter and
+    the feedback filter side by side (whichever the bags hold), with the
+    filters' ratios to the unfiltered run (issue 10's table).
+
+    Args:
+        pairs: as pair_ratios gives them.
+    """
+    rows = []
+    for mass, pair in pairs.items():
+        base = pair.get("off") or next(iter(pair.values()))
+        for i, seg in enumerate(base.metrics):
+            row: dict = {"mass_kg": mass, "index": seg.index, "kind": seg.kind,
+                         "after": seg.after}
+            for side, run in pair.items():
+                m = run.metrics[i] if i < len(run.metrics) else None
+                if m is None or (m.kind, m.after) != (seg.kind, seg.after) or not m.complete:
+                    continue
+                name = FILTER_KINDS[side]
+                peak = max(m.peak_current_left_A or 0.0, m.peak_current_right_A or 0.0)
+                row[f"peak_A {name}"] = peak
+                row[f"rms_A {name}"] = m.rms_current_A
+                row[f"at_limit_s {name}"] = m.time_at_torque_limit_s
+                flips = [x for x in m.flip_times_s.values() if x is not None]
+                row[f"last_flip_s {name}"] = max(flips) if flips else None
+                if seg.kind.startswith("turn"):
+                    row[f"yaw {name}"] = m.yaw_fraction
+                    row[f"travel_m {name}"] = m.centre_travel_m
+            for name in ("paper", "feedback"):
+                for what in ("peak_A", "rms_A"):
+                    a, b = row.get(f"{what} {name}"), row.get(f"{what} none")
+                    if a is not None and b:
+                        row[f"{what.split('_')[0]} {name}/none"] = round(a / b, 4)
+            rows.append(row)
+    return rows
+
+
+COMPARISON_KEYS = ("mass_kg", "index", "kind", "after",
+                   "peak_A none", "peak_A paper", "peak_A feedback",
+                   "peak paper/none", "peak feedback/none",
+                   "rms_A none", "rms_A paper", "rms_A feedback",
+                   "rms paper/none", "rms feedback/none",
+                   "at_limit_s none", "at_limit_s paper", "at_limit_s feedback",
+                   "last_flip_s none", "last_flip_s paper", "last_flip_s feedback",
+                   "yaw none", "yaw paper", "yaw feedback",
+                   "travel_m none", "travel_m paper", "travel_m feedback")
+SIDE_WORDS = {"off": "without the filter", "on": "with the paper's filter",
+              "feedback": "with the feedback filter"}
 
 
 def draw_plots(pairs: dict, vehicle: Vehicle, folder: pathlib.Path) -> list[str]:
@@ -347,6 +409,8 @@ def run(args: argparse.Namespace) -> int:
                 f.write("\nNot analysed (no number given, left out of the ratios):\n\n" +
                         "".join(f"- {line}\n" for line in left_out))
         write_table(ratio_rows, RATIO_KEYS, out / "ratios")
+        compared = comparison(pairs)
+        write_table(compared, COMPARISON_KEYS, out / "comparison")
         plots = draw_plots(pairs, vehicle, out / "plots")
         write_json(out / "summary.json", runs, failed, ratio_rows, plots, status)
     except OSError as error:
@@ -355,8 +419,12 @@ def run(args: argparse.Namespace) -> int:
     if ratio_rows:
         print("Ratios, filter / no filter:\n")
         print(markdown(ratio_rows, RATIO_KEYS))
-    print(f"tables: {out}/summary.md, {out}/ratios.md, {out}/summary.json; "
-          f"plots: {out}/plots/ ({len(plots)})")
+    if any(len(pair) > 1 for pair in pairs.values()):
+        print("Without a filter, with the paper's and with the feedback filter:\n")
+        print(markdown(compared, [k for k in COMPARISON_KEYS
+                                  if any(k in row for row in compared)]))
+    print(f"tables: {out}/summary.md, {out}/ratios.md, {out}/comparison.md, "
+          f"{out}/summary.json; plots: {out}/plots/ ({len(plots)})")
     whole = sum(len(r.complete) for r in runs)
     total = sum(len(r.metrics) for r in runs)
     print(f"{PROG}: {len(bags)} bags, {len(failed)} unreadable; {total} segments, {whole} whole, "

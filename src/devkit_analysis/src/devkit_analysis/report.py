@@ -93,15 +93,21 @@ def _segment_start(run: RunAnalysis, kind: str, after: str | None = None) -> flo
     return None
 
 
+# How each side of a comparison is drawn: its words and line style.
+SIDE_STYLES = {"off": ("no filter", "--"), "on": ("paper's filter", "-"),
+               "feedback": ("feedback filter", "-.")}
+
+
 def _aligned(pair: dict[str, RunAnalysis], kind: str,
              after: str | None) -> Iterator[tuple[str, str, RunAnalysis, float]]:
-    """(label, line style, run, segment start) of each run of the pair that has
-    the segment whole: without the filter dashed, with it solid."""
-    for label, style in (("off", "--"), ("on", "-")):
-        run = pair.get(label)
+    """(words, line style, run, segment start) of each run of the pair that has
+    the segment whole: without a filter dashed, with the paper's solid, with
+    the feedback filter dash-dotted."""
+    for side, (words, style) in SIDE_STYLES.items():
+        run = pair.get(side)
         t0 = _segment_start(run, kind, after) if run is not None else None
         if run is not None and t0 is not None:
-            yield label, style, run, t0
+            yield words, style, run, t0
 
 
 def plot_currents(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
@@ -111,7 +117,7 @@ def plot_currents(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
     limit (where the drives saturate).
 
     Args:
-        pair: {"on": run, "off": run}, either may be missing.
+        pair: {"off": run, "on": run, "feedback": run}, any may be missing.
         kind, after: the segment (its kind, and the kind before it).
         path: the PNG to write.
         vehicle: for the current limit.
@@ -125,10 +131,8 @@ def plot_currents(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
     for label, style, run, t0 in _aligned(pair, kind, after):
         e = run.bag.topics[ENGINE]
         sel = (e.t >= t0 - 0.5) & (e.t <= t0 + 3.0)
-        ax.plot(e.t[sel] - t0, e["current_left"][sel], "C0" + style,
-                label=f"left, filter {label}")
-        ax.plot(e.t[sel] - t0, e["current_right"][sel], "C3" + style,
-                label=f"right, filter {label}")
+        ax.plot(e.t[sel] - t0, e["current_left"][sel], "C0" + style, label=f"left, {label}")
+        ax.plot(e.t[sel] - t0, e["current_right"][sel], "C3" + style, label=f"right, {label}")
         drawn = True
     if not drawn:
         plt.close(fig)
@@ -141,7 +145,8 @@ def plot_currents(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
     ax.set_ylabel("motor current, A")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title("Motor currents with (solid) and without (dashed) the Path Filter")
+    ax.set_title("Motor currents: no filter (dashed), the paper's Path Filter (solid), "
+                 "the feedback filter (dash-dot)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -153,7 +158,7 @@ def plot_state(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
     """Fig. 13: desired, filtered and measured v and w around a segment's start.
 
     Args:
-        pair: {"on": run, "off": run}, either may be missing.
+        pair: {"off": run, "on": run, "feedback": run}, any may be missing.
         kind, after: the segment (its kind, and the kind before it).
         path: the PNG to write.
         vehicle: for the measured state from the motor speeds.
@@ -170,14 +175,14 @@ def plot_state(pair: dict[str, RunAnalysis], kind: str, path: pathlib.Path,
         for ax, key, meas in ((axes[0], "v", v_m), (axes[1], "w", w_m)):
             c = bag.topics[COMMAND]
             sel = (c.t >= t0 - 0.5) & (c.t <= t0 + 3.0)
-            if label == "on":
+            if not drawn:
                 ax.plot(c.t[sel] - t0, c[key][sel], "k:", label="desired")
-                if FILTERED in bag.topics:
-                    f = bag.topics[FILTERED]
-                    fs = (f.t >= t0 - 0.5) & (f.t <= t0 + 3.0)
-                    ax.plot(f.t[fs] - t0, f[key][fs], "C2-", label="filtered")
+            if run.facts["filter"] and FILTERED in bag.topics:
+                f = bag.topics[FILTERED]
+                fs = (f.t >= t0 - 0.5) & (f.t <= t0 + 3.0)
+                ax.plot(f.t[fs] - t0, f[key][fs], "C2" + style, label=f"filtered, {label}")
             ms = (t_m >= t0 - 0.5) & (t_m <= t0 + 3.0)
-            ax.plot(t_m[ms] - t0, meas[ms], "C0" + style, label=f"measured, filter {label}")
+            ax.plot(t_m[ms] - t0, meas[ms], "C0" + style, label=f"measured, {label}")
         drawn = True
     if not drawn:
         plt.close(fig)
