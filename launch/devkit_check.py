@@ -28,7 +28,7 @@ import sys
 CHOICES = {
     "input": ("profile", "joystick", "keyboard"),
     "sim_speed": ("fast", "realtime"),
-    "path_filter": ("true", "false"),
+    "path_filter": ("true", "false", "feedback"),
     "record": ("true", "false"),
 }
 
@@ -126,7 +126,7 @@ def check(args: argparse.Namespace) -> str:
     Raises:
         LaunchArgError: the first invalid argument.
     """
-    path_filter = check_choice("path_filter", args.path_filter) == "true"
+    path_filter = check_choice("path_filter", args.path_filter)
     record = check_choice("record", args.record) == "true"
     mode = check_choice("input", args.input)
     speed = check_choice("sim_speed", args.sim_speed)
@@ -134,8 +134,9 @@ def check(args: argparse.Namespace) -> str:
     model = [name.replace("_", " ") for name in ("compliance", "load_transfer")
              if check_model_switch(name, getattr(args, name))]
     what = check_profile(args.profile) if mode == "profile" else mode
+    words = {"true": "on", "false": "off", "feedback": "feedback"}[path_filter]
     summary = (f"{what} at {mass:g} kg{''.join(', ' + m for m in model)}, Path Filter "
-               f"{'on' if path_filter else 'off'}, sim_speed {speed}")
+               f"{words}, sim_speed {speed}")
     if record:
         summary += f", bags in {prepare_bag_dir(args.bag_dir)}"
     return summary
