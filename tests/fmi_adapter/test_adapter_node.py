@@ -189,6 +189,7 @@ def test_launch_file_runs_the_node(ros_master):
     (["_bypass:=2.5"], "ROS parameter /bad/bypass = 2.5 cannot set 'bypass': variable "
                        "'bypass' is a Boolean; 2.5 is not true or false"),
     (["_fmu_path:=/no/such.fmu"], "FMU file not found: /no/such.fmu"),
+    (["_y:=3"], "ROS parameter /bad/y = 3 cannot set 'y': 'y' is a calculated output of"),
 ])
 def test_a_bad_parameter_is_one_fatal_line_and_exit_status_1(ros_master, args, fatal):
     cmd = rosrun(*([] if any(a.startswith("_fmu_path") for a in args)

@@ -51,15 +51,28 @@ def test_what_a_boolean_accepts(value, expected):
 
 
 def test_integers_and_reals_take_exact_numbers_only():
+    # PathFilter.fmu's estimator: an Integer parameter (TransportDelay has none to set)
+    with FMIAdapter(built_fmu("path_filter", "PathFilter.fmu"), 0.001) as a:
+        a.set_initial_value("estimator", 1.0)  # a float with a whole value is that integer
+        assert a.get_value("estimator") == 1
+        a.set_initial_value("estimator", np.int64(2**31 - 1))
+        assert a.get_value("estimator") == 2**31 - 1
     with FMIAdapter(DELAY[3], 0.001) as a:
-        a.set_initial_value("steps", 7.0)      # a float with a whole value is that integer
-        assert a.get_value("steps") == 7
-        a.set_initial_value("steps", np.int64(2**31 - 1))
-        assert a.get_value("steps") == 2**31 - 1
         a.set_initial_value("d", np.float32(0.5))
         assert a.get_value("d") == 0.5
         a.set_initial_value("d", 3)
         assert a.get_value("d") == 3.0
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_calculated_output_cannot_be_set(version):
+    # FMI: only inputs, parameters and variables with initial exact/approx may
+    # be set before the start; the FMU would ignore the value without a word.
+    with FMIAdapter(DELAY[version], 0.001) as a:
+        for name in ("y", "steps"):
+            with pytest.raises(VariableUsageError, match=f"'{name}' is a calculated output of "
+                               ".*TransportDelay.fmu.*cannot be set"):
+                a.set_initial_value(name, 3)
 
 
 @pytest.mark.parametrize("version", [2, 3])

@@ -396,6 +396,11 @@ class FMIAdapter:
         if var.variability == "constant":
             raise VariableUsageError(f"{name!r} is a constant of {self.fmu_path} and cannot "
                                      "be set")
+        if not var.settable_before_start:
+            raise VariableUsageError(
+                f"{name!r} is a calculated {var.causality} of {self.fmu_path} (initial="
+                f"{var.initial or 'calculated'!r}): the model computes its value, it cannot "
+                "be set")
         value = var.convert(value)
         assert var.write is not None  # a variable without a kind was refused above
         var.write((value,))

@@ -37,13 +37,15 @@ class Variable:
         instance: the running FMU, for the reader and writer.
     """
 
-    __slots__ = ("name", "kind", "causality", "variability", "vr", "start", "read", "write")
+    __slots__ = ("name", "kind", "causality", "variability", "initial", "vr", "start", "read",
+                 "write")
 
     def __init__(self, v: Any, instance: FMUInstance):
         self.name: str = v.name
         self.kind: str | None = KIND_OF_TYPE.get(v.type)
         self.causality: str = v.causality
         self.variability: str = v.variability
+        self.initial: str | None = getattr(v, "initial", None)
         self.vr: int = v.valueReference
         self.start = v.start
         self.read: Callable[[], Any] | None = None
@@ -51,6 +53,20 @@ class Variable:
         if self.kind is not None:
             self.read = instance.make_reader(self.kind, self.vr, f"get_value({self.name!r})")
             self.write = instance.make_writer(self.kind, [self.vr], f"setting {self.name!r}")
+
+    @property
+    def settable_before_start(self) -> bool:
+        """Whether the standard lets an importer set it in initialisation mode:
+        inputs, parameters (fixed or tunable), and any variable whose start
+        value is ``initial="exact"`` or ``"approx"``. A calculated variable
+        (an output or local without such a start, a calculated parameter)
+        gets its value from the model: setting it is an error of the
+        importer that many FMUs ignore silently."""
+        if self.variability == "constant" or self.causality == "independent":
+            return False
+        if self.causality in ("input", "parameter"):
+            return True
+        return self.initial in ("exact", "approx")
 
     def _refuse(self, value: Any) -> VariableUsageError:
         kind = self.kind or "variable of no known type"
