@@ -166,6 +166,8 @@ ROSRUN_REFUSED = [
     (("as_sim", "engine_sim_node"), ["_cmd_timeout:=0"], "cmd_timeout"),
     (("as_sim", "engine_sim_node"), ["_seed:=abc"], "seed"),
     (("as_sim", "engine_sim_node"), ["_mass:=abc"], "m"),
+    # beyond XML-RPC's integers: rospy.init_node itself would die in a traceback
+    (("as_sim", "engine_sim_node"), ["_seed:=99999999999999999999"], "seed"),
     (("as_sim", "engine_sim_node"), ["_publish_clock:=true", "_clock_period:=0"],
      "clock_period"),
     (("as_sim", "engine_sim_node"), ["_publish_clock:=true", "_real_time_factor:=-1"],

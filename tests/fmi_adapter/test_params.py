@@ -117,3 +117,13 @@ def test_a_number_in_exponent_form_from_rosparam_text_is_a_number():
             check_value(RATE, text, "/node/rate")
     with pytest.raises(ParameterError):
         check_value(SEED, "3")  # integers stay strict: YAML reads 3 as 3 already
+
+
+def test_an_integer_no_ros_parameter_can_hold_is_named_before_init_node():
+    from fmi_adapter.params import oversized_int_params
+    assert oversized_int_params(["_seed:=7", "_w_max:=1e2", "__name:=x", "x:=y"]) is None
+    message = oversized_int_params(["_rate:=5", "_seed:=99999999999999999999"])
+    assert message == ("parameter ~seed = 99999999999999999999 is invalid: a ROS parameter "
+                       "holds integers in [-2147483648, 2147483647] (XML-RPC)")
+    assert oversized_int_params(["_n:=-2147483649"]) is not None
+    assert oversized_int_params(["_n:=2147483647", "_flag:=true"]) is None

@@ -32,7 +32,7 @@ NODE_PARAMS: tuple[Param, ...] = (
     Param("rate", 100.0, float, "Hz", 0.0, 1000.0, low_open=True, doc="engine data rate"),
     Param("cmd_timeout", 0.5, float, "s", 0.0, 3600.0, low_open=True,
           doc="an older command stops the vehicle"),
-    Param("seed", 1, int, "", 0, None, doc="micro-slip noise seed"),
+    Param("seed", 1, int, "", 0, 2**31 - 1, doc="micro-slip noise seed"),
     Param("caster_angle", 0.0, float, "rad", -math.pi, math.pi, doc="initial caster angle"),
     Param("publish_clock", False, bool, doc="be the clock master"),
     Param("clock_period", 0.005, float, "s", 0.0, 1.0, low_open=True,

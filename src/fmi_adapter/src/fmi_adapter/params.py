@@ -210,6 +210,28 @@ def warn_unknown(known: Iterable[str], ignore: Callable[[str], bool] | None = No
     return list(unknown)
 
 
+XMLRPC_INT = (-2**31, 2**31 - 1)  # the integers a ROS parameter can hold (XML-RPC i4)
+
+
+def oversized_int_params(argv: Sequence[str]) -> str | None:
+    """The message for the first ``_name:=value`` argument whose value YAML
+    reads as an integer that no ROS parameter can hold, or None."""
+    import yaml
+    for arg in argv:
+        if not arg.startswith("_") or ":=" not in arg:
+            continue
+        key, _, text = arg.partition(":=")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            continue
+        if isinstance(value, int) and not isinstance(value, bool) \
+                and not XMLRPC_INT[0] <= value <= XMLRPC_INT[1]:
+            return (f"parameter ~{key[1:]} = {text} is invalid: a ROS parameter holds integers "
+                    f"in [{XMLRPC_INT[0]}, {XMLRPC_INT[1]}] (XML-RPC)")
+    return None
+
+
 def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
              errors: tuple[type[BaseException], ...] = (), close: Callable[[Any], Any] | None = None,
              anonymous: bool = False) -> int:
@@ -220,7 +242,14 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
     SIGINT and SIGTERM shut the node down as rospy's own handlers would, but
     from a thread of their own (:func:`install_shutdown_signals`).
     """
+    import sys
+
     import rospy
+    too_large = oversized_int_params(sys.argv[1:])
+    if too_large:
+        # rospy.init_node would die in XML-RPC with an OverflowError traceback
+        print(f"[FATAL] {name}: {too_large}", file=sys.stderr)
+        return 1
     rospy.init_node(name, anonymous=anonymous, disable_signals=True)
     install_shutdown_signals()
     refused: tuple[type[BaseException], ...] = (ParameterError, *errors)
