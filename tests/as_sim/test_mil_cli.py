@@ -144,6 +144,23 @@ def test_an_unwritable_output_is_a_run_error(tmp_path, capsys, monkeypatch):
                                       "Permission denied\n"
 
 
+def test_outputs_write_through_a_link_and_never_replace_a_device(tmp_path, capsys):
+    target = tmp_path / "real.json"
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    assert main(["--duration", "0.1", "--json", str(link)]) == 0
+    assert link.is_symlink() and json.loads(target.read_text())["scenario"] == "S_TURN"
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    assert main(["--duration", "0.1", "--csv", str(fifo)]) == 2
+    assert f"{fifo} is not a regular file" in capsys.readouterr().err
+    assert fifo.exists() and not fifo.is_file()          # still the pipe
+    with pytest.raises(OSError, match="not a regular file"):
+        with written_atomically(str(fifo)):
+            pass
+    assert not fifo.is_file()
+
+
 # ------------------------------------------------------------ interrupted runs and writes
 
 def test_ctrl_c_mid_run_is_one_line_exit_130_and_no_output(tmp_path):

@@ -197,6 +197,8 @@ def status_of(argv: list[str]) -> int:
                            "(see analyze_bags --help)")),
     (["--time", "wall"], ("argument --time: invalid choice: 'wall' (choose from 'header', "
                           "'record') (see analyze_bags --help)")),
+    (["--out", ""], ("argument --out: an empty name is no folder (for this folder, give .) "
+                     "(see analyze_bags --help)")),
 ])
 def test_bad_options_are_one_line_and_exit_2(tmp_path, good, capsys, argv, message):
     status = status_of([good, "--out", str(tmp_path / "o"), *argv])

@@ -61,6 +61,9 @@ def output(kind: str) -> Callable[[str], str]:
         folder = os.path.dirname(os.path.abspath(path))
         if os.path.isdir(path):
             raise argparse.ArgumentTypeError(f"{path} is a directory; give a file name")
+        if os.path.exists(path) and not os.path.isfile(path):
+            raise argparse.ArgumentTypeError(f"{path} is not a regular file (a device or a "
+                                             "pipe); give a file name")
         if not os.path.isdir(folder):
             raise argparse.ArgumentTypeError(f"the folder {folder} does not exist")
         if not os.access(folder, os.W_OK):

@@ -17,6 +17,7 @@ the Python loop too: the tests hold the two equal bit for bit.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
@@ -421,8 +422,17 @@ def csv_rows(run: MilRun, every: float = 0.01) -> np.ndarray:
 def written_atomically(path: str) -> Iterator[str]:
     """A temporary path in `path`'s folder, renamed to `path` when the block
     ends without an error and removed otherwise: an interrupted write never
-    leaves a partial file that looks complete."""
-    folder, name = os.path.split(os.path.abspath(path))
+    leaves a partial file that looks complete. A symbolic link is written
+    through (its target replaced, the link kept).
+
+    Raises:
+        OSError: `path` names something other than a regular file (a device
+            such as /dev/full, a pipe): renaming onto it would replace it.
+    """
+    path = os.path.realpath(path)
+    if os.path.exists(path) and not os.path.isfile(path):
+        raise OSError(errno.EINVAL, "it is not a regular file; give a file name", path)
+    folder, name = os.path.split(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".part", dir=folder)
     os.close(fd)
     try:

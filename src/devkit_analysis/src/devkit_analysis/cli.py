@@ -91,6 +91,12 @@ def _jobs(text: str) -> int:
     return value
 
 
+def _folder(text: str) -> str:
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty name is no folder (for this folder, give .)")
+    return text
+
+
 def parser() -> argparse.ArgumentParser:
     """The command line of analyze_bags."""
     p = _Parser(prog=PROG, description=__doc__, epilog=EXIT_STATUS,
@@ -98,7 +104,8 @@ def parser() -> argparse.ArgumentParser:
     d = Vehicle()
     p.add_argument("bags", nargs="+",
                    help="ROS 1 bags (simulated or from the real DevKit; a quoted glob works too)")
-    p.add_argument("--out", default="analysis", help="output folder (created if missing)")
+    p.add_argument("--out", type=_folder, default="analysis",
+                   help="output folder (created if missing)")
     p.add_argument("--time", choices=("header", "record"), default="header",
                    help="time base: header stamps where set (default) or record time")
     p.add_argument("--jobs", type=_jobs, default=os.cpu_count() or 1,
