@@ -6,6 +6,7 @@ import os
 import pytest
 
 from as_sim.joystick import (
+    EVENT,
     JS_EVENT_AXIS,
     JS_EVENT_BUTTON,
     JS_EVENT_INIT,
@@ -166,3 +167,26 @@ def test_a_file_or_folder_is_not_a_joystick(tmp_path, kind):
         path.mkdir()
     with pytest.raises(JoystickError, match=f"joystick {path} is not a device \\(it is a {kind}\\)"):
         JoystickReader(str(path))
+
+
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/null"])
+def test_a_character_device_that_is_no_joystick_is_refused(device):
+    # /dev/zero streamed zero "events" without end: 100 % CPU, nothing published
+    with pytest.raises(JoystickError, match=f"joystick {device} is a character device but no "
+                                            "joystick"):
+        JoystickReader(device)
+
+
+def test_a_flooding_device_cannot_hold_a_poll(tmp_path):
+    fifo = tmp_path / "js"
+    os.mkfifo(fifo)
+    reader = JoystickReader(str(fifo))
+    writer = os.open(fifo, os.O_WRONLY)
+    try:
+        os.write(writer, EVENT.pack(0, 0, 1, 0) * 3000)   # more than one poll takes
+        first = reader.poll(most=1000)
+        assert 1000 <= first < 3000
+        assert first + reader.poll() == 3000
+    finally:
+        os.close(writer)
+        reader.close()

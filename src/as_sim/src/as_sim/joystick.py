@@ -102,6 +102,13 @@ class JoystickReader:
             raise JoystickError(errno.ENODEV, f"joystick {device} is not a device (it is a "
                                               f"{'folder' if stat.S_ISDIR(mode) else 'file'})")
         self._buffer = b""
+        # A character device that does not answer the joystick driver's ioctls
+        # (/dev/zero, a tty) is no joystick: it would stream "events" for ever.
+        if stat.S_ISCHR(mode) and self.counts() is None:
+            self.close()
+            raise JoystickError(errno.ENOTTY, f"joystick {device} is a character device but "
+                                              "no joystick (it does not answer the joystick "
+                                              "driver's JSIOCGAXES); give /dev/input/jsN")
 
     def counts(self) -> tuple[int, int] | None:
         """(axes, buttons) as the driver reports them; None for a device
@@ -113,11 +120,13 @@ class JoystickReader:
             return None
         return axes[0], buttons[0]
 
-    def poll(self, timeout: float = 0.0) -> int:
-        """Apply every complete event available within `timeout` s; returns how many."""
+    def poll(self, timeout: float = 0.0, most: int = 4096) -> int:
+        """Apply the complete events available within `timeout` s, at most
+        about `most` (a device that floods cannot hold the caller); returns
+        how many."""
         count = 0
         ready, _, _ = select.select([self.fd], [], [], timeout)
-        while ready:
+        while ready and count < most:
             try:
                 chunk = os.read(self.fd, EVENT.size * 64)
             except BlockingIOError:
