@@ -69,7 +69,7 @@ HOLD = 0.5  # s the simulated engine driver holds its last command (cmd_timeout)
 
 def write_bag(path, *, scale=1.0, duration=7.0, filtered=True, engine_topic="/engine_data",
               drop_engine=None, shuffle_commands=False, stamp_offset=0.0, delay=0.2,
-              filter_dies=None, begin=0.0, drop=None, corrupt=None):
+              filter_dies=None, begin=0.0, drop=None, corrupt=None, clock_back=None):
     """A 100 Hz DevKit bag: /velDes, /velDesFil (a copy), engine data whose
     wheel speeds follow the command `delay` s late. `duration` < 7 s cuts it
     (as a Ctrl-C of the recording does); `filter_dies` at that time the Path
@@ -77,7 +77,9 @@ def write_bag(path, *, scale=1.0, duration=7.0, filtered=True, engine_topic="/en
     currents), as the engine driver does when its command is older than that.
     `begin` > 0 starts the recording late; `drop` maps a topic to a (from, to)
     span in which its messages are left out, `corrupt` one in which /velDes
-    carries NaN commands or the engine data NaN currents."""
+    carries NaN commands or the engine data NaN currents. `clock_back` =
+    (at, by): from `at` s on, the header stamps are `by` s earlier (a
+    simulator started again while rosbag recorded)."""
     spans = dict(drop or {})
     if drop_engine:
         spans[engine_topic] = drop_engine
@@ -95,7 +97,9 @@ def write_bag(path, *, scale=1.0, duration=7.0, filtered=True, engine_topic="/en
         c_eng = writer.add_connection(engine_topic, "as_sim/msg/EngineData", typestore=TS)
         times = np.arange(round(begin * 100), round(duration * 100)) / 100.0
         order = list(range(len(times)))
-        stamps = [t + stamp_offset for t in times]
+        clock = [t + stamp_offset - (clock_back[1] if clock_back and t >= clock_back[0] else 0.0)
+                 for t in times]
+        stamps = list(clock)
         if shuffle_commands:
             stamps[100], stamps[101] = stamps[101], stamps[100]
         for k in order:
@@ -116,5 +120,5 @@ def write_bag(path, *, scale=1.0, duration=7.0, filtered=True, engine_topic="/en
             speeds = rpm(*command(t - delay))
             if filter_dies is not None and t >= filter_dies + HOLD:
                 i, tq, speeds = (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
-            writer.write(c_eng, ns, TS.serialize_ros1(engine(t + stamp_offset, speeds, i, tq),
+            writer.write(c_eng, ns, TS.serialize_ros1(engine(clock[k], speeds, i, tq),
                                                       "as_sim/msg/EngineData"))

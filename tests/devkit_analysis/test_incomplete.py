@@ -95,6 +95,24 @@ def test_a_recording_cut_after_the_turn_ended_but_before_its_window_did(tmp_path
     assert near.metrics[1].complete
 
 
+def test_a_clock_set_back_cuts_the_run_there(tmp_path):
+    """The simulator restarted at 4.5 s of the turn (its stamps 3 s back):
+    before, the sorted stamps interleaved both runs into many short
+    'whole' segments with numbers and exit 0."""
+    path = tmp_path / "devkit_200kg_filter-on_reset.bag"
+    run = analysed(path, clock_back=(4.5, 3.0))
+    forward, turn = run.metrics
+    assert forward.complete and forward.peak_current_left_A == 2.0
+    assert not turn.complete and turn.peak_current_left_A is None
+    for topic in ("/velDes", "/velDesFil", "/engine_data"):
+        assert (f"{path}: {topic}: the clock was set back from t = 4.490 s to 1.500 s; the 250 "
+                "messages from there on are left out (a run cannot be analysed across a clock "
+                "reset)") in run.problems()
+    # a step back shorter than a second is a race between publishers: sorted, noted
+    small = analysed(tmp_path / "r.bag", clock_back=(4.5, 0.2))
+    assert all(m.complete for m in small.metrics) and small.bag.problems == []
+
+
 def test_a_recording_started_mid_segment(tmp_path):
     run = analysed(tmp_path / "late.bag", begin=2.0, filtered=False)
     assert not run.metrics[0].complete and run.metrics[1].complete

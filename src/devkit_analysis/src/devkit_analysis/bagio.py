@@ -27,6 +27,8 @@ from rosbags.rosbag1 import Reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
+from fmi_adapter.ros_time import CLOCK_RESET_NS
+
 from .errors import BagError
 
 COMMAND, FILTERED, ENGINE, TRUTH = "/velDes", "/velDesFil", "/engine_data", "/sim_truth"
@@ -154,7 +156,19 @@ def _check_times(bag: BagData, topic: str, t: np.ndarray,
 
     A gap is noted here only; whether it costs a segment its numbers is the
     analysis' call (analysis.silent_spans), against the segment's window.
+    A step back of a second or more is a clock set back (a simulator started
+    again), not a race: sorted, the two runs would interleave into one that
+    never happened. What comes after it is left out, as a problem; the
+    segments it cuts are incomplete.
     """
+    back = np.flatnonzero(np.diff(t) <= -CLOCK_RESET_NS * 1e-9) if len(t) > 1 else []
+    if len(back):
+        k = int(back[0]) + 1
+        bag.problems.append(
+            f"{bag.path}: {topic}: the clock was set back from t = {t[k - 1]:.3f} s to "
+            f"{t[k]:.3f} s; the {len(t) - k} messages from there on are left out (a run "
+            "cannot be analysed across a clock reset)")
+        t, values = t[:k], values[:k]
     if len(t) > 1 and np.any(np.diff(t) < 0):
         n = int(np.sum(np.diff(t) < 0))
         bag.notes.append(f"{bag.path}: {topic}: {n} stamps out of order; sorted")
