@@ -161,8 +161,8 @@ def _check_times(bag: BagData, topic: str, t: np.ndarray,
     never happened. What comes after it is left out, as a problem; the
     segments it cuts are incomplete.
     """
-    back = np.flatnonzero(np.diff(t) <= -CLOCK_RESET_NS * 1e-9) if len(t) > 1 else []
-    if len(back):
+    back = np.flatnonzero(np.diff(t) <= -CLOCK_RESET_NS * 1e-9)
+    if back.size:
         k = int(back[0]) + 1
         bag.problems.append(
             f"{bag.path}: {topic}: the clock was set back from t = {t[k - 1]:.3f} s to "
