@@ -105,6 +105,8 @@ USAGE = 2
     (["--filter", "feedback", "--filter-set", "estimator=kalman"],
      "estimator = 'kalman' is invalid: it must be one of 'paper', 'measured'"),
     (["--scenario", "S_REV", "--direction", "1"], "S_REV"),
+    (["--fmu", "/no/such.fmu"], "argument --fmu: --filter off runs no FMU"),
+    (["--filter", "reference", "--fmu", "x.fmu"], "--filter reference runs no FMU"),
 ])
 def test_a_usage_error_is_one_line_naming_the_option(argv, words, tmp_path, capsys):
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]

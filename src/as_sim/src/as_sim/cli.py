@@ -17,7 +17,7 @@ from typing import Any, NoReturn
 from as_core.profiles import SCENARIOS, ProfileError, scenario
 
 from .errors import AsSimError
-from .mil import FILTERS, check_duration, plot, run_mil, summary, write_csv, write_json
+from .mil import FILTERS, FMU_FILTERS, check_duration, plot, run_mil, summary, write_csv, write_json
 from .params import PlantParams, plant_spec
 
 EXIT_USAGE, EXIT_RUN, EXIT_INTERRUPTED = 2, 1, 130
@@ -180,6 +180,9 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     p = parser()
     args = p.parse_args(argv)
+    if args.fmu is not None and args.filter not in FMU_FILTERS:
+        p.error(f"argument --fmu: --filter {args.filter} runs no FMU; --fmu goes with "
+                f"--filter {' or '.join(FMU_FILTERS)}")
     params = plant_params(p, args.mass, args.set)
     filter_params = _filter_params(p, args)
     try:
