@@ -177,6 +177,14 @@ def test_nan_command_is_refused_with_a_warning_and_no_output(ros_master):
     ("_torque_share:=1.5", "parameter /pf_bad/torque_share = 1.5 is invalid: it must be a "
                            "number in (0, 1]"),
     ("_measured_timeout:=0", "parameter /pf_bad/measured_timeout = 0 is invalid"),
+    # B2: 1e-12 s hung the node (5e10 internal steps per command); B3: 10 s let the step
+    # shape the output
+    ("_h_int:=1e-12", "parameter /pf_bad/h_int = '1e-12' is invalid: it must be a number in "
+                      "[1e-05, 0.1] s"),
+    ("_h_int:=10", "parameter /pf_bad/h_int = 10 is invalid: it must be a number in "
+                   "[1e-05, 0.1] s"),
+    ("_h_int:=0.005", "parameter h_int = 0.005 is invalid: it must be <= min(T_phi, T_w) / 5 "
+                      "= 0.002 s"),
 ])
 def test_invalid_parameter_ends_the_node_with_one_fatal_line(ros_master, arg, message):
     try:

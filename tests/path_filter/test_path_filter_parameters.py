@@ -100,7 +100,11 @@ def boundary_cases():
 @pytest.mark.parametrize("name, value", list(boundary_cases()))
 def test_the_c_model_refuses_exactly_what_the_ranges_refuse(name, value):
     spec = BY_NAME[name]
-    trail = {"trail_c": 0.04} if name == "estimator" else {}  # estimator 1 needs one
+    # the others such that no rule joining two parameters comes in: estimator 1
+    # needs a trail; h_int is held to the time constants, and they to it
+    trail = {"trail_c": 0.04} if name == "estimator" else \
+        {"T_phi": 1.0, "T_w": 1.0} if name == "h_int" else \
+        {"h_int": 1e-5} if name in ("T_phi", "T_w") else {}
     with FMIAdapter(FMU) as a:
         a.set_initial_value(name, value)
         for other, v in trail.items():
@@ -133,6 +137,37 @@ def test_the_c_model_and_the_python_agree_on_the_cross_rule(x_c, trail_c):
             a.exit_initialization_mode(0.0)
     with pytest.raises(PathFilterError, match=rf"parameter x_c = {x_c:g} is invalid: \|x_c\|"):
         check({"x_c": x_c, "trail_c": trail_c})
+
+
+@pytest.mark.parametrize("values, limit", [
+    # estimator 0: a fifth of the faster lag (hand: min(0.01, 0.02) / 5 = 0.002 s)
+    ({"T_phi": 0.01, "T_w": 0.02, "h_int": 0.002}, None),
+    ({"T_phi": 0.01, "T_w": 0.02, "h_int": 0.0021}, "min(T_phi, T_w) / 5 = 0.002 s"),
+    ({"T_phi": 0.5, "T_w": 0.005, "h_int": 0.0011}, "min(T_phi, T_w) / 5 = 0.001 s"),
+    # estimator 1 ignores T_phi, T_w: a fifth of T_yaw (0.05 / 5 = 0.01 s), none at T_yaw 0
+    ({"estimator": 1, "trail_c": 0.04, "T_phi": 1e-3, "T_yaw": 0.05, "h_int": 0.01}, None),
+    ({"estimator": 1, "trail_c": 0.04, "T_yaw": 0.05, "h_int": 0.011}, "T_yaw / 5 = 0.01 s"),
+    ({"estimator": 1, "trail_c": 0.04, "T_yaw": 0.0, "h_int": 0.1}, None),
+])
+def test_the_c_model_and_the_python_hold_h_int_to_the_time_constants(values, limit):
+    full = {name: p.default for name, p in BY_NAME.items()} | values
+    with FMIAdapter(FMU) as a:
+        for name, value in values.items():
+            a.set_initial_value(name, value)
+        if limit is None:
+            a.exit_initialization_mode(0.0)
+            check(full)
+            return
+        message = (f"parameter h_int = {values['h_int']:g} is invalid: it must be <= {limit} "
+                   "(at least 5 internal steps per time constant of ")
+        with pytest.raises(FMUCallError) as error:
+            a.exit_initialization_mode(0.0)
+        assert message in str(error.value)
+    with pytest.raises(PathFilterError) as raised:
+        check(full)
+    assert str(raised.value).startswith(message)
+    with pytest.raises(PathFilterError, match="parameter h_int = "):
+        PathFilterParams(**full).validate()   # the reference refuses it too
 
 
 def test_every_rule_refuses_nan_and_infinity():

@@ -26,12 +26,12 @@ def rows(v_des, w_des, n):
 
 def test_the_estimators_are_discretised_exactly():
     # a first-order lag held at its target for one time constant covers 1 - 1/e
-    # of the way, however the step is cut: one internal step of T, or ten of T/10
+    # of the way, however the step is cut: five internal steps of T/5, or fifty of T/50
     for h_int in (0.01, 0.001):
-        f = PathFilter(T_w=0.01, h_int=h_int)
+        f = PathFilter(T_phi=0.05, T_w=0.05, h_int=h_int)
         f.set_inputs(0.0, -0.5)
         w_c_des = math.hypot(0.5 * 0.25, 0.5 * 0.40) / 0.05   # RF swivel-point speed / r_c
-        f.do_step(0.01)
+        f.do_step(0.05)
         assert f.w_hat == pytest.approx((1.0 - math.exp(-1.0)) * w_c_des, rel=1e-14)
 
 

@@ -170,6 +170,9 @@ def test_jump_back_seen_by_the_timer_restarts_too_and_forgets_the_old_command():
     ({"x_c": 0.0}, "parameter x_c = 0 is invalid: |x_c| must exceed trail_c"),
     ({"trail_c": 0.5}, "parameter x_c = 0.4 is invalid: |x_c| must exceed trail_c"),
     ({"y_c": "abc"}, "y_c = 'abc' is invalid: it must be a number"),
+    # a time constant faster than five internal steps of h_int = 1 ms
+    ({"T_phi": 0.004}, "parameter h_int = 0.001 is invalid: it must be <= min(T_phi, T_w) / 5 "
+                       "= 0.0008 s (at least 5 internal steps per time constant of the estimator)"),
 ])
 def test_an_invalid_tuning_is_refused_said_and_the_good_one_kept(change, message):
     r, said = runner()
@@ -225,7 +228,20 @@ def test_invalid_settings_are_refused_naming_them(settings, message):
 
 @pytest.mark.parametrize("change, error, message", [
     ({"w_max": "abc"}, ParameterError, "~w_max = 'abc' is invalid: it must be a number > 0 rad/s"),
-    ({"h_int": 0.0}, ParameterError, "~h_int = 0.0 is invalid: it must be a number > 0 s"),
+    ({"h_int": 0.0}, ParameterError, "~h_int = 0.0 is invalid: it must be a number in "
+                                     "[1e-05, 0.1] s"),
+    # B2: at 1e-12 s a command's 50 ms took 5e10 internal steps (the node hung)
+    ({"h_int": 1e-12}, ParameterError, "~h_int = 1e-12 is invalid: it must be a number in "
+                                       "[1e-05, 0.1] s"),
+    # B3: at 10 s the step, not T_phi and T_w, shaped the output
+    ({"h_int": 10.0}, ParameterError, "~h_int = 10.0 is invalid: it must be a number in "
+                                      "[1e-05, 0.1] s"),
+    ({"h_int": 0.005}, PathFilterError, "parameter h_int = 0.005 is invalid: it must be <= "
+                                        "min(T_phi, T_w) / 5 = 0.002 s"),
+    # slow lags allow it, the FMU's 1 ms communication step does not
+    ({"h_int": 0.002, "T_phi": 1.0, "T_w": 1.0}, PathFilterError,
+     "parameter h_int = 0.002 is invalid: it must be <= the FMU's communication step "
+     "(~step_size 0) = 0.001 s"),
     ({"v_eps": -1.0}, ParameterError, "~v_eps = -1.0 is invalid: it must be a number >= 0 m/s"),
     ({"x_c": 0.0}, PathFilterError, "parameter x_c = 0 is invalid: |x_c| must exceed trail_c"),
     ({"r_c": 5.0}, None, ""),                   # allowed (> 0 m): honoured, not clamped
@@ -239,6 +255,16 @@ def test_filter_parameters_at_start_are_checked_never_clamped(change, error, mes
     with pytest.raises(error) as raised:
         runner(values=values)
     assert message in str(raised.value)
+
+
+def test_an_internal_step_up_to_the_communication_step_is_honoured():
+    values = {**defaults(), "h_int": 0.002, "T_phi": 1.0, "T_w": 1.0}
+    with pytest.raises(PathFilterError, match=r"h_int = 0.002 is invalid: it must be <= "
+                                              r"~step_size = 0.001 s"):
+        runner(values=values, step_size=0.001)
+    r, _ = runner(values=values, step_size=0.002)
+    assert r.filter.get_value("h_int") == 0.002
+    r.close()
 
 
 def test_after_close_every_call_does_nothing():

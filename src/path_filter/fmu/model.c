@@ -31,6 +31,7 @@
  * (path_filter.reference and as_core.kinematics): the two agree to 1e-12.
  */
 #include <math.h>
+#include <stdio.h>
 
 #include "caster_kinematics.h" /* as_core's: the plant's kinematics too */
 #include "model.h"
@@ -44,6 +45,15 @@
    share of the trail; at most MAX_SUBSTEPS of them per internal step. */
 #define SUBSTEP_TRAVEL 0.1
 #define MAX_SUBSTEPS 1000
+
+/* h_int's range, and the bound the estimator's time constants put on it (at
+   least H_INT_STEPS internal steps per time constant): the cost and the
+   accuracy they stand for are path_filter.parameters' (H_INT_LOW, H_INT_HIGH,
+   H_INT_STEPS, h_int_limit), whose words the messages repeat; the tests hold
+   the two equal. */
+#define H_INT_LOW 1e-5
+#define H_INT_HIGH 0.1
+#define H_INT_STEPS 5
 
 enum { PAPER = 0, MEASURED = 1 };
 
@@ -94,7 +104,8 @@ ModelStatus model_exit_initialization(ModelInstance *m) {
     ok = require(m, r[VR_W_MAX] > 0.0, VR_W_MAX, "w_max", "it must be > 0 rad/s") && ok;
     ok = require(m, r[VR_T_PHI] > 0.0, VR_T_PHI, "T_phi", "it must be > 0 s") && ok;
     ok = require(m, r[VR_T_W] > 0.0, VR_T_W, "T_w", "it must be > 0 s") && ok;
-    ok = require(m, r[VR_H_INT] > 0.0, VR_H_INT, "h_int", "it must be > 0 s") && ok;
+    ok = require(m, r[VR_H_INT] >= H_INT_LOW && r[VR_H_INT] <= H_INT_HIGH, VR_H_INT, "h_int",
+                 "it must be in [1e-05, 0.1] s") && ok;
     ok = require(m, r[VR_V_EPS] >= 0.0, VR_V_EPS, "v_eps", "it must be >= 0 m/s") && ok;
     ok = model_check_parameter(m, estimator == PAPER || estimator == MEASURED, "estimator",
                                (double)estimator,
@@ -115,6 +126,15 @@ ModelStatus model_exit_initialization(ModelInstance *m) {
     if (ok && estimator == MEASURED)
         ok = require(m, r[VR_TRAIL_C] > 0.0, VR_TRAIL_C, "trail_c",
                      "estimator 1 needs trail_c > 0 m (the caster kinematics divide by the trail)");
+    if (ok && (estimator == PAPER || r[VR_T_YAW] > 0.0)) {
+        char rule[200];
+        const bool paper = estimator == PAPER;
+        const double limit = (paper ? fmin(r[VR_T_PHI], r[VR_T_W]) : r[VR_T_YAW]) / H_INT_STEPS;
+        snprintf(rule, sizeof rule, "it must be <= %s / %d = %g s (at least %d internal steps "
+                 "per time constant of %s)", paper ? "min(T_phi, T_w)" : "T_yaw", H_INT_STEPS,
+                 limit, H_INT_STEPS, paper ? "the estimator" : "the yaw catch-up");
+        ok = require(m, r[VR_H_INT] <= limit, VR_H_INT, "h_int", rule);
+    }
     if (!ok) return MODEL_ERROR;
     double *s = m->data.r;
     s[VR_PHI_HAT] = wrap_angle(r[VR_PHI_HAT_INIT]);

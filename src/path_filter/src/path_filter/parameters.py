@@ -22,10 +22,41 @@ import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+# h_int, the FMU's internal step (model.c's model_do_step: a communication
+# step of h runs as floor(h / h_int) internal steps and a shorter rest).
+# * >= H_INT_LOW, for the cost: an internal step costs 120-200 ns of C
+#   (estimator 0 and 1, measured on the development machine), so at 1e-5 s one second of
+#   ROS time is at most 1e5 internal steps, 12-20 ms of one core, and the
+#   longest communication step the node allows (1 s) returns within that.
+#   Smaller buys no accuracy the lags need (see below) and, at 1e-12 s, takes
+#   hours per second: the node answered nothing and ignored SIGINT.
+# * <= H_INT_HIGH, for the feedback filter's caster kinematics: their Euler
+#   sub-steps move the swivel point a tenth of the trail, at most 1000 per
+#   internal step, i.e. 100 trails: at 0.1 s that resolves swivel-point speeds
+#   up to 1000 trails/s (40 m/s at the 0.04 m trail), far above the vehicle's.
+# * <= the time constant / H_INT_STEPS (h_int_limit): estimator 0 discretises
+#   each lag exactly for a held input (a = -expm1(-dt/T)), but holds the
+#   coupling over the step (k from w_hat, phi_fil from phi_hat): the output's
+#   error against the converged filter (h_int -> 0) is first order in
+#   h_int / T: up to 0.018 m/s on commands of 0.3 m/s at T/10 (the DevKit's
+#   1 ms against 10 ms), 0.037 m/s at T/5, 0.17 m/s at T; beyond a fifth of T
+#   the step, not T, shapes the transient (at h_int = 10 s the output took
+#   twice as long to settle, whatever T said). Estimator 1 catches up the
+#   yaw debt in T_yaw with an explicit Euler loop (time constant T_yaw / k,
+#   k <= 1), unstable beyond 2 T_yaw: the same fifth keeps it well inside.
+# * <= the node's communication step (step_limit): FMIAdapter runs a stretch
+#   of held commands as one doStep, so an h_int above the communication step
+#   would make the internal step the length of that stretch, i.e. the output
+#   would depend on when the messages came.
+H_INT_LOW, H_INT_HIGH = 1e-5, 0.1
+H_INT_STEPS = 5
+
 # The allowed range of each Real parameter: (low, low open) or (low, low open,
 # high, high open); None: any finite number. The Integer parameter `estimator`
 # takes one of ESTIMATORS instead. The rules that join two parameters are
-# CROSS_RULE (|x_c| > trail_c) and TRAIL_RULE (estimator 1 needs trail_c > 0).
+# CROSS_RULE (|x_c| > trail_c), TRAIL_RULE (estimator 1 needs trail_c > 0) and
+# h_int_limit (h_int against the time constants; the node adds its
+# communication step, step_limit).
 Range = tuple[float, bool] | tuple[float, bool, float, bool]
 RANGES: dict[str, Range | None] = {
     "x_c": None,
@@ -37,7 +68,7 @@ RANGES: dict[str, Range | None] = {
     "T_w": (0.0, True),
     "phi_hat_init": None,
     "w_hat_init": None,
-    "h_int": (0.0, True),
+    "h_int": (H_INT_LOW, False, H_INT_HIGH, False),
     "v_eps": (0.0, False),
     "estimator": (0.0, False, 1.0, False),
     "mass": (0.0, True),
@@ -250,12 +281,55 @@ def feedback_settings(path: str | pathlib.Path | None = None) -> dict[str, float
     return values
 
 
+def h_int_limit(values: Mapping[str, float]) -> tuple[float, str] | None:
+    """The bound the estimator's time constants put on h_int, and its words.
+
+    Args:
+        values: parameter values by name (estimator 0 when not given).
+
+    Returns:
+        (the largest h_int allowed, the rule as the C model words it), or None
+        when `values` lacks the time constants or the estimator has none
+        (estimator 1 with T_yaw = 0).
+    """
+    if values.get("estimator", PAPER) == MEASURED:
+        if "T_yaw" not in values or not values["T_yaw"] > 0.0:
+            return None
+        limit, of = values["T_yaw"] / H_INT_STEPS, f"T_yaw / {H_INT_STEPS}"
+        what = "the yaw catch-up"
+    else:
+        if "T_phi" not in values or "T_w" not in values:
+            return None
+        limit = min(values["T_phi"], values["T_w"]) / H_INT_STEPS
+        of, what = f"min(T_phi, T_w) / {H_INT_STEPS}", "the estimator"
+    return limit, (f"it must be <= {of} = {limit:g} s (at least {H_INT_STEPS} internal steps "
+                   f"per time constant of {what})")
+
+
+def step_limit(h_int: float, step: float, step_name: str = "the communication step") -> None:
+    """h_int against the node's communication step (see H_INT_STEPS' comment).
+
+    Args:
+        h_int: the FMU's internal step, s.
+        step: the communication step in force, s.
+        step_name: how the message names the step.
+
+    Raises:
+        PathFilterError: h_int above `step`, naming both.
+    """
+    if h_int > step:
+        raise PathFilterError(f"parameter h_int = {h_int:g} is invalid: it must be <= "
+                              f"{step_name} = {step:g} s (else the internal step is as long as "
+                              "the stretch between commands)")
+
+
 def check(values: Mapping[str, float]) -> None:
     """Check a full or partial set of parameter values against the rules.
 
     Args:
-        values: parameter values by name; the cross rule is checked when both
-            x_c and trail_c are given.
+        values: parameter values by name; a rule that joins parameters is
+            checked when they are all given (x_c and trail_c; h_int and the
+            time constants of the estimator, h_int_limit).
 
     Raises:
         PathFilterError: for the first rule broken, naming the parameter, its
@@ -275,3 +349,6 @@ def check(values: Mapping[str, float]) -> None:
     if values.get("estimator") == MEASURED and "trail_c" in values and not values["trail_c"] > 0.0:
         name, rule, why = TRAIL_RULE
         raise PathFilterError(f"parameter {name} = {values[name]:g} is invalid: {rule} ({why})")
+    limit = h_int_limit(values) if "h_int" in values else None
+    if limit is not None and not values["h_int"] <= limit[0]:
+        raise PathFilterError(f"parameter h_int = {values['h_int']:g} is invalid: {limit[1]}")

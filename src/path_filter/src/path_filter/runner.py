@@ -40,7 +40,15 @@ from fmi_adapter import FMIAdapter, FMIAdapterError
 from fmi_adapter.params import Param, ParameterError, check_value
 from fmi_adapter.ros_time import CLOCK_RESET_NS
 
-from .parameters import ESTIMATORS, MEASURED, PARAMETERS, TUNING, PathFilterError, check
+from .parameters import (
+    ESTIMATORS,
+    MEASURED,
+    PARAMETERS,
+    TUNING,
+    PathFilterError,
+    check,
+    step_limit,
+)
 
 NS = 1_000_000_000
 THROTTLE_NS = NS       # a repeated warning at most once per second of ROS time
@@ -207,6 +215,9 @@ class PathFilterRunner:
                              instance_name=s.instance_name,
                              coalesce_steps=not s.interpolate_input)
         try:
+            step_limit(self.values["h_int"], adapter.get_step_size().to_sec(),
+                       f"{s.param_prefix}step_size" if s.step_size
+                       else "the FMU's communication step (~step_size 0)")
             for name, value in self.values.items():
                 adapter.set_initial_value(name, value)
             adapter.exit_initialization_mode(Instant(start_ns))
