@@ -210,6 +210,35 @@ def test_an_allowed_value_is_honoured_not_clamped_and_a_typo_is_named(ros_master
     rospy.delete_param("/pf_rc")
 
 
+# B4: every tuning constant in exponent form, which rosparam's YAML 1.1 reads as
+# text ("1e2": a float needs a dot); dynamic_reconfigure's Server read it raw
+# and ended the node with a TypeError
+EXPONENT_FORM = {"w_max": ("1e2", 100.0), "T_phi": ("1e-2", 0.01), "T_w": ("2e-2", 0.02),
+                 "x_c": ("4e-1", 0.4), "y_c": ("-25e-2", -0.25), "r_c": ("5e-2", 0.05),
+                 "trail_c": ("0e0", 0.0), "mass": ("25e1", 250.0),
+                 "torque_share": ("4e-1", 0.4), "lead_angle": ("5e-1", 0.5),
+                 "flip_curvature": ("4e-2", 0.04), "T_yaw": ("5e-1", 0.5)}
+
+
+def test_tuning_constants_in_exponent_form_reach_dynamic_reconfigure_as_numbers(ros_master):
+    from dynamic_reconfigure.client import Client
+
+    from path_filter.parameters import TUNING
+    assert set(EXPONENT_FORM) == set(TUNING)
+    args = [f"_{name}:={text}" for name, (text, _) in EXPONENT_FORM.items()]
+    try:
+        with Node(ros_master, rosrun("__name:=pf_exp", *args)) as node:
+            wait_for(lambda: "published per command" in node.output(), 20.0, what="node ready")
+            config = Client("/pf_exp", timeout=20).get_configuration(timeout=20)
+            for name, (_, value) in EXPONENT_FORM.items():
+                assert config[name] == value, name
+                got = rospy.get_param("/pf_exp/" + name)
+                assert got == value and type(got) is float, (name, got)
+            assert "Traceback" not in node.output() and "w_max=100, T_phi=0.01" in node.output()
+    finally:
+        rospy.delete_param("/pf_exp")
+
+
 def test_reconfigure_refuses_an_invalid_tuning_and_returns_the_good_one(ros_master):
     from dynamic_reconfigure.client import Client
     with Node(ros_master, rosrun("__name:=pf_rec")) as node:

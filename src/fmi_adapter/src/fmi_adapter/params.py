@@ -178,6 +178,12 @@ def _private_names() -> dict[str, str]:
 def read_params(specs: Sequence[Param]) -> dict[str, Any]:
     """The node's private parameters of `specs`, checked (defaults where unset).
 
+    A value given as text of another kind (``_w_max:=1e2``, which rosparam's
+    YAML 1.1 reads as the string "1e2"; ``"true"``) is written back as the
+    number (bool) it was read as, so that whatever reads the parameter server
+    after this (dynamic_reconfigure's Server, which compares it with its
+    bounds; ``rosparam get``) finds the value the node uses.
+
     Raises:
         ParameterError: the first invalid one, by its resolved name.
     """
@@ -187,7 +193,11 @@ def read_params(specs: Sequence[Param]) -> dict[str, Any]:
         key = "~" + spec.name
         if rospy.has_param(key):
             given[spec.name] = rospy.get_param(key)
-    return check_params(specs, given, prefix=rospy.get_name().rstrip("/") + "/")
+    values = check_params(specs, given, prefix=rospy.get_name().rstrip("/") + "/")
+    for name, raw in given.items():
+        if type(raw) is not type(values[name]):
+            rospy.set_param("~" + name, values[name])
+    return values
 
 
 def warn_unknown(known: Iterable[str], ignore: Callable[[str], bool] | None = None) -> list[str]:
