@@ -127,6 +127,51 @@ def test_non_finite_commands_are_refused_throttled_and_change_nothing():
     assert r.command(T0 + 2 * NS, 0.0, -0.5) == clean.command(T0 + 2 * NS, 0.0, -0.5)
 
 
+@pytest.mark.parametrize("v, w", [(1e308, -1e308), (1e160, 0.5), (10.5, 0.0), (0.0, -10.5)])
+def test_commands_beyond_the_physical_bound_are_refused_as_non_finite_ones_are(v, w):
+    # B5: 1e308, -1e308 came out as inf, -inf; 1e160, 0.5 as w = 5e144
+    r, said = runner()
+    clean, _ = runner()
+    assert r.command(T0 + 1 * MS, v, w) is None
+    assert r.command(T0 + 2 * MS, math.nan, 0.0) is None       # the same throttle
+    assert said == [("warn", f"refused a command beyond the physical bound (v={v:g} m/s, "
+                             f"w={w:g} rad/s; allowed |v| <= 10 m/s, |w| <= 10 rad/s)")]
+    assert r.last_command_ns is None
+    assert r.command(T0 + 3 * MS, 0.0, -0.5) == clean.command(T0 + 3 * MS, 0.0, -0.5)
+
+
+def test_commands_at_the_physical_bound_are_filtered():
+    r, said = runner()
+    for k in range(1, 50):
+        for v, w in ((10.0, 10.0), (-10.0, -10.0)):
+            v_fil, w_fil, _ = r.command(T0 + k * MS, v, w)
+            assert math.isfinite(v_fil) and math.isfinite(w_fil)
+    assert said == []
+
+
+def test_a_measured_velocity_beyond_the_bound_is_refused():
+    r, said = runner(values={**defaults(), "estimator": 1, "trail_c": 0.04})
+    r.measured_velocity(T0 + 1 * MS, 0.3, 0.0)
+    r.measured_velocity(T0 + 2 * MS, 1e308, 0.0)
+    assert said == [("warn", "refused a measured_velocity beyond the physical bound "
+                             "(v=1e+308 m/s, w=0 rad/s; allowed |v| <= 10 m/s, |w| <= 10 rad/s)")]
+    r.tick(T0 + 3 * MS)
+    assert r.filter.get_value("v_meas") == 0.3
+
+
+def test_a_non_finite_filter_output_is_never_published(monkeypatch):
+    r, said = runner()
+    r.command(T0 + 1 * MS, 0.0, -0.5)
+    monkeypatch.setattr(r, "_read_output", lambda: (math.inf, math.nan))
+    assert r.command(T0 + 2 * MS, 0.0, -0.5) == (0.0, 0.0, T0 + 2 * MS)
+    assert said.count("the filter's output is not finite (v=inf, w=nan): publishing zero and "
+                      "restarting the filter from rest") == 1
+    assert said.count("filter restarted (its output was not finite)") == 1
+    # the restarted filter answers as a fresh one from there
+    fresh, _ = runner(start=T0 + 2 * MS)
+    assert r.command(T0 + 3 * MS, 0.0, -0.5)[:2] == fresh.command(T0 + 3 * MS, 0.0, -0.5)[:2]
+
+
 def test_stamps_never_go_backwards():
     r, _ = runner(enabled=False, use_header_stamp=True)
     stamps = [r.command(T0 + k * MS, 0.1, 0.0, stamp_ns=s)[2]

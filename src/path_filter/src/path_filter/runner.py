@@ -53,6 +53,14 @@ from .parameters import (
 NS = 1_000_000_000
 THROTTLE_NS = NS       # a repeated warning at most once per second of ROS time
 MIN_STEP_SIZE = 1e-6   # s: a communication step ROS time (1 ns) represents well
+# The largest motion (command on velDes, measurement on measured_velocity) the
+# filter is fed: a physical bound far above the paper's commands (0.3 m/s,
+# 0.5 rad/s) and an AGV's top speed (about 2 m/s), so that no real command is
+# refused, and low enough that the filter stays finite; beyond it the
+# caster maps overflow (v = 1e308 gave v_fil = inf; v = 1e160, w = 0.5 gave
+# w_fil = 5e144). A motion beyond it is refused as a non-finite one is.
+V_BOUND = 10.0         # m/s, |twist.linear.x|
+W_BOUND = 10.0         # rad/s, |twist.angular.z|
 
 # The node's own parameters (those of the FMU follow, from path_filter.parameters).
 NODE_PARAMS: tuple[Param, ...] = (
@@ -142,6 +150,16 @@ class RunnerSettings:
     def timer_period(self) -> float:
         """Seconds between ticks: the rate's period, else often enough for the watchdog."""
         return 1.0 / self.rate if self.rate > 0.0 else min(0.05, self.timeout / 5.0)
+
+
+def _refusal(what: str, v: float, w: float) -> str | None:
+    """Why the motion (v, w) is not fed to the filter (the warning), or None."""
+    if not (math.isfinite(v) and math.isfinite(w)):
+        return f"refused a non-finite {what} (v={v}, w={w})"
+    if not (abs(v) <= V_BOUND and abs(w) <= W_BOUND):
+        return (f"refused a {what} beyond the physical bound (v={v:g} m/s, w={w:g} rad/s; "
+                f"allowed |v| <= {V_BOUND:g} m/s, |w| <= {W_BOUND:g} rad/s)")
+    return None
 
 
 def _describe(tuning: Mapping[str, float]) -> str:
@@ -300,8 +318,24 @@ class PathFilterRunner:
             return self._stamped(0.0, 0.0, now_ns)
         if not self.enabled:
             return self._stamped(self.last_v, self.last_w, now_ns)
+        return self._filtered(now_ns)
+
+    def _filtered(self, now_ns: int) -> Output:
+        """The filter's output to publish. A non-finite one is never published:
+        zero goes out instead (not the last good output: the state that gave
+        it cannot be trusted, and zero stops the vehicle), said at most once a
+        second, and the filter restarts from rest."""
         v, w = self._read_output()
-        return self._stamped(v, w, self._filter_time_ns())
+        if math.isfinite(v) and math.isfinite(w):
+            return self._stamped(v, w, self._filter_time_ns())
+        self._say_throttled("error", "non-finite output", now_ns,
+                            f"the filter's output is not finite (v={v}, w={w}): publishing zero "
+                            "and restarting the filter from rest")
+        try:
+            self._restart(dict(self.values), now_ns, "its output was not finite")
+        except FMIAdapterError as error:
+            self._say_throttled("error", "step", now_ns, str(error))
+        return self._stamped(0.0, 0.0, now_ns)
 
     def _say_throttled(self, level: str, key: str, now_ns: int, message: str) -> None:
         last = self._throttled.get(key)
@@ -339,9 +373,9 @@ class PathFilterRunner:
         """
         if self.closed or not self.measured:
             return
-        if not (math.isfinite(v) and math.isfinite(w)):
-            self._say_throttled("warn", "non-finite measured", now_ns,
-                                f"refused a non-finite measured_velocity (v={v}, w={w})")
+        refusal = _refusal("measured_velocity", v, w)
+        if refusal is not None:
+            self._say_throttled("warn", "refused measured", now_ns, refusal)
             return
         stamp = stamp_ns if self.use_header_stamp and stamp_ns else now_ns
         try:
@@ -369,9 +403,9 @@ class PathFilterRunner:
         """
         if self.closed:
             return None
-        if not (math.isfinite(v) and math.isfinite(w)):
-            self._say_throttled("warn", "non-finite", now_ns,
-                                f"refused a non-finite command (v={v}, w={w})")
+        refusal = _refusal("command", v, w)
+        if refusal is not None:
+            self._say_throttled("warn", "refused command", now_ns, refusal)
             return None
         now = Instant(now_ns)
         stamp = stamp_ns if self.use_header_stamp and stamp_ns else now_ns
@@ -399,8 +433,7 @@ class PathFilterRunner:
             return self._stamped(v, w, stamp)
         if blind:
             return self._stamped(0.0, 0.0, now_ns)
-        v_fil, w_fil = self._read_output()
-        return self._stamped(v_fil, w_fil, self._filter_time_ns())
+        return self._filtered(now_ns)
 
     def _stop(self, now_ns: int) -> Output | None:
         """The filter brought to standstill too; the zero to publish (None at a fixed rate)."""
