@@ -76,6 +76,43 @@ def test_use_header_stamp_feeds_the_command_at_its_stamp_and_passes_it_through()
     assert r.command(T0 + 6 * MS, 0.3, 0.0) == (0.3, 0.0, T0 + 6 * MS)  # no stamp: arrival
 
 
+@pytest.mark.parametrize("offset_ns, said_offset", [(-100 * NS, "100.000 s before"),
+                                                    (1000 * NS, "1000.000 s after")])
+def test_a_header_stamp_off_ros_time_is_said_and_the_command_fed_at_its_arrival(offset_ns,
+                                                                                 said_offset):
+    # B6: stamped now-100 s or now+1000 s, 101 outputs were all zero, and nothing was said
+    r, said = runner(use_header_stamp=True)
+    arrival, _ = runner()                  # the same commands, fed at their arrival
+    for k in range(1, 102):
+        now = T0 + k * 10 * MS
+        got = r.command(now, 0.3, 0.5, stamp_ns=now + offset_ns)
+        assert got == arrival.command(now, 0.3, 0.5)
+    assert got[0] > 0.29                   # moving, as commanded
+    warning = (f"command stamped {said_offset} ROS time (use_header_stamp allows 0.5 s before, "
+               "1 s after): fed at its arrival instead")
+    assert said.count(warning) == 2        # once a second: at 0.01 s and at 1.01 s
+    assert [level for level, _ in said] == ["warn", "warn"]
+
+
+def test_a_header_stamp_within_the_timeout_behind_or_a_second_ahead_is_honoured():
+    r, said = runner(enabled=False, use_header_stamp=True)
+    assert r.command(T0 + NS, 0.3, 0.0, stamp_ns=T0 + NS - 400 * MS)[2] == T0 + NS - 400 * MS
+    assert r.command(T0 + NS, 0.3, 0.0, stamp_ns=T0 + NS + 900 * MS)[2] == T0 + NS + 900 * MS
+    assert said == []
+    # just beyond: fed (and passed through) at the arrival
+    assert r.command(T0 + 2 * NS, 0.3, 0.0, stamp_ns=T0 + 2 * NS + 1100 * MS)[2] == T0 + 2 * NS
+    assert said.count("command stamped 1.100 s after ROS time") == 1
+
+
+def test_a_measured_velocity_stamped_off_ros_time_is_fed_at_its_arrival():
+    r, said = runner(values={**defaults(), "estimator": 1, "trail_c": 0.04},
+                     use_header_stamp=True)
+    r.measured_velocity(T0 + 1 * MS, 0.3, 0.0, stamp_ns=T0 + MS - 50 * NS)
+    r.tick(T0 + 2 * MS)
+    assert r.filter.get_value("v_meas") == 0.3
+    assert said.count("measured_velocity stamped 50.000 s before ROS time") == 1
+
+
 # ----------------------------------------------------------------- watchdog
 def test_watchdog_publishes_zero_once_says_so_once_and_stops_the_filter():
     r, said = runner(timeout=0.5)

@@ -61,6 +61,13 @@ MIN_STEP_SIZE = 1e-6   # s: a communication step ROS time (1 ns) represents well
 # w_fil = 5e144). A motion beyond it is refused as a non-finite one is.
 V_BOUND = 10.0         # m/s, |twist.linear.x|
 W_BOUND = 10.0         # rad/s, |twist.angular.z|
+# ~use_header_stamp: a stamp more than ~timeout behind ROS time or more than
+# this ahead is no latency but another clock (a publisher on wall time while
+# the node runs on /clock, a machine whose clock is off): the message is fed
+# at its arrival instead, with a warning. Fed at such a stamp, a past one
+# would land in a stretch the filter has run already and a future one would
+# wait there: the node published zero as long as it ran and said nothing.
+FUTURE_STAMP_NS = NS
 
 # The node's own parameters (those of the FMU follow, from path_filter.parameters).
 NODE_PARAMS: tuple[Param, ...] = (
@@ -360,6 +367,23 @@ class PathFilterRunner:
                              "measured_velocity comes (does the engine driver publish it?)")
         return True
 
+    def _feed_time(self, now_ns: int, stamp_ns: int, what: str) -> int:
+        """When a message arriving at `now_ns` is fed: its stamp with
+        ~use_header_stamp, unless that is 0 (none) or another clock's
+        (FUTURE_STAMP_NS), which is said; else its arrival."""
+        if not (self.use_header_stamp and stamp_ns):
+            return now_ns
+        ahead = stamp_ns - now_ns
+        if -self.timeout_ns <= ahead <= FUTURE_STAMP_NS:
+            return stamp_ns
+        self._say_throttled(
+            "warn", "stamp " + what, now_ns,
+            f"{what} stamped {abs(ahead) / NS:.3f} s {'after' if ahead > 0 else 'before'} ROS "
+            f"time (use_header_stamp allows {self.settings.timeout:g} s before, "
+            f"{FUTURE_STAMP_NS / NS:g} s after): fed at its arrival instead (is it stamped "
+            "with another clock? with /use_sim_time its publisher must stamp in /clock's time)")
+        return now_ns
+
     # ---------------------------------------------------------------- calls
     def measured_velocity(self, now_ns: int, v: float, w: float, stamp_ns: int = 0) -> None:
         """The measured body motion (twist.linear.x, twist.angular.z of
@@ -377,7 +401,7 @@ class PathFilterRunner:
         if refusal is not None:
             self._say_throttled("warn", "refused measured", now_ns, refusal)
             return
-        stamp = stamp_ns if self.use_header_stamp and stamp_ns else now_ns
+        stamp = self._feed_time(now_ns, stamp_ns, "measured_velocity")
         try:
             self._set_measured(Instant(stamp), v, w)
         except FMIAdapterError as error:
@@ -408,7 +432,7 @@ class PathFilterRunner:
             self._say_throttled("warn", "refused command", now_ns, refusal)
             return None
         now = Instant(now_ns)
-        stamp = stamp_ns if self.use_header_stamp and stamp_ns else now_ns
+        stamp = self._feed_time(now_ns, stamp_ns, "command")
         try:
             steppable = self._catch_up(now)
             if self.stale:
