@@ -76,6 +76,43 @@ def test_use_header_stamp_feeds_the_command_at_its_stamp_and_passes_it_through()
     assert r.command(T0 + 6 * MS, 0.3, 0.0) == (0.3, 0.0, T0 + 6 * MS)  # no stamp: arrival
 
 
+@pytest.mark.parametrize("offset_ns, said_offset", [(-100 * NS, "100.000 s before"),
+                                                    (1000 * NS, "1000.000 s after")])
+def test_a_header_stamp_off_ros_time_is_said_and_the_command_fed_at_its_arrival(offset_ns,
+                                                                                 said_offset):
+    # B6: stamped now-100 s or now+1000 s, 101 outputs were all zero, and nothing was said
+    r, said = runner(use_header_stamp=True)
+    arrival, _ = runner()                  # the same commands, fed at their arrival
+    for k in range(1, 102):
+        now = T0 + k * 10 * MS
+        got = r.command(now, 0.3, 0.5, stamp_ns=now + offset_ns)
+        assert got == arrival.command(now, 0.3, 0.5)
+    assert got[0] > 0.29                   # moving, as commanded
+    warning = (f"command stamped {said_offset} ROS time (use_header_stamp allows 0.5 s before, "
+               "1 s after): fed at its arrival instead")
+    assert said.count(warning) == 2        # once a second: at 0.01 s and at 1.01 s
+    assert [level for level, _ in said] == ["warn", "warn"]
+
+
+def test_a_header_stamp_within_the_timeout_behind_or_a_second_ahead_is_honoured():
+    r, said = runner(enabled=False, use_header_stamp=True)
+    assert r.command(T0 + NS, 0.3, 0.0, stamp_ns=T0 + NS - 400 * MS)[2] == T0 + NS - 400 * MS
+    assert r.command(T0 + NS, 0.3, 0.0, stamp_ns=T0 + NS + 900 * MS)[2] == T0 + NS + 900 * MS
+    assert said == []
+    # just beyond: fed (and passed through) at the arrival
+    assert r.command(T0 + 2 * NS, 0.3, 0.0, stamp_ns=T0 + 2 * NS + 1100 * MS)[2] == T0 + 2 * NS
+    assert said.count("command stamped 1.100 s after ROS time") == 1
+
+
+def test_a_measured_velocity_stamped_off_ros_time_is_fed_at_its_arrival():
+    r, said = runner(values={**defaults(), "estimator": 1, "trail_c": 0.04},
+                     use_header_stamp=True)
+    r.measured_velocity(T0 + 1 * MS, 0.3, 0.0, stamp_ns=T0 + MS - 50 * NS)
+    r.tick(T0 + 2 * MS)
+    assert r.filter.get_value("v_meas") == 0.3
+    assert said.count("measured_velocity stamped 50.000 s before ROS time") == 1
+
+
 # ----------------------------------------------------------------- watchdog
 def test_watchdog_publishes_zero_once_says_so_once_and_stops_the_filter():
     r, said = runner(timeout=0.5)
@@ -127,6 +164,51 @@ def test_non_finite_commands_are_refused_throttled_and_change_nothing():
     assert r.command(T0 + 2 * NS, 0.0, -0.5) == clean.command(T0 + 2 * NS, 0.0, -0.5)
 
 
+@pytest.mark.parametrize("v, w", [(1e308, -1e308), (1e160, 0.5), (10.5, 0.0), (0.0, -10.5)])
+def test_commands_beyond_the_physical_bound_are_refused_as_non_finite_ones_are(v, w):
+    # B5: 1e308, -1e308 came out as inf, -inf; 1e160, 0.5 as w = 5e144
+    r, said = runner()
+    clean, _ = runner()
+    assert r.command(T0 + 1 * MS, v, w) is None
+    assert r.command(T0 + 2 * MS, math.nan, 0.0) is None       # the same throttle
+    assert said == [("warn", f"refused a command beyond the physical bound (v={v:g} m/s, "
+                             f"w={w:g} rad/s; allowed |v| <= 10 m/s, |w| <= 10 rad/s)")]
+    assert r.last_command_ns is None
+    assert r.command(T0 + 3 * MS, 0.0, -0.5) == clean.command(T0 + 3 * MS, 0.0, -0.5)
+
+
+def test_commands_at_the_physical_bound_are_filtered():
+    r, said = runner()
+    for k in range(1, 50):
+        for v, w in ((10.0, 10.0), (-10.0, -10.0)):
+            v_fil, w_fil, _ = r.command(T0 + k * MS, v, w)
+            assert math.isfinite(v_fil) and math.isfinite(w_fil)
+    assert said == []
+
+
+def test_a_measured_velocity_beyond_the_bound_is_refused():
+    r, said = runner(values={**defaults(), "estimator": 1, "trail_c": 0.04})
+    r.measured_velocity(T0 + 1 * MS, 0.3, 0.0)
+    r.measured_velocity(T0 + 2 * MS, 1e308, 0.0)
+    assert said == [("warn", "refused a measured_velocity beyond the physical bound "
+                             "(v=1e+308 m/s, w=0 rad/s; allowed |v| <= 10 m/s, |w| <= 10 rad/s)")]
+    r.tick(T0 + 3 * MS)
+    assert r.filter.get_value("v_meas") == 0.3
+
+
+def test_a_non_finite_filter_output_is_never_published(monkeypatch):
+    r, said = runner()
+    r.command(T0 + 1 * MS, 0.0, -0.5)
+    monkeypatch.setattr(r, "_read_output", lambda: (math.inf, math.nan))
+    assert r.command(T0 + 2 * MS, 0.0, -0.5) == (0.0, 0.0, T0 + 2 * MS)
+    assert said.count("the filter's output is not finite (v=inf, w=nan): publishing zero and "
+                      "restarting the filter from rest") == 1
+    assert said.count("filter restarted (its output was not finite)") == 1
+    # the restarted filter answers as a fresh one from there
+    fresh, _ = runner(start=T0 + 2 * MS)
+    assert r.command(T0 + 3 * MS, 0.0, -0.5)[:2] == fresh.command(T0 + 3 * MS, 0.0, -0.5)[:2]
+
+
 def test_stamps_never_go_backwards():
     r, _ = runner(enabled=False, use_header_stamp=True)
     stamps = [r.command(T0 + k * MS, 0.1, 0.0, stamp_ns=s)[2]
@@ -170,6 +252,9 @@ def test_jump_back_seen_by_the_timer_restarts_too_and_forgets_the_old_command():
     ({"x_c": 0.0}, "parameter x_c = 0 is invalid: |x_c| must exceed trail_c"),
     ({"trail_c": 0.5}, "parameter x_c = 0.4 is invalid: |x_c| must exceed trail_c"),
     ({"y_c": "abc"}, "y_c = 'abc' is invalid: it must be a number"),
+    # a time constant faster than five internal steps of h_int = 1 ms
+    ({"T_phi": 0.004}, "parameter h_int = 0.001 is invalid: it must be <= min(T_phi, T_w) / 5 "
+                       "= 0.0008 s (at least 5 internal steps per time constant of the estimator)"),
 ])
 def test_an_invalid_tuning_is_refused_said_and_the_good_one_kept(change, message):
     r, said = runner()
@@ -225,7 +310,20 @@ def test_invalid_settings_are_refused_naming_them(settings, message):
 
 @pytest.mark.parametrize("change, error, message", [
     ({"w_max": "abc"}, ParameterError, "~w_max = 'abc' is invalid: it must be a number > 0 rad/s"),
-    ({"h_int": 0.0}, ParameterError, "~h_int = 0.0 is invalid: it must be a number > 0 s"),
+    ({"h_int": 0.0}, ParameterError, "~h_int = 0.0 is invalid: it must be a number in "
+                                     "[1e-05, 0.1] s"),
+    # B2: at 1e-12 s a command's 50 ms took 5e10 internal steps (the node hung)
+    ({"h_int": 1e-12}, ParameterError, "~h_int = 1e-12 is invalid: it must be a number in "
+                                       "[1e-05, 0.1] s"),
+    # B3: at 10 s the step, not T_phi and T_w, shaped the output
+    ({"h_int": 10.0}, ParameterError, "~h_int = 10.0 is invalid: it must be a number in "
+                                      "[1e-05, 0.1] s"),
+    ({"h_int": 0.005}, PathFilterError, "parameter h_int = 0.005 is invalid: it must be <= "
+                                        "min(T_phi, T_w) / 5 = 0.002 s"),
+    # slow lags allow it, the FMU's 1 ms communication step does not
+    ({"h_int": 0.002, "T_phi": 1.0, "T_w": 1.0}, PathFilterError,
+     "parameter h_int = 0.002 is invalid: it must be <= the FMU's communication step "
+     "(~step_size 0) = 0.001 s"),
     ({"v_eps": -1.0}, ParameterError, "~v_eps = -1.0 is invalid: it must be a number >= 0 m/s"),
     ({"x_c": 0.0}, PathFilterError, "parameter x_c = 0 is invalid: |x_c| must exceed trail_c"),
     ({"r_c": 5.0}, None, ""),                   # allowed (> 0 m): honoured, not clamped
@@ -239,6 +337,16 @@ def test_filter_parameters_at_start_are_checked_never_clamped(change, error, mes
     with pytest.raises(error) as raised:
         runner(values=values)
     assert message in str(raised.value)
+
+
+def test_an_internal_step_up_to_the_communication_step_is_honoured():
+    values = {**defaults(), "h_int": 0.002, "T_phi": 1.0, "T_w": 1.0}
+    with pytest.raises(PathFilterError, match=r"h_int = 0.002 is invalid: it must be <= "
+                                              r"~step_size = 0.001 s"):
+        runner(values=values, step_size=0.001)
+    r, _ = runner(values=values, step_size=0.002)
+    assert r.filter.get_value("h_int") == 0.002
+    r.close()
 
 
 def test_after_close_every_call_does_nothing():
