@@ -3,6 +3,7 @@ the node's parameters, all without a master."""
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -160,7 +161,7 @@ def test_defaults_and_the_mass_alias():
     ({"rate": 600, "h": 0.002}, ("~rate = 600.0 is invalid: it must be at most the plant's step "
                                 "rate 1/h = 500 Hz")),
     ({"cmd_timeout": -1}, r"~cmd_timeout = -1 is invalid: it must be a number in \(0, 3600\] s"),
-    ({"seed": "abc"}, "~seed = 'abc' is invalid: it must be an integer >= 0"),
+    ({"seed": "abc"}, "~seed = 'abc' is invalid: it must be an integer in [0, 2147483647]"),
     ({"seed": 1.5}, "~seed = 1.5 is invalid"),
     ({"mass": "abc"}, r"~mass = 'abc' is invalid: it must be a number in \(0, 2000\] kg"),
     ({"mass": -5}, "~mass = -5 is invalid"),
@@ -178,7 +179,7 @@ def test_defaults_and_the_mass_alias():
     ({"pgs_sweeps": 2.5}, "~pgs_sweeps = 2.5 is invalid: it must be an integer"),
 ])
 def test_each_bad_node_parameter_is_named(given, words):
-    with pytest.raises(ParameterError, match=words):
+    with pytest.raises(ParameterError, match=re.escape(words)):
         config(**given)
 
 

@@ -97,10 +97,12 @@ def test_the_message_says_what_is_allowed():
         with pytest.raises(VariableUsageError,
                            match=r"variable 'bypass' is a Boolean; 2.5 is not true or false"):
             a.set_initial_value("bypass", 2.5)
+    with FMIAdapter(built_fmu("path_filter", "PathFilter.fmu"), 0.001) as a:
         with pytest.raises(VariableUsageError,
-                           match=r"variable 'steps' is a Integer; 2.5 is not a whole number "
+                           match=r"variable 'estimator' is an Integer; 2.5 is not a whole number "
                                  r"in \[-2147483648, 2147483647\]"):
-            a.set_initial_value("steps", 2.5)
+            a.set_initial_value("estimator", 2.5)
+    with FMIAdapter(DELAY[2], 0.001) as a:
         with pytest.raises(VariableUsageError, match=r"variable 'd' is a Real; 'abc' is not "
                                                      r"a finite number"):
             a.set_initial_value("d", "abc")

@@ -73,13 +73,15 @@ class Param:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         words = [_KIND_WORD[self.kind]]
         unit = f" {self.unit}" if self.unit else ""
+        # an integer's bounds in full (2147483647, not 2.14748e+09)
+        fmt = (lambda x: str(int(x))) if self.kind is int else (lambda x: f"{x:g}")
         if self.low is not None and self.high is not None:
-            words.append(f"in {'(' if self.low_open else '['}{self.low:g}, {self.high:g}"
+            words.append(f"in {'(' if self.low_open else '['}{fmt(self.low)}, {fmt(self.high)}"
                          f"{')' if self.high_open else ']'}{unit}")
         elif self.low is not None:
-            words.append(f"{'>' if self.low_open else '>='} {self.low:g}{unit}")
+            words.append(f"{'>' if self.low_open else '>='} {fmt(self.low)}{unit}")
         elif self.high is not None:
-            words.append(f"{'<' if self.high_open else '<='} {self.high:g}{unit}")
+            words.append(f"{'<' if self.high_open else '<='} {fmt(self.high)}{unit}")
         elif unit:
             words.append(f"(in{unit})")
         return " ".join(words)

@@ -70,7 +70,8 @@ class Variable:
 
     def _refuse(self, value: Any) -> VariableUsageError:
         kind = self.kind or "variable of no known type"
-        return VariableUsageError(f"variable {self.name!r} is a {kind.capitalize()}; "
+        article = "an" if kind[0] in "aeiouAEIOU" else "a"
+        return VariableUsageError(f"variable {self.name!r} is {article} {kind.capitalize()}; "
                                   f"{value!r} is not {_ALLOWED.get(kind, 'settable')}")
 
     def convert(self, value: Any) -> float | int | bool:
