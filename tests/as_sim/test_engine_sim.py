@@ -161,7 +161,7 @@ def test_defaults_and_the_mass_alias():
     ({"rate": 600, "h": 0.002}, ("~rate = 600.0 is invalid: it must be at most the plant's step "
                                 "rate 1/h = 500 Hz")),
     ({"cmd_timeout": -1}, r"~cmd_timeout = -1 is invalid: it must be a number in \(0, 3600\] s"),
-    ({"seed": "abc"}, "~seed = 'abc' is invalid: it must be an integer in [0, 2147483647]"),
+    ({"seed": "abc"}, r"~seed = 'abc' is invalid: it must be an integer in \[0, 2147483647\]"),
     ({"seed": 1.5}, "~seed = 1.5 is invalid"),
     ({"mass": "abc"}, r"~mass = 'abc' is invalid: it must be a number in \(0, 2000\] kg"),
     ({"mass": -5}, "~mass = -5 is invalid"),
