@@ -3,7 +3,6 @@ the node's parameters, all without a master."""
 from __future__ import annotations
 
 import math
-import re
 
 import pytest
 
@@ -179,7 +178,7 @@ def test_defaults_and_the_mass_alias():
     ({"pgs_sweeps": 2.5}, "~pgs_sweeps = 2.5 is invalid: it must be an integer"),
 ])
 def test_each_bad_node_parameter_is_named(given, words):
-    with pytest.raises(ParameterError, match=re.escape(words)):
+    with pytest.raises(ParameterError, match=words):
         config(**given)
 
 
