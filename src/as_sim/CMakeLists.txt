@@ -19,13 +19,20 @@ target_link_libraries(as_plant m)
 set_target_properties(as_plant PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_LIB_DESTINATION}")
 
-# `as_sim_mil` on PATH in the devel space (rosrun as_sim mil is the same program)
-configure_file(cmake_mil_relay.in "${CATKIN_DEVEL_PREFIX}/bin/as_sim_mil" @ONLY
-  FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
-  WORLD_READ WORLD_EXECUTE)
+# `as_sim_mil` and `as_sim_study` on PATH in the devel space (rosrun as_sim mil
+# and rosrun as_sim study are the same programs)
+foreach(relay "as_sim_mil;as_sim.cli;The MiL runner" "as_sim_study;as_sim.study_cli;The tuning study")
+  list(GET relay 0 RELAY_NAME)
+  list(GET relay 1 RELAY_MODULE)
+  list(GET relay 2 RELAY_WHAT)
+  configure_file(cmake_relay.in "${CATKIN_DEVEL_PREFIX}/bin/${RELAY_NAME}" @ONLY
+    FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+    WORLD_READ WORLD_EXECUTE)
+  install(PROGRAMS "${CATKIN_DEVEL_PREFIX}/bin/${RELAY_NAME}"
+    DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+endforeach()
 
-catkin_install_python(PROGRAMS nodes/mil nodes/fig12 nodes/engine_sim_node nodes/manual_input_node
-  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS nodes/mil nodes/fig12 nodes/study nodes/engine_sim_node
+  nodes/manual_input_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS as_plant LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-install(PROGRAMS "${CATKIN_DEVEL_PREFIX}/bin/as_sim_mil" DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -19,7 +19,7 @@ of the targets it misses.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -204,8 +204,10 @@ def target_measures(case: Mapping[str, Any], unfiltered: Mapping[str, Any]) -> d
         reversal_over_turn_peak (the largest reversal peak over the unfiltered
         turn's peak); turn_yaw_fraction, turn_centre_travel_m; reversal_flip_s
         (the latest first flip of any caster in a reversal, inf when one does
-        not flip); reversal_flip_directions (per reversal, the casters' ways).
-        A figure whose segments the scenario lacks is None.
+        not flip); reversal_flip_directions (per reversal, the casters' ways);
+        worst_peak_ratio (the largest peak-current ratio over all segments: a
+        tuning study's effort). A figure whose segments the scenario lacks is
+        None.
 
     Raises:
         MilError: the two runs are not of the same scenario.
@@ -227,12 +229,14 @@ def target_measures(case: Mapping[str, Any], unfiltered: Mapping[str, Any]) -> d
     else:
         out.update(turn_peak_ratio=None, turn_rms_ratio=None, turn_yaw_fraction=None,
                    turn_centre_travel_m=None)
-    ratios, peaks, flips, ways = [], [], [], {}
+    ratios, peaks, flips, ways, every = [], [], [], {}, []
     for m, m0 in zip(segs, base, strict=False):
-        if (m["kind"], m["after"]) not in REVERSALS or (m0["kind"], m0["after"]) != \
-                (m["kind"], m["after"]):
+        if (m0["kind"], m0["after"]) != (m["kind"], m["after"]):
             continue
-        ratios.append(m["peak_current_A"] / m0["peak_current_A"])
+        every.append(m["peak_current_A"] / m0["peak_current_A"])
+        if (m["kind"], m["after"]) not in REVERSALS:
+            continue
+        ratios.append(every[-1])
         peaks.append(m["peak_current_A"])
         flips += [math.inf if x is None else x for x in m["flip_times_s"].values()]
         ways[f"{m['kind']}_after_{m['after']}"] = [m["flip_directions"][c] for c in CASTERS]
@@ -241,6 +245,7 @@ def target_measures(case: Mapping[str, Any], unfiltered: Mapping[str, Any]) -> d
                                       if peaks and turn0 is not None else None)
     out["reversal_flip_s"] = max(flips) if flips else None
     out["reversal_flip_directions"] = ways
+    out["worst_peak_ratio"] = max(every) if every else None
     return out
 
 
@@ -286,15 +291,31 @@ def target_table(masses: list[float], seeds: list[int],
                 base = run_case(Case("S_FIELD", mass, seed, "off"))
                 case = base if kind == "off" else run_case(Case("S_FIELD", mass, seed, kind))
                 figs.append(target_measures(case, base))
-            row: dict[str, Any] = {"filter": kind, "mass_kg": mass,
-                                   "seeds": ",".join(str(s) for s in seeds)}
-            for key in TARGETS:
-                row[key] = _worst(key, [f[key] for f in figs])
-            ways = [f["reversal_flip_directions"] for f in figs]
-            row["flips_agree"] = all(w == ways[0] for w in ways)
-            row["misses"] = len(target_failures(row))
-            rows.append(row)
+            rows.append({"filter": kind, "mass_kg": mass, **worst_of(figs),
+                         "seeds": ",".join(str(s) for s in seeds)})
     return rows
+
+
+def worst_of(figures: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """What a set of runs (target_measures of each) gives for the targets:
+    every key of TARGETS, the worst over the runs; flips_agree (every run's
+    casters flipped the same ways); misses (how many targets the worst
+    figures miss, the flips disagreeing one more)."""
+    row: dict[str, Any] = {key: _worst(key, [f[key] for f in figures]) for key in TARGETS}
+    ways = [f["reversal_flip_directions"] for f in figures]
+    row["flips_agree"] = all(w == ways[0] for w in ways)
+    row["misses"] = len(target_failures(row)) + (not row["flips_agree"])
+    return row
+
+
+def markdown_table(rows: Sequence[Mapping[str, Any]], keys: list[str]) -> str:
+    """`rows` as a Markdown table of the columns `keys` (numbers to 3 digits, None as –)."""
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    for row in rows:
+        cells = [("–" if row.get(k) is None else f"{row[k]:.3g}" if isinstance(row[k], float)
+                  else str(row[k])) for k in keys]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -321,12 +342,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("python -m as_sim.case: interrupted", file=sys.stderr)
         return 130
-    keys = ["filter", "mass_kg", *TARGETS, "flips_agree", "misses"]
-    print("| " + " | ".join(keys) + " |\n|" + "---|" * len(keys))
-    for row in rows:
-        cells = [("–" if row[k] is None else f"{row[k]:.3g}" if isinstance(row[k], float)
-                  else str(row[k])) for k in keys]
-        print("| " + " | ".join(cells) + " |")
+    print(markdown_table(rows, ["filter", "mass_kg", *TARGETS, "flips_agree", "misses"]), end="")
     return 0
 
 

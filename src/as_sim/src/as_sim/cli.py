@@ -149,16 +149,16 @@ def _filter_params(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict
 
 
 def run_command(prog: str, body: Callable[[list[str] | None], int],
-                argv: list[str] | None) -> int:
+                argv: list[str] | None, interrupted: str = "no output written") -> int:
     """`body(argv)` with the exit statuses of the module's docstring: a usage
     error (argparse's SystemExit) 2, a refused run or an unwritable output 1
-    in one line, Ctrl-C 130."""
+    in one line, Ctrl-C 130 (saying `interrupted`: what is left)."""
     try:
         return body(argv)
     except SystemExit as done:  # argparse's way out: --help (0) or a usage error (2)
         return done.code if isinstance(done.code, int) else EXIT_USAGE
     except KeyboardInterrupt:
-        print(f"{prog}: interrupted; no output written", file=sys.stderr)
+        print(f"{prog}: interrupted; {interrupted}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except AsSimError as error:
         print(f"{prog}: {error}", file=sys.stderr)

@@ -43,3 +43,9 @@ class JoystickError(AsSimError, OSError):
 
     def __str__(self) -> str:
         return self.strerror or super().__str__()  # without OSError's "[Errno n]" prefix
+
+
+class StudyError(AsSimError, ValueError):
+    """A tuning study that cannot go on as asked (a bad grid or list, a
+    study table of another study, an unreachable or lost Dask cluster); the
+    message names the option, file or address and what is allowed."""

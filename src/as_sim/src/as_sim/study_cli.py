@@ -1,0 +1,115 @@
+"""`study`: the tuning study of the Path Filter, model-in-the-loop, without a
+ROS master (as_sim.study: what it runs, what it writes, which set is best).
+
+    study --out DIR [--scenario S_FIELD] [--mass 150,200,250] [--seed 1,2,3]
+          [--filter feedback] [--grid NAME=V1,V2,...]... [--optimize N]
+          [--workers N | --dask tcp://HOST:PORT] [--progress]
+
+The same command again resumes a study: the runs in DIR/study.csv are not
+run again.
+
+Exit status: 0 every run finished; 1 a run failed (each is said, and in
+study.csv with its error), the unfiltered runs failed, the Dask scheduler
+cannot be reached or was lost, an output cannot be written, DIR holds
+another study; 2 a usage error (a bad option or value), in one line naming
+the option; 130 interrupted (Ctrl-C): the finished runs are in study.csv.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from as_core.profiles import SCENARIOS
+
+from .cli import Parser, mass, number, run_command
+from .errors import StudyError
+from .params import plant_spec
+from .study import FILTERS, StudySpec, check_dask_address, grid_values, numbers, run_study
+
+SHOWN_FAILURES = 10  # failed runs listed on stderr (study.csv has them all)
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line of `study`."""
+    from path_filter.parameters import STUDY_TUNING
+    tuning = "; ".join(f"{k}: {', '.join(v)}" for k, v in STUDY_TUNING.items())
+    p = Parser(prog="study", description=__doc__,
+               formatter_class=argparse.RawDescriptionHelpFormatter,
+               epilog=f"what a study tunes, per filter: {tuning}")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="the folder of study.csv, pareto.png, best.yaml, targets.md (made if "
+                        "missing; a study there is resumed)")
+    p.add_argument("--scenario", default="S_FIELD", type=str.upper, choices=tuple(SCENARIOS),
+                   help=f"one of {', '.join(SCENARIOS)} (default S_FIELD)")
+    p.add_argument("--mass", default="150,200,250", metavar="LIST",
+                   help=f"kg, comma-separated, each {plant_spec('m').allowed()} "
+                        "(default 150,200,250)")
+    p.add_argument("--seed", default="1,2,3", metavar="LIST",
+                   help="seeds of the micro-slip noise, integers >= 0, comma-separated "
+                        "(default 1,2,3)")
+    p.add_argument("--filter", choices=FILTERS, default="feedback",
+                   help="the filter to tune: paper (the paper's Path Filter) or feedback "
+                        "(default)")
+    p.add_argument("--grid", action="append", default=[], metavar="NAME=V1,V2,...",
+                   help="values of a Path Filter parameter (repeatable; the parameter sets "
+                        "are the product; with --optimize: held to these)")
+    p.add_argument("--optimize", type=number(lambda n: n >= 1, "a number of trials >= 1", int),
+                   metavar="N", default=0,
+                   help="N trials of optuna instead of the grid: minimise the worst "
+                        "peak-current ratio and the transfer time, the turn's success a "
+                        "constraint")
+    p.add_argument("--workers", type=number(lambda n: 1 <= n <= 1024,
+                                            "a whole number from 1 to 1024", int),
+                   default=os.cpu_count() or 1,
+                   help=f"local worker processes (default: the cores, {os.cpu_count() or 1})")
+    p.add_argument("--dask", metavar="tcp://HOST:PORT",
+                   help="run on this existing Dask cluster's workers instead")
+    p.add_argument("--progress", action="store_true",
+                   help="draw the progress bar on stderr even when it is no terminal")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command; returns the exit status (see the module's docstring)."""
+    return run_command("study", _main, argv,
+                       interrupted="the finished runs are in study.csv; the same command "
+                                   "resumes the study")
+
+
+def _main(argv: list[str] | None) -> int:
+    p = parser()
+    args = p.parse_args(argv)
+    try:
+        masses = numbers(args.mass, "--mass")
+        for m in masses:
+            mass(repr(m))
+        seeds = numbers(args.seed, "--seed", int)
+        bad = [s for s in seeds if s < 0]
+        if bad:
+            raise StudyError(f"--seed: {bad[0]} is invalid: a seed is an integer >= 0")
+        if args.dask is not None:
+            check_dask_address(args.dask)
+            if "--workers" in (argv if argv is not None else sys.argv[1:]):
+                raise StudyError("--workers and --dask: choose one (the cluster has its "
+                                 "own workers)")
+        spec = StudySpec(out=args.out, scenario=args.scenario, masses=tuple(masses),
+                         seeds=tuple(seeds), filter=args.filter,
+                         grid=grid_values(args.filter, args.grid), optimize=args.optimize,
+                         workers=args.workers, dask=args.dask,
+                         progress=args.progress or sys.stderr.isatty())
+        spec.check()
+    except argparse.ArgumentTypeError as error:
+        p.error(f"argument --mass: {error}")
+    except StudyError as error:
+        p.error(str(error))
+    outcome = run_study(spec)
+    if outcome.failed:
+        print(f"study: {len(outcome.failed)} of {outcome.ran} runs failed (see {args.out}/"
+              "study.csv; the same command runs them again):", file=sys.stderr)
+        for line in outcome.failed[:SHOWN_FAILURES]:
+            print(f"  {line}", file=sys.stderr)
+        if len(outcome.failed) > SHOWN_FAILURES:
+            print(f"  ... and {len(outcome.failed) - SHOWN_FAILURES} more", file=sys.stderr)
+        return 1
+    return 0
