@@ -29,6 +29,22 @@ def wait_for(predicate, timeout: float, interval: float = 0.02, what: str = "con
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
+def drain(fd: int) -> bytes:
+    """What is left to read on `fd` (a pty's master side) until its other side
+    closes or it stays silent for 0.2 s."""
+    import select
+    seen = b""
+    while select.select([fd], [], [], 0.2)[0]:
+        try:
+            chunk = os.read(fd, 4096)
+        except OSError:                # the terminal's other side has closed
+            break
+        if not chunk:
+            break
+        seen += chunk
+    return seen
+
+
 def publish_until(pub, make_message, predicate, timeout: float, what: str,
                   period: float = 0.05):
     """Publish make_message() every `period` s until predicate() holds. rospy

@@ -13,7 +13,7 @@ import pytest
 
 from as_sim.cli import main
 from as_sim.mil import CSV_COLUMNS, written_atomically
-from rosharness import wait_for
+from rosharness import drain, wait_for
 
 
 def test_cli_writes_csv_json_and_plot(tmp_path, capsys):
@@ -163,14 +163,7 @@ def test_ctrl_c_mid_run_is_one_line_exit_130_and_no_output(tmp_path):
         wait_for(progress, 60.0, interval=0.0, what="the progress bar")
         proc.send_signal(signal.SIGINT)
         assert proc.wait(30) == 130
-        while select.select([master], [], [], 0.2)[0]:
-            try:
-                chunk = os.read(master, 4096)
-            except OSError:                # the terminal's other side has closed
-                break
-            if not chunk:
-                break
-            seen += chunk
+        seen += drain(master)
     finally:
         if proc.poll() is None:
             proc.kill()

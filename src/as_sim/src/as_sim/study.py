@@ -399,7 +399,7 @@ class StudyTable:
         self.dropped_partial = False
         if os.path.exists(path):
             self._read()
-        self.fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+        self.fd = -1  # opened at the first row: a study that never ran one leaves no file
 
     def _read(self) -> None:
         with open(self.path, "rb") as f:
@@ -439,6 +439,8 @@ class StudyTable:
     def append(self, values: Mapping[str, Any]) -> None:
         """Write one row (dict by column) as one line, with the header first on an empty file."""
         row = {k: _cell(v) for k, v in values.items()}
+        if self.fd < 0:
+            self.fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
         if not self.header:
@@ -457,7 +459,9 @@ class StudyTable:
     def compact(self) -> None:
         """Rewrite the table (atomically) with one row per run, the latest, in
         order, and every column any row has."""
-        os.close(self.fd)
+        self.close()
+        if not self.rows:
+            return
         columns = list(self.header)
         for row in self.rows.values():
             columns += [k for k in row if k not in columns]
@@ -471,7 +475,6 @@ class StudyTable:
             for key in order:
                 writer.writerow([self.rows[key].get(c, "") for c in columns])
         self.header = columns
-        self.fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
 
     def close(self) -> None:
         """Close the file (the rows stay as written); again: nothing."""
@@ -885,7 +888,12 @@ class Study:
             self.echo(f"study: {total} runs ({done} in {STUDY_CSV} already) on "
                       f"{pool.describe()}")
         from tqdm import tqdm
-        bar = tqdm(total=total, initial=done, unit="run", file=sys.stderr, dynamic_ncols=True,
+        try:  # a terminal that does not know its size (0 x 0) would get no bar
+            known = min(os.get_terminal_size(sys.stderr.fileno())) > 0
+        except OSError:
+            known = False
+        bar = tqdm(total=total, initial=done, unit="run", file=sys.stderr, dynamic_ncols=known,
+                   ncols=None if known else 100, nrows=None if known else 24,
                    disable=not spec.progress or pool is None, smoothing=0.05)
         try:
             if pool is not None:
@@ -1042,8 +1050,8 @@ class Study:
                                              for m in spec.masses}),
                                     *[(f"{spec.filter} (its settings)", p["by_mass"])
                                       for p in points if p["settings"] and p is not best],
-                                    (f"{spec.filter} (best)" + (", its settings"
-                                                                if best["settings"] else ""),
+                                    (f"{spec.filter} (best" + (": its settings)"
+                                                               if best["settings"] else ")"),
                                      best["by_mass"])]:
             for mass, row in figs_by_mass.items():
                 rows.append({"filter": label, "mass_kg": mass, **row})

@@ -80,10 +80,12 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     p = parser()
     args = p.parse_args(argv)
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        p.error(f"argument --out: {args.out} is a file; give a folder")
     try:
         masses = numbers(args.mass, "--mass")
         for m in masses:
-            mass(repr(m))
+            mass(f"{m:g}")
         seeds = numbers(args.seed, "--seed", int)
         bad = [s for s in seeds if s < 0]
         if bad:
@@ -113,3 +115,7 @@ def _main(argv: list[str] | None) -> int:
             print(f"  ... and {len(outcome.failed) - SHOWN_FAILURES} more", file=sys.stderr)
         return 1
     return 0
+
+
+if __name__ == "__main__":  # python -m as_sim.study_cli; its worker processes import it again
+    sys.exit(main())
