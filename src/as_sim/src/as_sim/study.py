@@ -1185,7 +1185,6 @@ def pareto_plot(points: Sequence[Mapping[str, Any]], best: Mapping[str, Any], un
     if math.isfinite(unfiltered_time):
         ax.scatter([unfiltered_time], [1.0], marker="D", c="k", s=40,
                    label="no filter (the masses where it reaches every command)")
-    ax.axhline(1.5, color="C3", lw=0.6, ls="--", alpha=0.5)
     ax.set_xlabel("transfer time, s (worst over masses and seeds: the sum of the segments' "
                   "times to reach the command)", fontsize=8)
     ax.set_ylabel("effort: worst peak-current ratio over the segments\n(against the "
