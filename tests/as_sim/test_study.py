@@ -342,6 +342,33 @@ def test_an_unreachable_scheduler_is_a_clear_error_and_no_table(tmp_path):
     assert not (tmp_path / "s" / "study.csv").exists()
 
 
+def test_a_peer_that_accepts_and_never_answers_is_no_hang(tmp_path):
+    import socket
+    with socket.socket() as silent:
+        silent.bind(("127.0.0.1", 0))
+        silent.listen(5)
+        port = silent.getsockname()[1]
+        done = subprocess.run(study_cmd(tmp_path, "--mass", "150", "--seed", "1", "--dask",
+                                        f"tcp://127.0.0.1:{port}"),
+                              capture_output=True, text=True, timeout=60)
+    assert done.returncode == 1
+    assert done.stderr == (f"study: the Dask scheduler at tcp://127.0.0.1:{port} did not answer "
+                           "within 7 s: is it a Dask scheduler?\n")
+
+
+def test_a_scheduler_lost_mid_study_ends_it_keeping_the_finished_runs(cluster, tmp_path):
+    def kill(pid):
+        os.killpg(cluster.scheduler.pid, signal.SIGKILL)
+    status, err = kill_mid_study(study_cmd(tmp_path, *KILLED, "--dask", cluster.address),
+                                 tmp_path, 8, kill)
+    assert status == 1
+    assert err.strip() == (f"study: the Dask cluster at {cluster.address} lost its scheduler: "
+                           "the finished runs are in study.csv; start it again and run the "
+                           "study again")
+    table = rows(tmp_path)
+    assert 8 <= len(table) < 36 and all(r["status"] == "ok" for r in table)
+
+
 # ------------------------------------------------------------ bad input
 
 @pytest.mark.parametrize("argv, words", [
@@ -368,6 +395,9 @@ def test_an_unreachable_scheduler_is_a_clear_error_and_no_table(tmp_path):
     (["--optimize", "2", "--grid", "w_max=1", "--grid", "trail_c=0.04", "--grid",
       "torque_share=0.4", "--grid", "lead_angle=0.5", "--grid", "flip_curvature=0.04",
       "--grid", "T_yaw=0.5"], "--optimize: --grid fixes every parameter the optimiser searches"),
+    (["--grid", "w_max=" + ",".join(str(1 + i) for i in range(200)), "--grid",
+      "torque_share=" + ",".join(str((1 + i) / 200) for i in range(200))],
+     "--grid: 40000 parameter sets x 3 masses x 3 seeds are 360000 runs; at most 100000"),
     (["--workers", "0"], "argument --workers: 0 is invalid: it must be a whole number from 1"),
     (["--dask", "localhost:8786"], "--dask 'localhost:8786': expected a scheduler address "
                                    "tcp://HOST:PORT"),

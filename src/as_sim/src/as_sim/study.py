@@ -77,6 +77,7 @@ CONNECT_TIMEOUT = 5.0      # s to reach a Dask scheduler before giving up
 NO_WORKERS_TIMEOUT = 30.0  # s a Dask cluster may go without workers (or scheduler) mid-study
 MAX_ATTEMPTS = 2           # times a run may kill its local worker process, alone, before it fails
 SAMPLER_SEED = 10          # the optimiser's seed: the same call proposes the same first trials
+MAX_RUNS = 100_000         # runs of one study (each a task held in memory): split a larger one
 POLL = 0.25                # s between looks at the runs in flight (Ctrl-C, progress, the cluster)
 # Columns of study.csv: these first, then the parameters, then the figures.
 KEY_COLUMNS = ["status", "filter", "scenario", "mass_kg", "seed"]
@@ -269,6 +270,13 @@ class StudySpec:
             raise StudyError(f"--workers {self.workers!r}: it must be a whole number >= 1")
         if self.dask is not None:
             check_dask_address(self.dask)
+        per_set = len(self.masses) * len(self.seeds)
+        sets = self.optimize or math.prod(len(vs) for vs in self.grid.values())
+        if per_set * (sets + 1) > MAX_RUNS:
+            raise StudyError(f"{'--optimize' if self.optimize else '--grid'}: {sets} parameter "
+                             f"sets x {len(self.masses)} masses x {len(self.seeds)} seeds are "
+                             f"{per_set * sets} runs; at most {MAX_RUNS} in one study: "
+                             "split it (several --out, or fewer values)")
         if self.optimize:
             fixed = {n for n, vs in self.grid.items() if len(vs) == 1}
             if not set(SEARCH[self.filter]) - fixed:
@@ -552,17 +560,23 @@ class DaskPool:
     def __init__(self, address: str):
         import logging
         check_dask_address(address)
-        # the client's own reports of lost connections would repeat ours
-        for name in ("distributed", "distributed.client", "distributed.batched"):
-            logging.getLogger(name).setLevel(logging.CRITICAL)
         from distributed import Client
+        # the client's own reports of lost connections would repeat ours (set
+        # after the import, which configures distributed's logging)
+        for name in ("distributed", "distributed.client", "distributed.batched",
+                     "distributed.core", "distributed.comm"):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
         self.address = address
-        try:
-            self.client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
-        except (OSError, TimeoutError) as error:
+        done, client = _bounded(lambda: Client(address, timeout=CONNECT_TIMEOUT,
+                                               set_as_default=False), CONNECT_TIMEOUT + 2.0)
+        if not done:
+            raise StudyError(f"the Dask scheduler at {address} did not answer within "
+                             f"{CONNECT_TIMEOUT + 2.0:g} s: is it a Dask scheduler?")
+        if isinstance(client, BaseException):
             raise StudyError(f"cannot reach the Dask scheduler at {address} within "
-                             f"{CONNECT_TIMEOUT:g} s ({error}); is `dask scheduler` running "
-                             "there, and is the address right?") from None
+                             f"{CONNECT_TIMEOUT:g} s ({client}); is `dask scheduler` running "
+                             "there, and is the address right?")
+        self.client = client
         self.executor = self.client.get_executor(pure=False)
         self.unhealthy_since: float | None = None
         self.looked = 0.0
@@ -572,11 +586,10 @@ class DaskPool:
         """The cluster's worker threads (0 without a scheduler)."""
         if self.client.status != "running":
             return 0
-        try:
-            workers = self.client.scheduler_info(n_workers=-1).get("workers", {})
-        except Exception:  # a scheduler going away mid-question: none to be had
+        done, info = _bounded(lambda: self.client.scheduler_info(n_workers=-1), 5.0)
+        if not done or isinstance(info, BaseException):  # gone, or going: none to be had
             return 0
-        return sum(int(w.get("nthreads", 1)) for w in workers.values())
+        return sum(int(w.get("nthreads", 1)) for w in info.get("workers", {}).values())
 
     def submit(self, case: Case) -> cf.Future:
         """Run `case` on a worker of the cluster."""
@@ -592,6 +605,10 @@ class DaskPool:
         Raises:
             StudyError: naming the address.
         """
+        if self.client.status in ("closing", "closed"):  # it gave up reconnecting
+            raise StudyError(f"the Dask cluster at {self.address} lost its scheduler: the "
+                             "finished runs are in study.csv; start it again and run the "
+                             "study again")
         now = time.monotonic()
         if now - self.looked < 1.0:  # one question to the scheduler a second
             return
@@ -620,6 +637,24 @@ class DaskPool:
             self.executor.shutdown(wait=not cancel)
         with contextlib.suppress(Exception):
             self.client.close(timeout=2)
+
+
+def _bounded(call: Callable[[], Any], seconds: float) -> tuple[bool, Any]:
+    """`call()` in a thread of its own, given up after `seconds`: (done,
+    result or the exception it raised). distributed's client can wait
+    without end for a peer that accepts and never answers."""
+    import threading
+    box: dict[str, Any] = {}
+
+    def run() -> None:
+        try:
+            box["result"] = call()
+        except BaseException as error:  # handed to the caller
+            box["result"] = error
+    thread = threading.Thread(target=run, daemon=True, name="study-dask-call")
+    thread.start()
+    thread.join(seconds)
+    return ("result" in box), box.get("result")
 
 
 def _killed_worker(error: BaseException) -> bool:
