@@ -950,7 +950,7 @@ class Study:
             pool.close()
         self.table.compact()
         self.table.close()
-        self._summaries(baselines, runs, plan)
+        self._summaries(baselines)
         return self.outcome
 
     def _execute(self, pool: LocalPool | DaskPool, plan: GridPlan | OptunaPlan, bar) -> None:
@@ -1059,7 +1059,7 @@ class Study:
             out.append(point)
         return out
 
-    def _summaries(self, baselines: list[Task], runs: list[Task], plan) -> None:
+    def _summaries(self, baselines: list[Task]) -> None:
         spec = self.spec
         points = [p for p in self.points() if p["complete"]]
         out = spec.out
