@@ -16,6 +16,9 @@
   <build_depend>message_generation</build_depend>
   <build_depend>std_msgs</build_depend>
   <build_depend>geometry_msgs</build_depend>
+  <!-- add_fmu() for DevKitPlant.fmu; PathFilter.fmu for DevKitMiL.fmu -->
+  <build_depend>fmi_adapter</build_depend>
+  <build_depend>path_filter</build_depend>
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

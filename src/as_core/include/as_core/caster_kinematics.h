@@ -36,6 +36,14 @@ static inline void wheel_speeds(double v, double w, double gauge, double r_w,
     *omega_r = (v + w * half) / r_w;
 }
 
+/* Body motion (v, w) from the driven-wheel spin rates, as the engine driver
+   reports it (§2.1, paper §5.1). */
+static inline void body_motion_from_wheels(double omega_l, double omega_r, double gauge,
+                                           double r_w, double *v, double *w) {
+    *v = r_w * (omega_r + omega_l) / 2.0;
+    *w = r_w * (omega_r - omega_l) / gauge;
+}
+
 /* Velocity of the swivel point (x, y) of a body moving with (v, v_y, w) (§2.2). */
 static inline void swivel_velocity(double v, double w, double x, double y, double v_y,
                                    double *vsx, double *vsy) {

@@ -3,8 +3,11 @@
 The step (contact solver and all) is C because the design note's method,
 eight contact rows and up to 30 Gauss-Seidel sweeps every millisecond, runs
 at a few times real time in pure Python and must run at ten times or more.
-The state lives in one ctypes structure; numpy views it without copies, so
-that a whole run records into an array at one copy per step.
+The run around it (the seeded micro-slip noise, the start state) is C too,
+csrc/plant_run.c, which DevKitPlant.fmu steps the same way: the two faces of
+the model give the same numbers bit for bit. The state lives in one ctypes
+structure; numpy views it without copies, so that a whole run records into
+an array at one copy per step.
 """
 from __future__ import annotations
 
@@ -12,7 +15,7 @@ import ctypes
 import math
 import os
 from collections.abc import Sequence
-from ctypes import POINTER, Structure, byref, c_double, c_int
+from ctypes import POINTER, Structure, byref, c_double, c_int, c_int64, c_uint64
 from typing import Any, ClassVar
 
 import numpy as np
@@ -20,12 +23,14 @@ import numpy as np
 from .errors import PlantError
 from .params import PlantParams
 
-__all__ = ["STATE_DTYPE", "Plant", "PlantError", "c_params", "library", "normal_forces"]
+__all__ = ["STATE_DTYPE", "SEED_MAX", "Plant", "PlantError", "c_params", "library",
+           "normal_forces"]
 
 N_CASTERS, N_ROWS, N_SUPPORTS = 4, 8, 6
 VELOCITY, TORQUE = 0, 1
 # plant_step's return codes (plant.h)
 PLANT_OK, PLANT_BAD_COMMAND, PLANT_NO_SUPPORT = 0, 1, 2
+SEED_MAX = 2**64 - 1  # the noise generator takes a 64-bit seed
 
 
 _Fields = list[tuple[str, Any]]
@@ -57,6 +62,14 @@ class CState(Structure):
 
 
 STATE_DTYPE = np.dtype(CState)
+
+
+class CRun(Structure):
+    """plant_run.h's PlantRun: the state, the noise generator and the step count."""
+
+    _fields_: ClassVar[_Fields] = [
+        ("state", CState), ("rng", c_uint64 * 4), ("sigma_rel", c_double),
+        ("noise_every", c_int64), ("steps", c_int64)]
 
 
 def _find_library() -> str:
@@ -97,6 +110,15 @@ def library() -> ctypes.CDLL:
         lib.plant_normal_forces.argtypes = [POINTER(CParams), POINTER(c_double * N_CASTERS),
                                             POINTER(c_double * N_SUPPORTS)]
         lib.plant_normal_forces.restype = c_int
+        lib.plant_run_init.argtypes = [POINTER(CRun), POINTER(CParams), c_double, c_double,
+                                       c_uint64, c_double]
+        lib.plant_run_init.restype = c_int
+        lib.plant_run_step.argtypes = [POINTER(CParams), POINTER(CRun), c_int, c_double,
+                                       c_double]
+        lib.plant_run_step.restype = c_int
+        lib.plant_run_normal_pair.argtypes = [POINTER(CRun), POINTER(c_double),
+                                              POINTER(c_double)]
+        lib.plant_run_normal_pair.restype = None
         _LIB = lib
     return _LIB
 
@@ -135,26 +157,38 @@ class Plant:
 
     Args:
         params: the model parameters (default: design note §5 at 250 kg).
-        seed: seed of the micro-slip noise (numpy's default_rng).
-        caster_angle: the casters' initial angle (0: trailing forward).
+        seed: seed of the micro-slip noise, 0 to SEED_MAX (csrc/plant_run.c's
+            generator).
+        caster_angle: the casters' initial angle (0: trailing forward), rad.
+
+    Raises:
+        PlantError: a seed that is not an integer in [0, SEED_MAX], a
+            non-finite caster angle, or a centre of gravity the supports
+            cannot carry.
     """
 
     def __init__(self, params: PlantParams | None = None, seed: int = 1,
                  caster_angle: float = 0.0):
         self.params = params or PlantParams()
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) \
+                or not 0 <= seed <= SEED_MAX:
+            raise PlantError(f"seed {seed!r} is invalid: it must be an integer in "
+                             f"[0, {SEED_MAX}]")
+        if not math.isfinite(caster_angle):
+            raise PlantError(f"caster_angle {caster_angle!r} is invalid: it must be a finite "
+                             "angle in rad")
         self._lib = library()
         self._cparams = c_params(self.params)
         self._pref = byref(self._cparams)
-        self.state = CState()
-        self._sref = byref(self.state)
-        for i in range(N_CASTERS):
-            self.state.phi[i] = caster_angle
-        self.view = np.frombuffer(self.state, dtype=STATE_DTYPE, count=1)  # type: ignore[call-overload]
-        self._rng = np.random.default_rng(seed)
-        self._noise_every = max(1, round(self.params.tau_xi / self.params.h))
-        self._steps = 0
-        self._step = self._lib.plant_step
-        self.normal_forces_now()
+        self.run = CRun()
+        self._rref = byref(self.run)
+        status = self._lib.plant_run_init(self._rref, self._pref, self.params.sigma_rel,
+                                          self.params.tau_xi, int(seed), float(caster_angle))
+        self.state = self.run.state  # a view into the run: one memory
+        self.view = np.frombuffer(self.state, dtype=STATE_DTYPE, count=1)
+        self._step = self._lib.plant_run_step
+        if status != PLANT_OK:
+            raise _no_support(self._cparams)
 
     def normal_forces_now(self) -> np.ndarray:
         """The normal forces (L, R, LF, RF, LB, RB) at the current caster angles, N.
@@ -167,13 +201,6 @@ class Plant:
             raise _no_support(self._cparams)
         return np.array(self.state.F_N)
 
-    def _draw_noise(self) -> None:
-        # every tau_xi, i.i.d. N(0, sigma_rel^2) for LF, RF, LB, RB in that order (§3.4)
-        if self._steps % self._noise_every == 0:
-            self.state.xi[:] = self._rng.normal(0.0, self.params.sigma_rel, N_CASTERS) \
-                if self.params.sigma_rel > 0.0 else (0.0,) * N_CASTERS
-        self._steps += 1
-
     def step(self, v_cmd: float, w_cmd: float) -> None:
         """One step h with the velocity command (v, w) held, through the engine driver.
 
@@ -183,8 +210,8 @@ class Plant:
         """
         if not (math.isfinite(v_cmd) and math.isfinite(w_cmd)):
             raise PlantError(f"refused a non-finite command (v={v_cmd}, w={w_cmd})")
-        self._draw_noise()
-        if self._step(self._pref, self._sref, VELOCITY, v_cmd, w_cmd) != PLANT_OK:
+        # the noise (every tau_xi, §3.5) is drawn inside plant_run_step
+        if self._step(self._pref, self._rref, VELOCITY, v_cmd, w_cmd) != PLANT_OK:
             raise self._refusal("command", v_cmd, w_cmd)
 
     def step_torque(self, T_L: float, T_R: float) -> None:
@@ -193,8 +220,7 @@ class Plant:
         Raises:
             PlantError: as `step`.
         """
-        self._draw_noise()
-        if self._step(self._pref, self._sref, TORQUE, T_L, T_R) != PLANT_OK:
+        if self._step(self._pref, self._rref, TORQUE, T_L, T_R) != PLANT_OK:
             raise self._refusal("torques", T_L, T_R)
 
     def _refusal(self, what: str, a: float, b: float) -> PlantError:

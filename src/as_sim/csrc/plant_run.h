@@ -1,0 +1,46 @@
+/*
+ * plant_run.h: a run of the vehicle model, the one way both of its faces step
+ * it: as_sim.Plant (through ctypes) and DevKitPlant.fmu (fmu/model.c).
+ *
+ * plant_step (plant.h) is one step with the micro-slip noise xi given by the
+ * caller. A run adds what a caller would otherwise have to repeat: the seeded
+ * noise of design note §3.5 (i.i.d. N(0, sigma_rel^2) per caster, LF, RF, LB,
+ * RB in that order, held for tau_xi), the step count that times it, and the
+ * start state (at rest, every caster at one angle, the normal forces of it).
+ * Being one C source, the two faces give the same numbers bit for bit.
+ *
+ * The generator: xoshiro256** (Blackman and Vigna), its state filled from
+ * the seed by SplitMix64; normals by Marsaglia's polar method, two per pair
+ * of uniforms in (-1, 1) with 53-bit resolution. No global state, no
+ * pointers: a PlantRun is copied as a whole (the FMU's saved state).
+ */
+#ifndef AS_SIM_PLANT_RUN_H
+#define AS_SIM_PLANT_RUN_H
+
+#include <stdint.h>
+
+#include "plant.h"
+
+typedef struct {
+    PlantState state;
+    uint64_t rng[4];         /* xoshiro256** state */
+    double sigma_rel;        /* relative micro-slip noise; 0: none */
+    int64_t noise_every;     /* steps between two draws: max(1, round(tau_xi / h)) */
+    int64_t steps;           /* steps taken (a draw is due at every multiple of noise_every) */
+} PlantRun;
+
+/* A run at rest at time 0 with every caster at `caster_angle`: PLANT_OK, or
+   PLANT_NO_SUPPORT when the supports cannot carry the centre of gravity (the
+   run is still initialised; its normal forces are NaN). */
+int plant_run_init(PlantRun *run, const PlantParams *p, double sigma_rel, double tau_xi,
+                   uint64_t seed, double caster_angle);
+
+/* One step h (plant_step's command modes and return codes), with the noise
+   drawn first when it is due. */
+int plant_run_step(const PlantParams *p, PlantRun *run, int command_mode, double a, double b);
+
+/* The next two standard normal deviates of the run's generator (for tests:
+   the draws of a step are sigma_rel times two such pairs, LF RF then LB RB). */
+void plant_run_normal_pair(PlantRun *run, double *z0, double *z1);
+
+#endif
