@@ -66,6 +66,29 @@ foreach(version 2 3)
     "${CMAKE_CURRENT_SOURCE_DIR}/csrc" "${AS_SIM_CASTER_KINEMATICS_DIR}")
 endforeach()
 
+# DevKitMiL.fmu: the model-in-the-loop, PathFilter.fmu into DevKitPlant.fmu as
+# config/devkit_system.ssd connects them, in fmpy's FMU container (FMI 3.0);
+# and the scenarios' command profiles as its input files (profiles/<NAME>.csv).
+set(MIL_FMU "${AS_SIM_SHARE}/DevKitMiL.fmu")
+set(_mil_pythonpath "${_plant_pythonpath}")
+if(as_core_SOURCE_DIR)
+  set(_mil_pythonpath "${_mil_pythonpath}:${as_core_SOURCE_DIR}/src")
+endif()
+set(_mil_depends DevKitPlant_fmi2 "${CMAKE_CURRENT_SOURCE_DIR}/config/devkit_system.ssd"
+    "${CMAKE_CURRENT_SOURCE_DIR}/fmu/make_container.py")
+if(TARGET PathFilter_fmu)
+  list(APPEND _mil_depends PathFilter_fmu)
+endif()
+add_custom_command(OUTPUT "${MIL_FMU}"
+  COMMAND ${CMAKE_COMMAND} -E env "PYTHONPATH=${_mil_pythonpath}"
+          ${PYTHON_EXECUTABLE} "${CMAKE_CURRENT_SOURCE_DIR}/fmu/make_container.py"
+          "${CMAKE_CURRENT_SOURCE_DIR}/config/devkit_system.ssd" "${MIL_FMU}"
+          --share "${CATKIN_DEVEL_PREFIX}/share" --profiles "${AS_SIM_SHARE}/profiles"
+  DEPENDS ${_mil_depends}
+  COMMENT "Packing ${MIL_FMU} and the profiles"
+  VERBATIM)
+add_custom_target(DevKitMiL_fmu ALL DEPENDS "${MIL_FMU}")
+
 # `as_sim_mil` on PATH in the devel space (rosrun as_sim mil is the same program)
 configure_file(cmake_mil_relay.in "${CATKIN_DEVEL_PREFIX}/bin/as_sim_mil" @ONLY
   FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
@@ -79,3 +102,5 @@ install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(FILES "${AS_SIM_SHARE}/DevKitPlant.fmu" DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(FILES "${AS_SIM_SHARE}/fmi3/DevKitPlant.fmu"
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/fmi3)
+install(FILES "${MIL_FMU}" DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY "${AS_SIM_SHARE}/profiles" DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -1,9 +1,10 @@
 """Named command profiles: trapezoids with 1 s ramps (design note §7.7, §8)."""
+import itertools
 import math
 
 import pytest
 
-from as_core.profiles import ProfileError, scenario
+from as_core.profiles import SCENARIOS, ProfileError, scenario
 
 
 def test_s_field_segments_and_ramps():
@@ -38,3 +39,18 @@ def test_bad_names_and_parameters():
         scenario("S_TURN", direction=0)
     with pytest.raises(ProfileError, match="S_REV.*unexpected keyword"):
         scenario("S_REV", speed=1)
+
+
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_the_command_is_linear_between_its_knots(name):
+    p = scenario(name)
+    knots = p.knots()
+    assert knots[0] == 0.0 and knots[-1] == p.duration and knots == sorted(set(knots))
+    for a, b in itertools.pairwise(knots):
+        for share in (0.25, 0.5, 0.75):
+            t = a + share * (b - a)
+            v_a, w_a = p.command(a)
+            v_b, w_b = p.command(b)
+            v, w = p.command(t)
+            assert v == pytest.approx(v_a + share * (v_b - v_a), abs=1e-12)
+            assert w == pytest.approx(w_a + share * (w_b - w_a), abs=1e-12)

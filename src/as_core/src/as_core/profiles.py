@@ -66,6 +66,15 @@ class Profile:
                 return g * s.v, g * s.w
         return 0.0, 0.0
 
+    def knots(self) -> list[float]:
+        """The times where the command changes its slope, with 0 and the
+        duration: it is linear between two of them, so these times and the
+        command there describe it whole (an FMI importer's input table)."""
+        times = {0.0, self.duration}
+        for s in self.segments:
+            times.update((s.start, s.start + s.ramp, s.end - s.ramp, s.end))
+        return sorted(t for t in times if 0.0 <= t <= self.duration)
+
 
 def _segments(spec, ramp: float) -> tuple[Segment, ...]:
     out = []

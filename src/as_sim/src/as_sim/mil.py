@@ -276,6 +276,10 @@ def written_atomically(path: str) -> Iterator[str]:
     os.close(fd)
     try:
         yield tmp
+        # mkstemp makes the file private (0600); the result gets what any new file would
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -290,6 +294,22 @@ def write_csv(run: MilRun, path: str) -> None:
     with written_atomically(path) as tmp:
         np.savetxt(tmp, rows, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
                    fmt=fmt)
+
+
+INPUT_COLUMNS = ["time", "v_des", "w_des", "v_cmd", "w_cmd"]
+
+
+def write_profile_csv(profile: Profile, path: str) -> None:
+    """The command profile as an FMI importer's input file (``fmpy simulate
+    --input-file``), written atomically: one row per knot (the importer
+    interpolates linearly between them, as the profile is), the command under
+    the names of the Path Filter's inputs and of the plant's, so that one file
+    drives DevKitMiL.fmu and DevKitPlant.fmu alike."""
+    with written_atomically(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        f.write(",".join(INPUT_COLUMNS) + "\n")
+        for t in profile.knots():
+            v, w = profile.command(t)
+            f.write(f"{t!r},{v!r},{w!r},{v!r},{w!r}\n")
 
 
 def write_json(data: Any, path: str) -> None:

@@ -24,7 +24,7 @@ import functools
 import math
 import re
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
 import rospy
@@ -166,6 +166,7 @@ class FMIAdapter:
         self._coalesce = coalesce_steps
         self._variables = {v.name: Variable(v, self._instance) for v in md.modelVariables}
         self._inputs: dict[str, InputSeries] = {}
+        self._direct: set[str] = set()    # inputs a Lockstep connection drives, never sampled
         self._initial_values: dict[str, float | int | bool] = {}
         self._in_initialization = False
         self._offset_ns = 0               # ROS time minus FMU time
@@ -487,6 +488,7 @@ class FMIAdapter:
             var = self._variable(name)
             if var.causality != "input" or var.kind != REAL:
                 raise VariableUsageError(f"{name!r} is not a Real input of {self.fmu_path}")
+            self._refuse_direct(name)
         series = [self._series(name) for name in names]
         isfinite, lock = math.isfinite, self._lock
 
@@ -531,7 +533,25 @@ class FMIAdapter:
         if var.causality != "input":
             raise VariableUsageError(f"{name!r} is not an input of {self.fmu_path} "
                                      f"(its causality is {var.causality})")
+        self._refuse_direct(name)
         return var.convert(value)
+
+    def _refuse_direct(self, name: str) -> None:
+        if name in self._direct:
+            raise VariableUsageError(f"input {name!r} of {self.fmu_path} is driven by a "
+                                     "connection (another FMU's output); it takes no samples")
+
+    # ---------------------------------------------------- for a master of FMUs
+    @_open_only
+    def lockstep(self) -> Lockstep:
+        """This adapter's per-step calls for a master that steps several FMUs
+        and moves values between them (FMISystem); see :class:`Lockstep`.
+
+        Raises:
+            AdapterStateError: in initialisation mode or after close().
+        """
+        self._require_stepping("lockstep")
+        return Lockstep(self)
 
     def _series(self, name: str) -> InputSeries:
         """The samples of input `name`, made on first use with the value it
@@ -784,3 +804,84 @@ class FMIAdapter:
                 raise self._closed_error("get_output_value")
             read = self._output_readers.get(name) or self._output_read(name)
             return read()
+
+
+class Lockstep:
+    """An FMIAdapter's per-step calls for a master of several FMUs (FMISystem).
+
+    None of them takes the adapter's lock, which costs as much as the call
+    itself at a step every millisecond: the master holds :attr:`lock` around
+    a run of them and checks :attr:`closed` first (a freed FMU must never be
+    called). They keep the adapter's own time and grid, so that its other
+    methods go on as if it had stepped itself.
+
+    Attributes:
+        lock: the adapter's lock.
+        apply_inputs: ``apply_inputs()`` sets the sampled inputs to their
+            values at the adapter's current time (before reading outputs
+            with direct feedthrough).
+        step: ``step()`` makes one step at the step size, the samples taken
+            at its start (do_step without the checks and the rospy.Time).
+            Raises StopTimeReached (when honoured) or FMUCallError.
+    """
+
+    def __init__(self, adapter: FMIAdapter):
+        self._adapter = a = adapter
+        self.lock = a._lock
+        apply_at, do_step, h, stop = a._apply_inputs_at, a._instance.do_step, a._step, a._stop_limit
+
+        def apply_inputs() -> None:
+            apply_at(a._fmu_time)
+
+        def step() -> None:
+            t = a._fmu_time
+            if t + h > stop:
+                a.reached_stop_time = True
+                raise StopTimeReached(f"{a.fmu_path}: a step to t = {t + h:.9g} s would pass "
+                                      f"the stop time {a._stop_time:g} s")
+            apply_at(t)
+            do_step(t, h)
+            a._steps += 1
+            a._fmu_time = a._anchor + a._steps * h
+        self.apply_inputs = apply_inputs
+        self.step = step
+
+    @property
+    def closed(self) -> bool:
+        """Whether the adapter is closed (its FMU freed)."""
+        return self._adapter._closed
+
+    def connection(self, outputs: Sequence[str], target: Lockstep,
+                   inputs: Sequence[str]) -> Callable[[], None]:
+        """A function ``move()`` putting the current values of this adapter's
+        `outputs` into `target`'s `inputs`, one FMI call each way. Those
+        inputs take no samples afterwards (set_input_value refuses them).
+
+        Raises:
+            UnknownVariableError: no such variable.
+            VariableUsageError: not outputs and inputs of one kind, or an
+                input that has samples already.
+        """
+        src, dst = self._adapter, target._adapter
+        with dst._lock:
+            out_vars = [src._variable(name) for name in outputs]
+            in_vars = [dst._variable(name) for name in inputs]
+            kinds = {v.kind for v in out_vars + in_vars}
+            if len(kinds) != 1 or None in kinds or len(out_vars) != len(in_vars):
+                raise VariableUsageError(f"connection {list(outputs)} -> {list(inputs)}: "
+                                         "outputs and inputs of one kind, as many of each")
+            for var in out_vars:
+                if var.causality != "output":
+                    raise VariableUsageError(f"{var.name!r} is not an output of {src.fmu_path}")
+            for var in in_vars:
+                if var.causality != "input":
+                    raise VariableUsageError(f"{var.name!r} is not an input of {dst.fmu_path}")
+                if var.name in dst._inputs:
+                    raise VariableUsageError(f"input {var.name!r} of {dst.fmu_path} has samples "
+                                             "already; a connection cannot drive it too")
+            kind = kinds.pop()
+            assert kind is not None
+            move = src._instance.make_transfer(kind, [v.vr for v in out_vars], dst._instance,
+                                               [v.vr for v in in_vars])
+            dst._direct.update(inputs)
+        return move

@@ -297,6 +297,33 @@ class FMUInstance:
                     fail(what, status)
         return write
 
+    def make_transfer(self, kind: str, vrs_list: list[int], target: FMUInstance,
+                      target_vrs: list[int]):
+        """A function moving the values of `vrs_list` (this FMU's) into
+        `target_vrs` of `target`, one get and one set: a connection."""
+        source, sink = self.access[kind], target.access[kind]
+        get, put, fail, target_fail = source.get, sink.set, self.fail, target.fail
+        src_c, dst_c = c_void_p(self.component), c_void_p(target.component)
+        n = len(vrs_list)
+        vrs, to_vrs, count = (c_uint * n)(*vrs_list), (c_uint * n)(*target_vrs), c_size_t(n)
+        vals = (source.ctype * n)()
+        # the same buffer both ways where the C types agree (all but Booleans
+        # between FMI 2.0, an int, and FMI 3.0, a bool)
+        out = vals if sink.ctype is source.ctype else (sink.ctype * n)()
+        get_args = (src_c, vrs, count, vals, count) if source.fmi3 else (src_c, vrs, count, vals)
+        put_args = (dst_c, to_vrs, count, out, count) if sink.fmi3 else (dst_c, to_vrs, count, out)
+
+        def move() -> None:
+            status = get(*get_args)
+            if status >= _FAILED:
+                fail("reading the outputs of a connection", status)
+            if out is not vals:
+                out[:] = vals[:]
+            status = put(*put_args)
+            if status >= _FAILED:
+                target_fail("setting the inputs of a connection", status)
+        return move
+
     # ------------------------------------------------ model exchange, CVode
     def _settle_events(self) -> None:
         """Event iteration until the discrete states are settled."""
