@@ -6,11 +6,15 @@
        roslaunch launch/devkit.launch                      drives S_FIELD once at 200 kg with the
                                                            filter, records a bag, then exits
        roslaunch launch/devkit.launch path_filter:=false   the same without the filter
+       roslaunch launch/devkit.launch plant:=fmu           the same with the filter and the
+                                                           vehicle as FMUs in one generic
+                                                           fmi_adapter_node (the same topics)
 
        roslaunch's exit status is 0 however the run ended; for one that says
        whether the profile was played (1: a node died, 130: Ctrl-C):
        scripts/run_launch.py with done-by manual_input (see the README) -->
   <arg name="path_filter" default="true" doc="insert the Path Filter between /velDes and the engine driver"/>
+  <arg name="plant" default="sim" doc="sim: engine_sim_node (and path_filter_node); fmu: PathFilter.fmu and DevKitPlant.fmu connected in one fmi_adapter_node (as_sim/config/devkit_system.yaml)"/>
   <arg name="mass" default="200" doc="vehicle mass, kg (150, 200, 250 or any the plant accepts)"/>
   <arg name="input" default="profile" doc="manual-mode input: profile, joystick or keyboard"/>
   <arg name="profile" default="S_FIELD" doc="the profile played in input:=profile (S_FIELD, S_TURN, S_REV, S_BF)"/>
@@ -20,6 +24,7 @@
   <arg name="real_time_factor" default="3" doc="with sim_speed:=fast, how much faster than real time (0: as fast as possible; above about 3 the message latencies, ten times larger in simulated time, begin to show in the currents)"/>
   <arg name="filter_params" default="$(find path_filter)/config/devkit.yaml" doc="rosparam YAML of the Path Filter"/>
   <arg name="seed" default="1" doc="seed of the simulated floor's micro-slip"/>
+  <arg name="plant_params" default="" doc="a rosparam YAML of scalar plant parameters by name (as_sim.params: sigma_rel, mu_bore, ...), for either plant"/>
   <arg name="device" default="/dev/input/js0" doc="joystick device for input:=joystick"/>
 
   <!-- Checked while the file loads, before a master or a node starts: a bad
@@ -28,10 +33,12 @@
   <param name="devkit/run" command="$(dirname)/../.venv/bin/python $(dirname)/devkit_check.py
       --path_filter='$(arg path_filter)' --record='$(arg record)' --mass='$(arg mass)'
       --input='$(arg input)' --profile='$(arg profile)' --sim_speed='$(arg sim_speed)'
-      --bag_dir='$(arg bag_dir)'"/>
+      --plant='$(arg plant)' --bag_dir='$(arg bag_dir)'"/>
 
   <arg name="fast" value="$(eval sim_speed == 'fast')"/>
   <arg name="filter_tag" value="$(eval 'on' if path_filter else 'off')"/>
+  <arg name="fmu" value="$(eval plant == 'fmu')"/>
+  <arg name="plant_tag" value="$(eval '_fmu' if plant == 'fmu' else '')"/>
   <param name="use_sim_time" value="$(arg fast)"/>
 
   <!-- required: a node the run cannot do without ends the launch when it ends
@@ -47,17 +54,39 @@
   </node>
 
   <!-- The Path Filter is the paper's two-line change: one node added ... -->
-  <node if="$(arg path_filter)" name="PathFilter" pkg="path_filter" type="path_filter_node" output="screen">
+  <node if="$(eval path_filter and not fmu)" name="PathFilter" pkg="path_filter" type="path_filter_node" output="screen">
     <rosparam command="load" file="$(arg filter_params)"/>
   </node>
 
   <!-- the vehicle, and in sim_speed:=fast the clock: without it the rest waits for /clock -->
-  <node name="engine_sim" pkg="as_sim" type="engine_sim_node" output="screen" required="true">
+  <node unless="$(arg fmu)" name="engine_sim" pkg="as_sim" type="engine_sim_node" output="screen" required="true">
     <!-- ... and one remap: the engine driver listens to the filtered command. -->
     <remap if="$(arg path_filter)" from="velDes" to="/velDesFil"/>
+    <rosparam if="$(eval plant_params != '')" command="load" file="$(arg plant_params)"/>
     <param name="mass" value="$(arg mass)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="publish_clock" value="$(arg fast)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+  </node>
+
+  <!-- plant:=fmu: the filter and the vehicle as FMUs, connected by the system
+       description (filter.v_fil -> plant.v_cmd ...) and stepped in lockstep at
+       1 ms in one generic node; /velDes in, /velDesFil, /engine_data,
+       /measured_velocity and /sim_truth out with the message types of the nodes
+       above (as_sim/config/devkit_fmu_*.yaml map their fields); in
+       sim_speed:=fast the node is the clock master. -->
+  <node if="$(arg fmu)" name="devkit_fmus" pkg="fmi_adapter" type="fmi_adapter_node" output="screen" required="true">
+    <rosparam if="$(arg path_filter)" param="system" command="load" file="$(find as_sim)/config/devkit_system.yaml"/>
+    <rosparam if="$(arg path_filter)" command="load" file="$(find as_sim)/config/devkit_fmu_io.yaml"/>
+    <rosparam if="$(arg path_filter)" ns="system/components/filter/parameters" command="load" file="$(arg filter_params)"/>
+    <rosparam unless="$(arg path_filter)" command="load" file="$(find as_sim)/config/devkit_fmu_io_no_filter.yaml"/>
+    <rosparam command="load" file="$(find as_sim)/config/devkit_fmu_plant_outputs.yaml"/>
+    <rosparam if="$(eval plant_params != '')" ns="system/components/plant/parameters" command="load" file="$(arg plant_params)"/>
+    <param name="system/components/plant/parameters/m" value="$(arg mass)" type="double"/>
+    <param name="system/components/plant/parameters/seed" value="$(arg seed)" type="int"/>
+    <param name="interpolate_input" value="false"/>
+    <param name="update_period" value="0.005"/>
+    <param name="clock_master" value="$(arg fast)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
   </node>
 
@@ -65,5 +94,5 @@
        768 KB): a recorder killed with -9 loses at most about half a second
        of simulated data instead of the whole run so far. -->
   <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="screen" required="true"
-        args="--lz4 --chunksize=32 -o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag) /velDes /velDesFil /engine_data /sim_truth"/>
+        args="--lz4 --chunksize=32 -o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag)$(arg plant_tag) /velDes /velDesFil /engine_data /sim_truth"/>
 </launch>

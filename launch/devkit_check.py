@@ -7,7 +7,7 @@ is one line on stderr naming it, what it got and what is allowed, and exit
 status 1, which makes roslaunch refuse the launch before anything drives.
 
 Checked here: the arguments only the launch interprets (``path_filter``,
-``record``, ``input``, ``sim_speed``), ``bag_dir`` (created if missing, so
+``record``, ``input``, ``sim_speed``, ``plant``), ``bag_dir`` (created if missing, so
 that rosbag never fails after the profile has started), and ``mass`` and
 ``profile`` through the very functions the nodes use (``as_sim`` plant
 parameters, ``as_core`` scenarios), so that no rule is written twice.
@@ -29,6 +29,7 @@ CHOICES = {
     "sim_speed": ("fast", "realtime"),
     "path_filter": ("true", "false"),
     "record": ("true", "false"),
+    "plant": ("sim", "fmu"),
 }
 
 
@@ -115,10 +116,11 @@ def check(args: argparse.Namespace) -> str:
     record = check_choice("record", args.record) == "true"
     mode = check_choice("input", args.input)
     speed = check_choice("sim_speed", args.sim_speed)
+    plant = check_choice("plant", args.plant)
     mass = check_mass(args.mass)
     what = check_profile(args.profile) if mode == "profile" else mode
     summary = (f"{what} at {mass:g} kg, Path Filter {'on' if path_filter else 'off'}, "
-               f"sim_speed {speed}")
+               f"sim_speed {speed}" + (", filter and plant as FMUs" if plant == "fmu" else ""))
     if record:
         summary += f", bags in {prepare_bag_dir(args.bag_dir)}"
     return summary
@@ -129,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="devkit.launch")
     for name in ("path_filter", "record", "mass", "input", "profile", "sim_speed", "bag_dir"):
         parser.add_argument("--" + name, required=True)
+    parser.add_argument("--plant", default="sim")
     try:
         summary = check(parser.parse_args(argv))
     except LaunchArgError as error:

@@ -34,6 +34,8 @@ def test_valid_arguments_give_the_summary_and_create_the_bag_dir(tmp_path, capsy
     assert bag_dir.is_dir()
     assert capsys.readouterr().out.strip() == (
         f"S_TURN at 250 kg, Path Filter on, sim_speed fast, bags in {bag_dir}")
+    assert check.main(VALID + ["--plant=fmu", f"--bag_dir={bag_dir}"]) == 0
+    assert "filter and plant as FMUs" in capsys.readouterr().out
 
 
 def test_without_recording_the_bag_dir_is_left_alone(tmp_path):
@@ -49,6 +51,7 @@ def test_without_recording_the_bag_dir_is_left_alone(tmp_path):
     ("--input=mouse", ["input:=mouse", "profile, joystick, keyboard"]),
     ("--profile=S_X", ["profile:=S_X", "S_FIELD"]),
     ("--path_filter=1", ["path_filter:=1", "true, false"]),
+    ("--plant=FMU", ["plant:=FMU", "sim, fmu"]),
 ])
 def test_a_bad_argument_is_one_line_naming_it(arg, words, tmp_path, capsys):
     name = arg.split("=")[0]

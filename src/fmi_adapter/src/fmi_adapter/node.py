@@ -1,7 +1,9 @@
 """The ROS shell of the FMI-Adapter: any FMU as a node.
 
-The contract of the C++ ``fmi_adapter_node``: private params ``~fmu_path``
-(required), ``~step_size`` (default: the FMU's), ``~update_period``
+With ``~system``, several FMUs connected in one node, and ROS messages mapped
+to their variables by ``~inputs``/``~outputs``: fmi_adapter.system_node.
+Otherwise one FMU, with the contract of the C++ ``fmi_adapter_node``:
+private params ``~fmu_path`` (required), ``~step_size`` (default: the FMU's), ``~update_period``
 (default 0.01 s); one subscriber per FMU input and one publisher per output
 in the node's private namespace under the rosified name; every variable
 initialised from the private param of its rosified name; a ROS timer that
@@ -24,6 +26,7 @@ with the close names.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from typing import Any
 
 import rospy
@@ -164,24 +167,12 @@ class FMIAdapterNode:
         rospy.spin()
 
     def _on_timer(self, event: Any) -> None:
-        try:
-            self.catch_up.advance(rospy.Time.now())
-            self._publish_outputs()
-            stop = self.adapter.reached_stop_time
-        except AdapterStateError:
-            return  # closed by the shutdown while this tick ran
-        except FMIAdapterError as error:
-            rospy.logerr_throttle(1.0, f"{rospy.get_name()}: {error}")
-            return
-        except rospy.ROSException as error:
-            if not shutting_down():  # at shutdown: publishers closed, nothing to say
-                rospy.logerr_throttle(1.0, f"{rospy.get_name()}: publishing failed: {error}")
-            return
-        if stop:
-            rospy.loginfo("%s: the FMU reached its stop time", rospy.get_name())
-            if self.timer is not None:
-                self.timer.shutdown()
-            rospy.signal_shutdown("FMU stop time reached")
+        timer_tick(self._tick, self.timer, "the FMU")
+
+    def _tick(self) -> bool:
+        self.catch_up.advance(rospy.Time.now())
+        self._publish_outputs()
+        return self.adapter.reached_stop_time
 
     def _run_as_clock_master(self) -> None:
         master = ClockMaster(self._advance_to, self.update_period, self.real_time_factor,
@@ -206,17 +197,70 @@ class FMIAdapterNode:
 
     def close(self) -> None:
         """Stop the timer and free the FMU (waits for a step in progress)."""
-        if self.timer is not None:
-            self.timer.shutdown()
-            # Let a tick in progress end (it steps at most one update period)
-            # before the process exits: a daemon thread still running while
-            # the interpreter tears its modules down prints a traceback.
-            if self.timer.is_alive() and self.timer is not threading.current_thread():
-                self.timer.join(timeout=self.update_period + 5.0)
+        stop_timer(self.timer, self.update_period)
         self.adapter.close()
+
+
+def timer_tick(tick: Callable[[], bool], timer: rospy.Timer | None, what: str) -> None:
+    """One tick of a node's stepping timer: `tick()` steps and publishes and
+    says whether the stop time is reached. What a tick may meet is logged,
+    throttled, not raised (a closed FMU at shutdown, a failed step, a publish
+    after the topics closed); at the stop time the node shuts down."""
+    try:
+        stop = tick()
+    except AdapterStateError:
+        return  # closed by the shutdown while this tick ran
+    except FMIAdapterError as error:
+        rospy.logerr_throttle(1.0, f"{rospy.get_name()}: {error}")
+        return
+    except rospy.ROSException as error:
+        if not shutting_down():  # at shutdown: publishers closed, nothing to say
+            rospy.logerr_throttle(1.0, f"{rospy.get_name()}: publishing failed: {error}")
+        return
+    if stop:
+        rospy.loginfo("%s: %s reached its stop time", rospy.get_name(), what)
+        if timer is not None:
+            timer.shutdown()
+        rospy.signal_shutdown("FMU stop time reached")
+
+
+def stop_timer(timer: rospy.Timer | None, update_period: float) -> None:
+    """Shut a stepping timer down and let a tick in progress end (it steps at
+    most one update period) before the process exits: a daemon thread still
+    running while the interpreter tears its modules down prints a traceback."""
+    if timer is not None:
+        timer.shutdown()
+        if timer.is_alive() and timer is not threading.current_thread():
+            timer.join(timeout=update_period + 5.0)
+
+
+def build() -> FMIAdapterNode | Any:
+    """One FMU (``~fmu_path``) or a system of FMUs (``~system``, fmi_adapter.system_node).
+
+    Raises:
+        ParameterError, FMIAdapterError: what the node's start refuses, named.
+    """
+    from .system_node import SYSTEM_PARAMS, FMISystemNode
+    if not rospy.has_param("~system"):
+        for name in ("inputs", "outputs"):
+            if rospy.has_param("~" + name):
+                raise FMIAdapterError(f"parameter {rospy.resolve_name('~' + name)} maps "
+                                      "messages to the FMUs of ~system, which is not set")
+        return FMIAdapterNode()
+    p = read_params(PARAMS + SYSTEM_PARAMS)
+    if p["fmu_path"]:
+        raise FMIAdapterError(f"parameters {rospy.resolve_name('~fmu_path')} and "
+                              f"{rospy.resolve_name('~system')} are both set: give one (a "
+                              "system of one FMU is a system too)")
+    if p["step_size"] > 0.0:
+        raise FMIAdapterError(f"parameter {rospy.resolve_name('~step_size')} is for one FMU; "
+                              "with ~system the steps are the system's (its step_size and its "
+                              "components')")
+    warn_unknown([spec.name for spec in PARAMS + SYSTEM_PARAMS] + ["system", "inputs", "outputs"])
+    return FMISystemNode(p)
 
 
 def main() -> int:
     """The node's entry point; returns the exit status."""
-    return run_node("fmi_adapter_node", FMIAdapterNode, FMIAdapterNode.run,
-                    errors=(FMIAdapterError,), close=FMIAdapterNode.close)
+    return run_node("fmi_adapter_node", build, lambda node: node.run(),
+                    errors=(FMIAdapterError,), close=lambda node: node.close())

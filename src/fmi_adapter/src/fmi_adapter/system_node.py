@@ -1,0 +1,218 @@
+"""fmi_adapter_node with ``~system``: several FMUs in one node.
+
+``~system`` holds an SSP System Structure Description (the path of an
+``.ssd`` or ``.ssp`` file), the path of a YAML file of the same content, or
+that content itself as rosparam YAML (fmi_adapter.system_description). All
+its FMUs step in lockstep on the node's ROS clock with the connections
+between them (fmi_adapter.system: the order and the algebraic-loop rule).
+
+``~inputs`` and ``~outputs`` map ROS messages of any installed type to FMU
+variables field by field (fmi_adapter.messages); outputs with a ``rate`` are
+published at their due times, stamped with the FMU time. Every input that
+neither a connection nor ``~inputs`` drives, and every output that feeds no
+connection and no ``~outputs`` topic, is a topic of its own,
+``~<component>/<variable>`` (std_msgs Float64, Int32 or Bool), as for one
+FMU (``~free_topics``: false leaves them out).
+
+The node's other parameters are those of the one-FMU node (``~update_period``,
+``~interpolate_input``, ``~interface``, ``~honour_stop_time``,
+``~clock_master``, ``~real_time_factor``), plus ``~wait_for_inputs``: as clock
+master, hold time at its start until every ``~inputs`` topic has a publisher
+(at most that many seconds of wall time), so that no command is missed.
+Start-up errors are one FATAL line naming the parameter, topic, field,
+component or variable. The logic is fmi_adapter.system_runner's: this module
+reads parameters and wires topics, timers and the clock.
+"""
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import rospy
+
+from .errors import AdapterStateError, FMIAdapterError, FMUCallError
+from .fmu_instance import BOOLEAN, INTEGER, REAL
+from .messages import read_inputs, read_outputs
+from .node import stop_timer, timer_tick
+from .params import Param
+from .ros_time import ClockMaster, shutting_down, wait_for_ros_time
+from .system import FMISystem
+from .system_description import read_system
+from .system_runner import SystemRunner
+
+SYSTEM_PARAMS = (
+    Param("wait_for_inputs", 30.0, float, "s", 0.0, 3600.0,
+          doc="with clock_master: hold time until each ~inputs topic has a publisher"),
+    Param("free_topics", True, bool,
+          doc="a topic for each input and output that no connection or mapping takes"),
+)
+
+
+def _message_of_kind() -> dict:
+    from std_msgs.msg import Bool, Float64, Int32
+    return {REAL: Float64, INTEGER: Int32, BOOLEAN: Bool}
+
+
+class FMISystemNode:
+    """The ROS shell around a SystemRunner.
+
+    Args:
+        p: the node's checked parameters (fmi_adapter.node.PARAMS and SYSTEM_PARAMS).
+
+    Raises:
+        SystemDescriptionError, MessageMappingError, FMIAdapterError: at start,
+            for run_node to report in one line.
+    """
+
+    def __init__(self, p: dict[str, Any]):
+        self.name = rospy.get_name()
+        self.update_period = p["update_period"]
+        self.clock_master = p["clock_master"]
+        self.real_time_factor = p["real_time_factor"]
+        self.wait_for_inputs = p["wait_for_inputs"]
+        description = read_system(rospy.get_param("~system"), rospy.resolve_name("~system"))
+        system = FMISystem(description, p["interpolate_input"], interface=p["interface"] or None,
+                           honour_stop_time=p["honour_stop_time"],
+                           instance_prefix=self.name.rstrip("/") + "/")
+        try:
+            inputs = read_inputs(rospy.get_param("~inputs", None), system,
+                                 rospy.resolve_name("~inputs"))
+            outputs = read_outputs(rospy.get_param("~outputs", None), system,
+                                   rospy.resolve_name("~outputs"))
+            self.runner = SystemRunner(system, inputs, outputs, self.update_period,
+                                       report=lambda m: rospy.logwarn("%s: %s", self.name, m))
+            self._wire(p["free_topics"])
+        except BaseException:
+            system.close()
+            raise
+        # ROS time in ns, without a rospy.Time per message under wall time
+        self.now_ns = (time.time_ns if rospy.rostime.is_wallclock()
+                       else lambda: rospy.Time.now().to_nsec())
+        self.timer: rospy.Timer | None = None
+        self.subscribers: list = []
+        rospy.loginfo("%s: %s: %s; inputs %s; outputs %s", self.name, description.origin,
+                      ", ".join(f"{c.name} ({c.path})" for c in description.components),
+                      ", ".join(rospy.resolve_name(m.topic) for m in inputs) or "none",
+                      ", ".join(rospy.resolve_name(m.topic) for m in outputs) or "none")
+
+    def _wire(self, free_topics: bool) -> None:
+        r = self.runner
+        self.publishers = {out.mapping.key: rospy.Publisher(out.mapping.topic, out.mapping.cls,
+                                                            queue_size=10)
+                           for out in r.outputs}
+        kinds = _message_of_kind()
+        self.free_outputs = []
+        self.free_inputs = []
+        if not free_topics:
+            return
+        for component, variable in r.free_outputs:
+            kind = r.system.variable_kind((component, variable))
+            if kind is None:
+                continue
+            pub = rospy.Publisher(f"~{component}/{_rosify(variable)}", kinds[kind], queue_size=10)
+            self.free_outputs.append((r.system.output_reader((component, variable)), pub,
+                                      kinds[kind]))
+        self.free_inputs = [(end, kinds[kind]) for end in r.free_inputs
+                            if (kind := r.system.variable_kind(end)) is not None]
+
+    # ------------------------------------------------------------ callbacks
+    def _publish(self, key: str, msg: Any) -> None:
+        self.publishers[key].publish(msg)
+
+    def _publish_free(self) -> None:
+        for read, pub, msg_type in self.free_outputs:
+            if pub.get_num_connections():
+                pub.publish(msg_type(read()[0]))
+
+    def _on_input(self, msg: Any, index: int) -> None:
+        try:
+            warning = self.runner.on_input(index, msg, self.now_ns())
+        except AdapterStateError:
+            return  # closed at shutdown
+        if warning:
+            rospy.logwarn_throttle(1.0, f"{self.name}: {warning}")
+
+    def _on_free_input(self, msg: Any, end: tuple[str, str]) -> None:
+        try:
+            self.runner.system.set_input_value(end, rospy.Time(nsecs=self.now_ns()), msg.data)
+        except AdapterStateError:
+            return
+        except FMIAdapterError as error:
+            rospy.logwarn_throttle(1.0, f"{self.name}: {'.'.join(end)}: {error}; the last good "
+                                        "value holds")
+
+    def _start(self, start_ns: int) -> None:
+        try:
+            self.runner.start(start_ns, self._publish)
+        except FMUCallError as error:
+            raise FMIAdapterError(f"the system refused its parameters: {error}") from error
+        self._publish_free()
+        for index, m in enumerate(self.runner.inputs):
+            self.subscribers.append(rospy.Subscriber(m.topic, m.cls, self._on_input,
+                                                     callback_args=index, queue_size=100,
+                                                     tcp_nodelay=True))
+        for end, msg_type in self.free_inputs:
+            self.subscribers.append(rospy.Subscriber(
+                f"~{end[0]}/{_rosify(end[1])}", msg_type, self._on_free_input,
+                callback_args=end, queue_size=100))
+
+    # ------------------------------------------------------------------ run
+    def run(self) -> None:
+        """Step the system until shutdown (or its stop time, when honoured).
+
+        Raises:
+            FMIAdapterError: the system refused its parameters, or (clock
+                master) a step failed.
+        """
+        if self.clock_master:
+            master = ClockMaster(self._advance_to, self.update_period, self.real_time_factor,
+                                 name=self.name)
+            self._start(int(round(master.start * 1e9)))
+            if self.wait_for_inputs > 0 and self.runner.inputs:
+                master.hold_until(self._inputs_connected, self.wait_for_inputs,
+                                  "no publisher on " + ", ".join(
+                                      s.resolved_name for s in self.subscribers
+                                      if s.get_num_connections() == 0))
+            master.run()
+            return
+        start = wait_for_ros_time()
+        if shutting_down():
+            return
+        self._start(start.to_nsec())
+        self.timer = rospy.Timer(rospy.Duration.from_sec(self.update_period), self._on_timer)
+        rospy.spin()
+
+    def _inputs_connected(self) -> bool:
+        return all(s.get_num_connections() > 0 for s in self.subscribers[:len(self.runner.inputs)])
+
+    def _on_timer(self, event: Any) -> None:
+        timer_tick(self._tick, self.timer, "the system")
+
+    def _tick(self) -> bool:
+        self.runner.advance(self.now_ns(), self._publish)
+        self._publish_free()
+        return self.runner.system.reached_stop_time
+
+    def _advance_to(self, t: float) -> bool:
+        """ClockMaster's step: the system to simulated time `t`; False at the end."""
+        try:
+            if not self.runner.advance(int(round(t * 1e9)), self._publish,
+                                       keep_going=lambda: not shutting_down()):
+                return False
+            self._publish_free()
+        except AdapterStateError:
+            return False
+        if self.runner.system.reached_stop_time:
+            rospy.loginfo("%s: the system reached its stop time", self.name)
+            return False
+        return True
+
+    def close(self) -> None:
+        """Stop the timer and free the FMUs (after a tick in progress)."""
+        stop_timer(self.timer, self.update_period)
+        self.runner.close()
+
+
+def _rosify(name: str) -> str:
+    from .adapter import FMIAdapter
+    return FMIAdapter.rosify_name(name)

@@ -1,0 +1,79 @@
+"""launch/devkit.launch plant:=fmu: the Path Filter and the vehicle as FMUs
+in one generic fmi_adapter_node, against the engine_sim_node pipeline. Each
+launch under a roscore of its own on a free loopback port, in simulated time.
+
+The peak currents of a ROS run depend on the timing of the commands
+(manual_input's 100 Hz samples reach the plant a tick early or late): two
+runs of one pipeline differ by a few per cent, and one run in four or so
+by more. The two pipelines are compared by the median of three runs each,
+which the timing moves by far less than the 2 % asked.
+"""
+from __future__ import annotations
+
+import json
+import statistics
+import subprocess
+
+import pytest
+from test_devkit_launch import launch
+
+from devkit_analysis.bagio import read_bag
+
+pytestmark = [pytest.mark.slow, pytest.mark.ros]
+RUNS = 3
+PEAKS = ("peak_current_left_A", "peak_current_right_A")
+
+
+@pytest.fixture(scope="module")
+def turn_bags(tmp_path_factory):
+    return {plant: [launch(tmp_path_factory.mktemp(f"{plant}{k}"), plant=plant, mass=250,
+                           profile="S_TURN") for k in range(RUNS)]
+            for plant in ("fmu", "sim")}
+
+
+@pytest.fixture(scope="module")
+def analysis(turn_bags, tmp_path_factory):
+    out = tmp_path_factory.mktemp("analysis")
+    bags = turn_bags["fmu"] + turn_bags["sim"]
+    done = subprocess.run(["rosrun", "devkit_analysis", "analyze_bags", *bags, "--out",
+                           str(out)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    runs = json.loads((out / "summary.json").read_text())["runs"]
+    return {plant: [r for r in runs if r["bag"] in turn_bags[plant]] for plant in turn_bags}
+
+
+def test_the_bag_is_named_and_holds_the_same_topics_at_their_rates(turn_bags):
+    bag = read_bag(turn_bags["fmu"][0])
+    assert "devkit_250kg_filter-on_fmu_" in bag.path
+    for topic in ("/velDes", "/velDesFil", "/engine_data", "/sim_truth"):
+        t = bag.topics[topic].t
+        assert (len(t) - 1) / (t[-1] - t[0]) == pytest.approx(100.0, rel=0.1), topic
+        assert t[-1] - t[0] >= 13.0 - 0.5
+
+
+def test_with_the_filter_the_250_kg_turn_on_the_spot_completes(turn_bags):
+    for path in turn_bags["fmu"]:
+        assert read_bag(path).topics["/sim_truth"]["theta"][-1] <= -0.9 * 2.5
+
+
+def test_analyze_bags_gives_the_same_table_as_the_engine_sim_pipeline(analysis):
+    def table(plant: str) -> list[list[tuple]]:
+        return [[(s["index"], s["kind"], s["after"], s["complete"]) for s in run["segments"]]
+                for run in analysis[plant]]
+    assert len(analysis["fmu"]) == len(analysis["sim"]) == RUNS
+    assert table("fmu") == table("sim")
+    assert all(s["complete"] for run in analysis["fmu"] for s in run["segments"])
+    for k, segment in enumerate(analysis["sim"][0]["segments"]):
+        for key in PEAKS:
+            fmu = statistics.median(run["segments"][k][key] for run in analysis["fmu"])
+            sim = statistics.median(run["segments"][k][key] for run in analysis["sim"])
+            assert fmu == pytest.approx(sim, rel=0.02), (segment["kind"], key, fmu, sim)
+
+
+def test_without_the_filter_the_casters_lock(tmp_path):
+    bag = read_bag(launch(tmp_path, plant="fmu", path_filter="false", mass=250,
+                          profile="S_TURN"))
+    assert "devkit_250kg_filter-off_fmu_" in bag.path
+    truth = bag.topics["/sim_truth"]
+    assert abs(truth["theta"][-1]) < 0.01 and abs(truth["w"]).max() < 0.01
+    assert "/velDesFil" not in bag.topics
