@@ -15,7 +15,8 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests"))  # rosharness: our own roscore
 
-BENCHMARKS = ["bench_fmi_adapter", "bench_path_filter", "bench_as_sim", "bench_analysis"]
+BENCHMARKS = ["bench_fmi_adapter", "bench_path_filter", "bench_as_sim", "bench_analysis",
+              "bench_fmi_system"]
 
 
 def main() -> int:

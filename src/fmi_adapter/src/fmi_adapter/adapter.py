@@ -520,6 +520,36 @@ class FMIAdapter:
         """
         readers = [self._output_read(name) for name in names]
         lock = self._lock
+        if len(names) > 1:
+            # one FMI call per kind of value, not one per variable
+            by_kind: dict[str, list[int]] = {}
+            for k, name in enumerate(names):
+                by_kind.setdefault(self._variables[name].kind, []).append(k)  # type: ignore[arg-type]
+            calls = [(self._instance.make_multi_reader(
+                kind, [self._variables[names[k]].vr for k in positions],
+                f"reading {', '.join(names[k] for k in positions)}"), positions,
+                kind == BOOLEAN) for kind, positions in by_kind.items()]
+            if len(calls) == 1 and not calls[0][2]:
+                read_many = calls[0][0]
+
+                def read_one_kind() -> tuple:
+                    with lock:
+                        if self._closed:
+                            raise self._closed_error("output_reader's function")
+                        return tuple(read_many())
+                return read_one_kind
+            count = len(names)
+
+            def read_kinds() -> tuple:
+                values: list[Any] = [None] * count
+                with lock:
+                    if self._closed:
+                        raise self._closed_error("output_reader's function")
+                    for read, positions, boolean in calls:
+                        for k, value in zip(positions, read(), strict=True):
+                            values[k] = bool(value) if boolean else value
+                return tuple(values)
+            return read_kinds
 
         def read_all() -> tuple:
             with lock:

@@ -277,6 +277,23 @@ class FMUInstance:
                 return vals[0]
         return read
 
+    def make_multi_reader(self, kind: str, vrs_list: list[int], what: str):
+        """A function returning the current values of several variables of one
+        kind (a list), in one FMI call."""
+        access = self.access[kind]
+        get, component, fail = access.get, c_void_p(self.component), self.fail
+        n = len(vrs_list)
+        vrs, vals, count = (c_uint * n)(*vrs_list), (access.ctype * n)(), c_size_t(n)
+        args = (component, vrs, count, vals, count) if access.fmi3 else (component, vrs, count,
+                                                                          vals)
+
+        def read():
+            status = get(*args)
+            if status >= _FAILED:
+                fail(what, status)
+            return vals[:]
+        return read
+
     def make_writer(self, kind: str, vrs_list: list[int], what: str):
         """A function writing values (a sequence, one per reference) in one call."""
         access = self.access[kind]

@@ -583,13 +583,23 @@ class FMISystem:
         Raises:
             SystemDescriptionError, VariableUsageError: not a component's output.
         """
-        readers = []
-        for name in names:
-            adapter, variable = self.adapter_of(name)
-            readers.append(adapter.output_reader(variable))
+        ends = [self.adapter_of(name) for name in names]
+        by_component: dict[str, list[int]] = {}
+        for k, name in enumerate(names):
+            by_component.setdefault(qualified(name)[0], []).append(k)
+        readers = [(ends[ks[0]][0].output_reader(*(ends[k][1] for k in ks)), ks)
+                   for ks in by_component.values()]
         if len(readers) == 1:
-            return readers[0]
-        return lambda: tuple(read()[0] for read in readers)
+            return readers[0][0]  # in the order asked: one component's, as given
+        count = len(names)
+
+        def read_all() -> tuple:
+            values: list[Any] = [None] * count
+            for read, ks in readers:
+                for k, value in zip(ks, read(), strict=True):
+                    values[k] = value
+            return tuple(values)
+        return read_all
 
     def get_value(self, name: str | tuple[str, str]) -> float | int | bool:
         """The current value of any variable of a component."""
