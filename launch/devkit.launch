@@ -22,6 +22,8 @@
   <arg name="bag_dir" default="$(dirname)/../bags/runs" doc="where the bags go (created when missing)"/>
   <arg name="sim_speed" default="fast" doc="realtime, or fast: simulated time run faster than real time"/>
   <arg name="real_time_factor" default="3" doc="with sim_speed:=fast, how much faster than real time (0: as fast as possible; above about 3 the message latencies, ten times larger in simulated time, begin to show in the currents)"/>
+  <arg name="clock_period" default="0.005" doc="with sim_speed:=fast, the /clock period in simulated time, s (and so the grid the other nodes' timers wake on)"/>
+  <arg name="plant_step" default="" doc="plant:=fmu: the plant FMU's communication step, s (empty: 1 ms, the filter's)"/>
   <arg name="filter_params" default="$(find path_filter)/config/devkit.yaml" doc="rosparam YAML of the Path Filter"/>
   <arg name="seed" default="1" doc="seed of the simulated floor's micro-slip"/>
   <arg name="plant_params" default="" doc="a rosparam YAML of scalar plant parameters by name (as_sim.params: sigma_rel, mu_bore, ...), for either plant"/>
@@ -66,6 +68,7 @@
     <param name="mass" value="$(arg mass)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="publish_clock" value="$(arg fast)"/>
+    <param name="clock_period" value="$(arg clock_period)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
   </node>
 
@@ -84,8 +87,9 @@
     <rosparam if="$(eval plant_params != '')" ns="system/components/plant/parameters" command="load" file="$(arg plant_params)"/>
     <param name="system/components/plant/parameters/m" value="$(arg mass)" type="double"/>
     <param name="system/components/plant/parameters/seed" value="$(arg seed)" type="int"/>
+    <param if="$(eval plant_step != '')" name="system/components/plant/step_size" value="$(arg plant_step)" type="double"/>
     <param name="interpolate_input" value="false"/>
-    <param name="update_period" value="0.005"/>
+    <param name="update_period" value="$(arg clock_period)"/>
     <param name="clock_master" value="$(arg fast)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
   </node>

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from as_core.profiles import SCENARIOS, ProfileError, scenario
+from as_core.profiles import SCENARIOS, ProfileError, ProfilePlayer, scenario
 
 
 def test_s_field_segments_and_ramps():
@@ -54,3 +54,27 @@ def test_the_command_is_linear_between_its_knots(name):
             v, w = p.command(t)
             assert v == pytest.approx(v_a + share * (v_b - v_a), abs=1e-12)
             assert w == pytest.approx(w_a + share * (w_b - w_a), abs=1e-12)
+
+
+def test_the_player_starts_on_the_grid_of_its_period_and_plays_the_profile_there():
+    p = scenario("S_TURN")
+    player = ProfilePlayer(p, 100.0, now_ns=1_003_000_000)
+    assert player.start_ns == 1_010_000_000 and player.due_ns() == 1_010_000_000
+    samples = [player.take(player.due_ns()) for _ in range(200)]
+    assert [s[0] for s in samples] == [1_010_000_000 + k * 10_000_000 for k in range(200)]
+    assert [s[1:] for s in samples] == [p.command(k / 100) for k in range(200)]
+    # the same profile from another start: the same samples, shifted by whole periods
+    other = ProfilePlayer(p, 100.0, now_ns=7_000_000_000)
+    assert other.start_ns == 7_000_000_000
+    assert other.take(other.due_ns())[1:] == samples[0][1:]
+
+
+def test_a_player_behind_skips_to_the_latest_due_sample_and_ends_after_the_profile():
+    p = scenario("S_TURN")
+    player = ProfilePlayer(p, 100.0, now_ns=0)
+    player.take(0)
+    due, v, w = player.take(1_234_000_000)        # late: 123 periods at once
+    assert due == 1_230_000_000 and (v, w) == p.command(1.23)
+    assert player.due_ns() == 1_240_000_000
+    assert player.take(13_000_000_000)[0] == 13_000_000_000     # t = duration: still played
+    assert player.take(13_010_000_000) is None

@@ -17,7 +17,7 @@ from conftest import ROOT
 pytestmark = pytest.mark.slow
 
 VENV_PYTHON = ROOT / ".venv" / "bin" / "python"
-FMUS = ["path_filter/PathFilter.fmu"] + [
+FMUS = ["path_filter/PathFilter.fmu", "as_sim/DevKitPlant.fmu", "as_sim/fmi3/DevKitPlant.fmu"] + [
     f"fmi_adapter/fmus/fmi{version}/{name}.fmu"
     for version in (2, 3) for name in ("TransportDelay", "DampedPendulum")]
 
@@ -62,6 +62,14 @@ def test_the_install_space_holds_each_fmu_and_fmpy_runs_it(workspace, fmu):
     assert description.coSimulation.modelIdentifier == path.stem
     result = fmpy.simulate_fmu(str(path), stop_time=0.01, step_size=0.001)
     assert result["time"][-1] == pytest.approx(0.01)
+
+
+def test_the_install_space_holds_the_mil_container_and_its_input_files(workspace):
+    import fmpy
+    share = workspace / "install" / "share" / "as_sim"
+    result = fmpy.simulate_fmu(str(share / "DevKitMiL.fmu"), stop_time=2.0, output_interval=0.001,
+                               input=fmpy.util.read_csv(str(share / "profiles" / "S_TURN.csv")))
+    assert result["v"][-1] > 0.25  # driving forward on the profile's first segment
 
 
 def test_a_package_depending_on_fmi_adapter_builds_an_fmu_from_the_install_space(

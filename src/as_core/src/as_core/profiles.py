@@ -76,6 +76,46 @@ class Profile:
         return sorted(t for t in times if 0.0 <= t <= self.duration)
 
 
+class ProfilePlayer:
+    """Plays a profile on the grid of its command period, in ns of any clock.
+
+    Sample k is the command k periods after the start, due at start + k
+    periods; the start is the first grid point (a multiple of the period) at
+    or after the time the player is made. So the commands of a run fall on
+    the same times whenever it starts, and two runs see the same samples.
+    A player that falls behind skips to the latest due sample, as rospy.Rate
+    does, instead of sending a burst of stale ones.
+
+    Args:
+        profile: what to play.
+        rate: samples per second (> 0).
+        now_ns: the time it is made.
+    """
+
+    def __init__(self, profile: Profile, rate: float, now_ns: int):
+        self.profile = profile
+        self.period_ns = max(1, round(1e9 / rate))
+        self.start_ns = -(-now_ns // self.period_ns) * self.period_ns
+        self.k = 0
+
+    def due_ns(self) -> int:
+        """When the next sample is due."""
+        return self.start_ns + self.k * self.period_ns
+
+    def take(self, now_ns: int) -> tuple[int, float, float] | None:
+        """The sample to send at `now_ns`: (its due time, v, w); None once played."""
+        latest = (now_ns - self.start_ns) // self.period_ns
+        if latest > self.k:
+            self.k = latest
+        t = self.k * self.period_ns / 1e9  # correctly rounded: k / rate
+        if t > self.profile.duration:
+            return None
+        due = self.due_ns()
+        self.k += 1
+        v, w = self.profile.command(t)
+        return due, v, w
+
+
 def _segments(spec, ramp: float) -> tuple[Segment, ...]:
     out = []
     for start, end, v, w in spec:

@@ -25,7 +25,7 @@ import time
 import rospy
 from geometry_msgs.msg import TwistStamped
 
-from as_core.profiles import SCENARIOS, ProfileError, scenario
+from as_core.profiles import SCENARIOS, ProfileError, ProfilePlayer, scenario
 from fmi_adapter.params import Param, read_params, run_node, warn_unknown
 from fmi_adapter.ros_time import wait_for_ros_time
 
@@ -70,10 +70,10 @@ class ManualInput:
         self.rate = self.cfg["rate"]
         self.pub = rospy.Publisher("velDes", TwistStamped, queue_size=20)
 
-    def publish(self, v: float, w: float) -> None:
-        """Publish one command, stamped now."""
+    def publish(self, v: float, w: float, stamp: rospy.Time | None = None) -> None:
+        """Publish one command, stamped `stamp` (default: now)."""
         msg = TwistStamped()
-        msg.header.stamp = rospy.Time.now()
+        msg.header.stamp = stamp if stamp is not None else rospy.Time.now()
         msg.header.frame_id = self.cfg["frame_id"]
         msg.twist.linear.x = v
         msg.twist.angular.z = w
@@ -103,19 +103,24 @@ class ManualInput:
         rospy.sleep(self.cfg["start_delay"])
         if rospy.is_shutdown():  # stopped before it began: nothing played, nothing to say
             return
-        start = rospy.Time.now()
+        # on the grid of the command period: a run's commands fall on the same
+        # times whenever it starts (as_core.profiles.ProfilePlayer)
+        player = ProfilePlayer(profile, self.rate, rospy.Time.now().to_nsec())
         rospy.loginfo("%s: playing %s (%.0f s) from t = %.3f s", self.name, name,
-                      profile.duration, start.to_sec())
-        rate = rospy.Rate(self.rate)
+                      profile.duration, player.start_ns * 1e-9)
         while not rospy.is_shutdown():
-            t = (rospy.Time.now() - start).to_sec()
-            if t > profile.duration:
+            wait = player.due_ns() - rospy.Time.now().to_nsec()
+            if wait > 0:
+                try:
+                    rospy.sleep(rospy.Duration(nsecs=wait))
+                except rospy.ROSTimeMovedBackwardsException:
+                    pass
+                continue
+            sample = player.take(rospy.Time.now().to_nsec())
+            if sample is None:
                 break
-            self.publish(*profile.command(t))
-            try:
-                rate.sleep()
-            except rospy.ROSTimeMovedBackwardsException:
-                pass
+            stamp, v, w = sample
+            self.publish(v, w, rospy.Time(nsecs=stamp))
         if rospy.is_shutdown():  # interrupted: the engine driver's timeout stops the vehicle
             return
         self.stop()

@@ -524,7 +524,9 @@ class FMIAdapter:
             # one FMI call per kind of value, not one per variable
             by_kind: dict[str, list[int]] = {}
             for k, name in enumerate(names):
-                by_kind.setdefault(self._variables[name].kind, []).append(k)  # type: ignore[arg-type]
+                kind = self._variables[name].kind
+                assert kind is not None  # _output_read refused the others
+                by_kind.setdefault(kind, []).append(k)
             calls = [(self._instance.make_multi_reader(
                 kind, [self._variables[names[k]].vr for k in positions],
                 f"reading {', '.join(names[k] for k in positions)}"), positions,

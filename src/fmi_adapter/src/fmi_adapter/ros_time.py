@@ -142,15 +142,23 @@ class ClockMaster:
         # would go out as 1.149999999 s, off the period's grid.
         self.pub.publish(self._Clock(self._rospy.Time(0, int(round(self.time * 1e9)))))
 
-    def hold_until(self, ready: Callable[[], bool], timeout: float, what: str) -> bool:
+    def hold_until(self, ready: Callable[[], bool], timeout: float, what: str,
+                   settle: float = 0.0) -> bool:
         """Publish the start time until `ready()` or `timeout` wall seconds;
-        True if ready. Warns when it lets time run without."""
+        True if ready. Warns when it lets time run without. Once ready, hold
+        `settle` wall seconds more: the other end of a new connection (a
+        publisher polling for its subscriber) may see it a poll later, and
+        should still find time at its start."""
         rospy = self._rospy
         deadline = time.monotonic() + timeout
         while not ready() and time.monotonic() < deadline and not shutting_down():
             self.publish()
             time.sleep(0.05)
         if ready():
+            settled = time.monotonic() + settle
+            while time.monotonic() < settled and not shutting_down():
+                self.publish()
+                time.sleep(0.05)
             return True
         if not shutting_down():
             rospy.logwarn("%s: %s; letting time run anyway", self.name, what)

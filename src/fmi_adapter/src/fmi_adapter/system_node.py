@@ -40,6 +40,7 @@ from .system import FMISystem
 from .system_description import read_system
 from .system_runner import SystemRunner
 
+INPUT_SETTLE = 0.3  # wall s the clock master holds on once every ~inputs topic is connected
 SYSTEM_PARAMS = (
     Param("wait_for_inputs", 30.0, float, "s", 0.0, 3600.0,
           doc="with clock_master: hold time until each ~inputs topic has a publisher"),
@@ -169,10 +170,13 @@ class FMISystemNode:
                                  name=self.name)
             self._start(int(round(master.start * 1e9)))
             if self.wait_for_inputs > 0 and self.runner.inputs:
+                # held a little past the connections, so that a publisher that
+                # polls for its subscribers (manual_input_node) starts at the
+                # start of time, whenever it was that the connection came
                 master.hold_until(self._inputs_connected, self.wait_for_inputs,
                                   "no publisher on " + ", ".join(
                                       s.resolved_name for s in self.subscribers
-                                      if s.get_num_connections() == 0))
+                                      if s.get_num_connections() == 0), settle=INPUT_SETTLE)
             master.run()
             return
         start = wait_for_ros_time()
