@@ -1,7 +1,10 @@
 <launch>
-  <!-- Any FMU as a ROS node. Example:
-       roslaunch fmi_adapter fmi_adapter_node.launch fmu_path:=/path/to/Model.fmu -->
-  <arg name="fmu_path" doc="the FMU file to run (required)"/>
+  <!-- Any FMU as a ROS node, or a system of FMUs. Examples:
+       roslaunch fmi_adapter fmi_adapter_node.launch fmu_path:=/path/to/Model.fmu
+       roslaunch fmi_adapter fmi_adapter_node.launch system:=/path/to/System.ssd io_file:=/path/to/io.yaml -->
+  <arg name="fmu_path" default="" doc="the FMU file to run (this or system)"/>
+  <arg name="system" default="" doc="a system of FMUs: an .ssd, .ssp or .yaml file (this or fmu_path)"/>
+  <arg name="io_file" default="" doc="with system: a rosparam YAML of inputs and outputs (message mappings)"/>
   <arg name="node_name" default="fmi_adapter_node" doc="the node's name, and so its topics' namespace"/>
   <arg name="step_size" default="0.0" doc="communication step in s; 0 = the FMU's default experiment step"/>
   <arg name="update_period" default="0.01" doc="period of the timer that steps the FMU, s"/>
@@ -13,7 +16,9 @@
   <arg name="honour_stop_time" default="false" doc="end the node at the FMU's stop time"/>
 
   <node name="$(arg node_name)" pkg="fmi_adapter" type="fmi_adapter_node" output="screen" required="true">
-    <param name="fmu_path" value="$(arg fmu_path)"/>
+    <param if="$(eval fmu_path != '' or system == '')" name="fmu_path" value="$(arg fmu_path)"/>
+    <param if="$(eval system != '')" name="system" value="$(arg system)"/>
+    <rosparam if="$(eval io_file != '')" command="load" file="$(arg io_file)"/>
     <param name="step_size" value="$(arg step_size)"/>
     <param name="update_period" value="$(arg update_period)"/>
     <param name="interpolate_input" value="$(arg interpolate_input)"/>
