@@ -9,8 +9,9 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
 # The vehicle model's time step and its run (noise, start state), loaded by
-# as_sim.plant through ctypes; DevKitPlant.fmu below compiles the same two files.
-add_library(as_plant SHARED csrc/plant.c csrc/plant_run.c)
+# as_sim.plant through ctypes, and the MiL loop of as_sim.mil that runs it with
+# the Path Filter FMU in C; DevKitPlant.fmu below compiles the first two files.
+add_library(as_plant SHARED csrc/plant.c csrc/plant_run.c csrc/mil_loop.c)
 target_compile_options(as_plant PRIVATE -std=c99 -O2 -Wall -Wextra)
 # as_core/caster_kinematics.h, the kinematics the Path Filter FMU uses too
 # (included as "caster_kinematics.h", as in the FMU's flat sources/ folder)
@@ -94,7 +95,7 @@ configure_file(cmake_mil_relay.in "${CATKIN_DEVEL_PREFIX}/bin/as_sim_mil" @ONLY
   FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
   WORLD_READ WORLD_EXECUTE)
 
-catkin_install_python(PROGRAMS nodes/mil nodes/engine_sim_node nodes/manual_input_node
+catkin_install_python(PROGRAMS nodes/mil nodes/fig12 nodes/engine_sim_node nodes/manual_input_node
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS as_plant LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(PROGRAMS "${CATKIN_DEVEL_PREFIX}/bin/as_sim_mil" DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})

@@ -78,3 +78,25 @@ def test_a_player_behind_skips_to_the_latest_due_sample_and_ends_after_the_profi
     assert player.due_ns() == 1_240_000_000
     assert player.take(13_000_000_000)[0] == 13_000_000_000     # t = duration: still played
     assert player.take(13_010_000_000) is None
+
+
+def test_a_player_whose_clock_is_set_back_goes_on_where_it_left_off():
+    p = scenario("S_TURN")
+    player = ProfilePlayer(p, 100.0, now_ns=5_000_000_000)
+    for _ in range(50):
+        player.take(player.due_ns())
+    player.rebase(1_234_000_000)                       # the clock is back at 1.234 s
+    assert player.due_ns() == 1_240_000_000             # the next grid point
+    due, v, w = player.take(player.due_ns())
+    assert due == 1_240_000_000 and (v, w) == p.command(0.5)  # sample 50, not 0 again
+
+
+@pytest.mark.parametrize("name", ["S_FIELD", "S_TURN", "S_REV", "S_BF"])
+def test_commands_at_many_times_are_command_at_each_bit_for_bit(name):
+    import numpy as np
+    p = scenario(name)
+    t = np.arange(round(p.duration / 0.001) + 3) * 0.001
+    many = p.commands(t)
+    one = np.array([p.command(float(x)) for x in t])
+    assert many.shape == (len(t), 2)
+    assert many.tobytes() == one.tobytes()     # sign of zero included

@@ -11,6 +11,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 
 from as_core.profiles import scenario
 from as_sim.mil import run_mil
@@ -49,6 +50,33 @@ def test_the_system_runs_as_the_mil_loop_does_bit_for_bit():
             state = mil.state[k]
             assert read() == (state["theta"], state["I"][0], state["I"][1], state["phi"][1]), k
     assert mil.state["theta"][-1] < -0.9 * 2.5  # it turned: the comparison saw all of it
+
+
+def test_the_system_closes_the_feedback_filters_loop_through_the_plants_measured_motion():
+    # estimator 1 steers by filter.v_meas, w_meas, which the system connects to the
+    # plant's; at 250 kg the feedback filter turns on the spot as it does in `mil`
+    desc = yaml.safe_load((CONFIG / "devkit_system.yaml").read_text())
+    settings = yaml.safe_load((ROOT / "src/path_filter/config/feedback.yaml").read_text())
+    settings["estimator"] = 1  # the FMU's Integer for 'measured'
+    desc["components"]["filter"]["parameters"] = settings
+    desc["components"]["plant"]["parameters"] = {"m": 250.0}
+    profile = scenario("S_TURN")
+    with FMISystem(read_system(desc), interpolate_input=False) as s:
+        s.exit_initialization_mode(0.0)
+        command = s.input_setter("filter.v_des", "filter.w_des")
+        measured = s.output_reader("plant.v_meas", "plant.w_meas")
+
+        def fed():
+            return s.get_value("filter.v_meas"), s.get_value("filter.w_meas")
+        h, fed_moving = 0.001, 0
+        for k in range(round(profile.duration / h)):
+            command(k * h, *profile.command(k * h))
+            s.do_steps_until((k + 1) * h)
+            fed_moving += fed() != (0.0, 0.0)
+            assert fed() == measured(), k   # the connection moved the value at this point
+        theta = s.get_value("plant.theta")
+    assert fed_moving > 1000
+    assert theta < -0.9 * 2.5, theta   # it turned (the paper's filter does too; none locks)
 
 
 def fmpy_simulate(fmu: str, tmp_path, *args: str) -> dict[str, np.ndarray]:

@@ -27,7 +27,8 @@ BOTH = pytest.mark.parametrize("fmu", [FMU2, FMU3], ids=["fmi2", "fmi3"])
 def expected_outputs(plant: Plant) -> dict[str, float]:
     """What the FMU's outputs must be, read off as_sim.Plant by name."""
     s, p = plant.state, plant.params
-    out = {"n_L": s.Omega[0] * p.N_g * RPM_PER_RAD_S, "n_R": s.Omega[1] * p.N_g * RPM_PER_RAD_S,
+    left, right = plant.motor_speeds()  # the engine driver's encoders
+    out = {"n_L": left * p.N_g * RPM_PER_RAD_S, "n_R": right * p.N_g * RPM_PER_RAD_S,
            "I_L": s.I[0], "I_R": s.I[1], "T_L": s.T[0], "T_R": s.T[1],
            "X": s.X, "Y": s.Y, "theta": s.theta, "v": s.u, "v_y": s.v_y, "w": s.omega,
            "T_bore_sum": s.T_bore[0] + s.T_bore[1] + s.T_bore[2] + s.T_bore[3]}
@@ -49,14 +50,17 @@ def start(fmu: str, step: float, **values) -> FMIAdapter:
     return a
 
 
-@BOTH
-def test_every_output_equals_as_sim_plant_bit_for_bit_every_step(fmu):
+@pytest.mark.parametrize("fmu, model", [(FMU2, {}), (FMU3, {}),
+                                        (FMU2, {"compliance": 1, "load_transfer": 1})],
+                         ids=["fmi2", "fmi3", "fmi2-compliant"])
+def test_every_output_equals_as_sim_plant_bit_for_bit_every_step(fmu, model):
     # 150 kg: the turn on the spot breaks away, so casters swivel, stick and
     # slip, and the wheels pass the torque limit; seed and caster angle set.
-    params = PlantParams(m=150.0)
+    # The compliant model too: its parameters are the FMU's by the generator.
+    params = PlantParams(m=150.0).with_overrides(**model)
     plant = Plant(params, seed=7, caster_angle=0.3)
     profile = scenario("S_TURN")
-    with start(fmu, params.h, m=150.0, seed=7, caster_angle=0.3) as a:
+    with start(fmu, params.h, m=150.0, seed=7, caster_angle=0.3, **model) as a:
         names = a.get_output_variable_names()
         assert sorted(names) == sorted(expected_outputs(plant))
         read = a.output_reader(*names)

@@ -89,6 +89,47 @@ def test_simulated_time_drives_the_fmu_and_the_delay_runs_in_it(ros_master):
         rospy.set_param("/use_sim_time", False)
 
 
+def test_a_clock_reset_restarts_the_fmu_there(ros_master):
+    # A simulator started again (or rosbag play --loop) sets ROS time back: the
+    # node must not sit waiting for its old time, but start afresh at the new.
+    rospy.set_param("/use_sim_time", True)
+    clock = rospy.Publisher("/clock", Clock, queue_size=10)
+    try:
+        node = Node(ros_master, rosrun(f"_fmu_path:={DELAY2}", "_d:=0.5", "__name:=reset_node"))
+        with node, Collector("/reset_node/y", Float64) as y:
+            x = rospy.Publisher("/reset_node/x", Float64, queue_size=10)
+            sim = rospy.Time(100)
+            publish_until(clock, lambda: Clock(sim), lambda: x.get_num_connections() > 0,
+                          20.0, "reset_node started at 100 s")
+
+            def tick(until: float, value: float) -> None:
+                nonlocal sim
+                while sim < rospy.Time.from_sec(until):
+                    sim += rospy.Duration.from_sec(0.01)
+                    x.publish(Float64(value))
+                    clock.publish(Clock(sim))
+                    time.sleep(0.002)  # pacing the publisher, not an ordering
+            tick(100.2, 0.0)
+            tick(101.5, 4.0)
+            wait_for(lambda: y.messages and y.messages[-1][1].data == 4.0, 5.0, what="y = 4")
+            sim = rospy.Time(50)
+            publish_until(clock, lambda: Clock(sim),
+                          lambda: "ROS time jumped back from 101." in node.output(), 10.0,
+                          "the restart's warning")
+            assert "to 50.000 s: the FMU restarted there" in node.output()
+            # A fresh FMU: it follows x = 0 from the new start (the old one, stuck
+            # at 101.5 s, would go on showing 4), then x = 4 after the delay.
+            n = len(y.messages)
+            tick(50.3, 0.0)
+            wait_for(lambda: len(y.messages) > n + 5, 5.0, what="outputs after the reset")
+            assert y.messages[-1][1].data == 0.0
+            tick(51.0, 4.0)
+            wait_for(lambda: y.messages[-1][1].data == 4.0, 5.0, what="y = 4 after the reset")
+    finally:
+        clock.unregister()
+        rospy.set_param("/use_sim_time", False)
+
+
 def test_clock_master_publishes_its_clock_on_the_grid_and_ends_at_the_stop_time(ros_master):
     # TransportDelay's stop time is 10 s of FMU time; the clock master starts
     # it at ROS time 1 s and steps 50 ms periods (exact multiples, computed by
@@ -141,13 +182,14 @@ def test_launch_file_runs_the_node(ros_master):
     (["_clock_master:=maybe"], "parameter /bad/clock_master = 'maybe' is invalid: it must be "
                                "true or false"),
     (["_real_time_factor:=-2.0"], "parameter /bad/real_time_factor = -2.0 is invalid"),
-    (["_step_size:=1e-12"], "_step_size = 1e-12 s is below 1 ns, the resolution of ROS time"),
+    (["_step_size:=1e-12"], "step_size = 1e-12 s is below 1 ns, the resolution of ROS time"),
     (["_step_size:=0.0015e-6"], "is not a whole number of nanoseconds"),
     (["_d:=-1"], "parameter d = -1 is invalid: the delay must be >= 0 s"),
     (["_d:=abc"], "ROS parameter /bad/d = 'abc' cannot set 'd': variable 'd' is a Real"),
     (["_bypass:=2.5"], "ROS parameter /bad/bypass = 2.5 cannot set 'bypass': variable "
                        "'bypass' is a Boolean; 2.5 is not true or false"),
     (["_fmu_path:=/no/such.fmu"], "FMU file not found: /no/such.fmu"),
+    (["_y:=3"], "ROS parameter /bad/y = 3 cannot set 'y': 'y' is a calculated output of"),
 ])
 def test_a_bad_parameter_is_one_fatal_line_and_exit_status_1(ros_master, args, fatal):
     cmd = rosrun(*([] if any(a.startswith("_fmu_path") for a in args)

@@ -51,15 +51,28 @@ def test_what_a_boolean_accepts(value, expected):
 
 
 def test_integers_and_reals_take_exact_numbers_only():
+    # PathFilter.fmu's estimator: an Integer parameter (TransportDelay has none to set)
+    with FMIAdapter(built_fmu("path_filter", "PathFilter.fmu"), 0.001) as a:
+        a.set_initial_value("estimator", 1.0)  # a float with a whole value is that integer
+        assert a.get_value("estimator") == 1
+        a.set_initial_value("estimator", np.int64(2**31 - 1))
+        assert a.get_value("estimator") == 2**31 - 1
     with FMIAdapter(DELAY[3], 0.001) as a:
-        a.set_initial_value("steps", 7.0)      # a float with a whole value is that integer
-        assert a.get_value("steps") == 7
-        a.set_initial_value("steps", np.int64(2**31 - 1))
-        assert a.get_value("steps") == 2**31 - 1
         a.set_initial_value("d", np.float32(0.5))
         assert a.get_value("d") == 0.5
         a.set_initial_value("d", 3)
         assert a.get_value("d") == 3.0
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_calculated_output_cannot_be_set(version):
+    # FMI: only inputs, parameters and variables with initial exact/approx may
+    # be set before the start; the FMU would ignore the value without a word.
+    with FMIAdapter(DELAY[version], 0.001) as a:
+        for name in ("y", "steps"):
+            with pytest.raises(VariableUsageError, match=f"'{name}' is a calculated output of "
+                               ".*TransportDelay.fmu.*cannot be set"):
+                a.set_initial_value(name, 3)
 
 
 @pytest.mark.parametrize("version", [2, 3])
@@ -80,14 +93,17 @@ def test_input_samples_the_type_cannot_hold_are_refused_and_the_last_good_holds(
 
 
 def test_the_message_says_what_is_allowed():
+    # an Integer that may be set: PathFilter.fmu's estimator (TransportDelay's steps is a
+    # calculated output, refused before its value is looked at)
+    with FMIAdapter(built_fmu("path_filter", "PathFilter.fmu"), 0.001) as a, \
+            pytest.raises(VariableUsageError,
+                          match=r"variable 'estimator' is a Integer; 2.5 is not a whole number "
+                                r"in \[-2147483648, 2147483647\]"):
+        a.set_initial_value("estimator", 2.5)
     with FMIAdapter(DELAY[2], 0.001) as a:
         with pytest.raises(VariableUsageError,
                            match=r"variable 'bypass' is a Boolean; 2.5 is not true or false"):
             a.set_initial_value("bypass", 2.5)
-        with pytest.raises(VariableUsageError,
-                           match=r"variable 'steps' is a Integer; 2.5 is not a whole number "
-                                 r"in \[-2147483648, 2147483647\]"):
-            a.set_initial_value("steps", 2.5)
         with pytest.raises(VariableUsageError, match=r"variable 'd' is a Real; 'abc' is not "
                                                      r"a finite number"):
             a.set_initial_value("d", "abc")

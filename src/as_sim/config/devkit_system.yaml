@@ -13,6 +13,10 @@ components:
 connections:
   - filter.v_fil -> plant.v_cmd
   - filter.w_fil -> plant.w_cmd
+  # the measured motion back into the filter: the feedback filter (estimator 1)
+  # steers by it; the paper's (estimator 0) ignores these inputs
+  - plant.v_meas -> filter.v_meas
+  - plant.w_meas -> filter.w_meas
 connectors:             # the system's own interface (DevKitMiL.fmu's variables)
   v_des: filter.v_des
   w_des: filter.w_des

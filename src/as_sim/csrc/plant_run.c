@@ -2,6 +2,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "caster_kinematics.h" /* as_core's: body_motion_from_wheels */
 #include "plant_run.h"
 
 static uint64_t splitmix64(uint64_t *x) {
@@ -71,4 +72,16 @@ int plant_run_step(const PlantParams *p, PlantRun *run, int command_mode, double
     }
     run->steps++;
     return plant_step(p, &run->state, command_mode, a, b);
+}
+
+void plant_motor_speeds(const PlantParams *p, const PlantState *s, double *left, double *right) {
+    const double *speed = p->compliance ? s->Omega_m : s->Omega;
+    *left = speed[0];
+    *right = speed[1];
+}
+
+void plant_measured_motion(const PlantParams *p, const PlantState *s, double *v, double *w) {
+    double left, right;
+    plant_motor_speeds(p, s, &left, &right);
+    body_motion_from_wheels(left, right, p->gauge, p->r_w, v, w);
 }

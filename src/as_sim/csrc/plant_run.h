@@ -39,6 +39,13 @@ int plant_run_init(PlantRun *run, const PlantParams *p, double sigma_rel, double
    drawn first when it is due. */
 int plant_run_step(const PlantParams *p, PlantRun *run, int command_mode, double a, double b);
 
+/* What the engine driver's encoders measure: the motor speeds (L, R)
+   referred to the wheel (the wheel speeds with rigid drive trains), and the
+   body motion (v, w) they give (§2.1, paper §5.1). One home for the C faces
+   (mil_loop.c, fmu/model.c); as_sim.Plant.motor_speeds is its Python face. */
+void plant_motor_speeds(const PlantParams *p, const PlantState *s, double *left, double *right);
+void plant_measured_motion(const PlantParams *p, const PlantState *s, double *v, double *w);
+
 /* The next two standard normal deviates of the run's generator (for tests:
    the draws of a step are sigma_rel times two such pairs, LF RF then LB RB). */
 void plant_run_normal_pair(PlantRun *run, double *z0, double *z1);

@@ -15,7 +15,7 @@
  */
 #include <math.h>
 
-#include "caster_kinematics.h" /* as_core's: body_motion_from_wheels */
+#include "caster_kinematics.h" /* as_core's: AS_PI */
 #include "devkit_plant_parameters.h"
 #include "model.h"
 
@@ -105,6 +105,14 @@ static bool combinations_hold(const ModelInstance *m, const PlantParams *p) {
                   "exceed v_slide_min", p->v_adh_min, p->v_slide_min);
         ok = false;
     }
+    if (p->compliance && !(p->J_motor < p->J_w)) {
+        model_log(m, MODEL_ERROR, "logStatusError",
+                  "plant parameters J_motor = %g, J_w = %g kg m^2: with compliance = 1 the "
+                  "motor's inertia J_motor is the part of J_w on the motor side of the drive "
+                  "train and must be less than J_w (the wheel keeps the rest)", p->J_motor,
+                  p->J_w);
+        ok = false;
+    }
     bool axes_clear = true;
     for (int i = 0; i < N_CASTERS; i++) {
         if (!(fabs(p->caster_x[i]) > p->trail)) {
@@ -152,14 +160,15 @@ void model_calculate_values(ModelInstance *m) {
     const PlantParams *p = &d->p;
     const PlantState *s = &d->run.state;
     double *r = d->r;
-    r[VR_n_L] = s->Omega[0] * p->N_g * RPM_PER_RAD_S;
-    r[VR_n_R] = s->Omega[1] * p->N_g * RPM_PER_RAD_S;
+    double left, right; /* the motor encoders, as as_sim.engine_sim reports them */
+    plant_motor_speeds(p, s, &left, &right);
+    r[VR_n_L] = left * p->N_g * RPM_PER_RAD_S;
+    r[VR_n_R] = right * p->N_g * RPM_PER_RAD_S;
     r[VR_I_L] = s->I[0];
     r[VR_I_R] = s->I[1];
     r[VR_T_L] = s->T[0];
     r[VR_T_R] = s->T[1];
-    body_motion_from_wheels(s->Omega[0], s->Omega[1], p->gauge, p->r_w, &r[VR_v_meas],
-                            &r[VR_w_meas]);
+    plant_measured_motion(p, s, &r[VR_v_meas], &r[VR_w_meas]);
     r[VR_X] = s->X;
     r[VR_Y] = s->Y;
     r[VR_theta] = s->theta;
@@ -201,6 +210,14 @@ ModelStatus model_do_step(ModelInstance *m, double h) {
             model_log(m, MODEL_ERROR, "logStatusError",
                       "plant step at t = %g s refused the non-finite command (%g, %g)",
                       d->run.state.t, v, w);
+            return MODEL_ERROR;
+        }
+        if (status == PLANT_TIPS) {
+            model_log(m, MODEL_ERROR, "logStatusError",
+                      "plant step at t = %g s: the vehicle tips over: the acceleration (a_x, "
+                      "a_y) = (%.3g, %.3g) m/s^2 at the CoG height z_G = %g m moves the "
+                      "effective centre of gravity outside the supports (load_transfer = 1)",
+                      d->run.state.t, d->run.state.a_G[0], d->run.state.a_G[1], d->p.z_G);
             return MODEL_ERROR;
         }
         if (status != PLANT_OK) {

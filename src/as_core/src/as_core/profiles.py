@@ -11,6 +11,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import pairwise
 
+import numpy as np
+
 from .motion import motion_kind
 
 
@@ -66,6 +68,22 @@ class Profile:
                 return g * s.v, g * s.w
         return 0.0, 0.0
 
+    def commands(self, t: np.ndarray) -> np.ndarray:
+        """`command` at each of the times `t`, as an (n, 2) array of (v, w):
+        the same numbers (min picks one of its arguments, as in Segment.gain)."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros((len(t), 2))
+        for s in self.segments:
+            inside = (t > s.start) & (t < s.end)
+            ti = t[inside]
+            if s.ramp <= 0.0:
+                g = np.ones_like(ti)
+            else:
+                g = np.minimum(np.minimum(1.0, (ti - s.start) / s.ramp), (s.end - ti) / s.ramp)
+            out[inside, 0] = g * s.v
+            out[inside, 1] = g * s.w
+        return out
+
     def knots(self) -> list[float]:
         """The times where the command changes its slope, with 0 and the
         duration: it is linear between two of them, so these times and the
@@ -101,6 +119,13 @@ class ProfilePlayer:
     def due_ns(self) -> int:
         """When the next sample is due."""
         return self.start_ns + self.k * self.period_ns
+
+    def rebase(self, now_ns: int) -> None:
+        """The clock was set back (a simulator started again, a bag looped):
+        go on where the profile left off, the next sample due at the first
+        grid point at or after `now_ns` (none played twice, none skipped)."""
+        first = -(-now_ns // self.period_ns) * self.period_ns
+        self.start_ns = first - self.k * self.period_ns
 
     def take(self, now_ns: int) -> tuple[int, float, float] | None:
         """The sample to send at `now_ns`: (its due time, v, w); None once played."""

@@ -27,7 +27,7 @@ from geometry_msgs.msg import TwistStamped
 
 from as_core.profiles import SCENARIOS, ProfileError, ProfilePlayer, scenario
 from fmi_adapter.params import Param, read_params, run_node, warn_unknown
-from fmi_adapter.ros_time import wait_for_ros_time
+from fmi_adapter.ros_time import CLOCK_RESET_NS, wait_for_ros_time
 
 from .errors import AsSimError
 from .joystick import JoystickTeleop, KeyboardTeleop, TeleopMapping
@@ -109,7 +109,10 @@ class ManualInput:
         rospy.loginfo("%s: playing %s (%.0f s) from t = %.3f s", self.name, name,
                       profile.duration, player.start_ns * 1e-9)
         while not rospy.is_shutdown():
-            wait = player.due_ns() - rospy.Time.now().to_nsec()
+            now = rospy.Time.now().to_nsec()
+            if player.due_ns() - now > CLOCK_RESET_NS:  # the clock was set back
+                player.rebase(now)
+            wait = player.due_ns() - now
             if wait > 0:
                 try:
                     rospy.sleep(rospy.Duration(nsecs=wait))
@@ -137,7 +140,7 @@ class ManualInput:
         teleop = JoystickTeleop(c["device"], TeleopMapping(
             c["enable_button"], c["axis_linear"], c["scale_linear"], c["axis_angular"],
             c["scale_angular"]))
-        rate = rospy.Rate(self.rate)
+        rate = rospy.Rate(self.rate, reset=True)  # a clock set back is no end
         try:
             while not rospy.is_shutdown():
                 tick = teleop.tick()

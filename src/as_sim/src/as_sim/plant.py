@@ -15,7 +15,18 @@ import ctypes
 import math
 import os
 from collections.abc import Sequence
-from ctypes import POINTER, Structure, byref, c_double, c_int, c_int64, c_uint64
+from ctypes import (
+    POINTER,
+    Structure,
+    byref,
+    c_double,
+    c_int,
+    c_int64,
+    c_long,
+    c_uint,
+    c_uint64,
+    c_void_p,
+)
 from typing import Any, ClassVar
 
 import numpy as np
@@ -23,13 +34,16 @@ import numpy as np
 from .errors import PlantError
 from .params import PlantParams
 
-__all__ = ["STATE_DTYPE", "SEED_MAX", "Plant", "PlantError", "c_params", "library",
+__all__ = ["SEED_MAX", "STATE_DTYPE", "MilFilter", "Plant", "PlantError", "c_params", "library",
            "normal_forces"]
 
 N_CASTERS, N_ROWS, N_SUPPORTS = 4, 8, 6
 VELOCITY, TORQUE = 0, 1
-# plant_step's return codes (plant.h)
-PLANT_OK, PLANT_BAD_COMMAND, PLANT_NO_SUPPORT = 0, 1, 2
+# plant_step's return codes (plant.h), and mil_run's own (mil_loop.h)
+PLANT_OK, PLANT_BAD_COMMAND, PLANT_NO_SUPPORT, PLANT_TIPS = 0, 1, 2, 3
+MIL_FILTER_FAILED = 10
+MIL_CALLS = {1: "fmi2SetReal of the measured motion", 2: "fmi2SetReal of the command",
+             3: "fmi2GetReal of the outputs", 4: "fmi2DoStep"}
 SEED_MAX = 2**64 - 1  # the noise generator takes a 64-bit seed
 
 
@@ -46,7 +60,9 @@ class CParams(Structure):
         ("caster_x", c_double * N_CASTERS), ("caster_y", c_double * N_CASTERS)] + [
         (name, c_double) for name in (
             "r_c", "trail", "l_cp", "w_cp", "mu_bore", "k_stic", "lambda_lim", "h")] + [
-        ("pgs_sweeps", c_int), ("pgs_tolerance", c_double)]
+        ("pgs_sweeps", c_int), ("pgs_tolerance", c_double),
+        ("compliance", c_int), ("J_motor", c_double), ("k_drive", c_double),
+        ("c_drive", c_double), ("load_transfer", c_int), ("z_G", c_double)]
 
 
 class CState(Structure):
@@ -58,7 +74,9 @@ class CState(Structure):
         ("u", c_double), ("v_y", c_double), ("T", c_double * 2), ("I", c_double * 2),
         ("w_c", c_double * N_CASTERS), ("T_bore", c_double * N_CASTERS),
         ("mode", c_int * N_CASTERS), ("F_N", c_double * N_SUPPORTS),
-        ("slip", c_double * 2), ("sweeps", c_int)]
+        ("slip", c_double * 2), ("sweeps", c_int),
+        ("Omega_m", c_double * 2), ("twist", c_double * 2), ("T_drive", c_double * 2),
+        ("a_G", c_double * 2)]
 
 
 STATE_DTYPE = np.dtype(CState)
@@ -70,6 +88,16 @@ class CRun(Structure):
     _fields_: ClassVar[_Fields] = [
         ("state", CState), ("rng", c_uint64 * 4), ("sigma_rel", c_double),
         ("noise_every", c_int64), ("steps", c_int64)]
+
+
+class MilFilter(Structure):
+    """mil_loop.h's MilFilter: a Path Filter FMU handed over to the C MiL loop."""
+
+    _fields_: ClassVar[_Fields] = [
+        ("component", c_void_p), ("set_real", c_void_p), ("get_real", c_void_p),
+        ("do_step", c_void_p), ("vr_command", c_uint * 2), ("vr_output", c_uint * 2),
+        ("vr_measured", c_uint * 2), ("measured_every", c_long), ("start_time", c_double),
+        ("pending", c_double * 2), ("status", c_int), ("call", c_int)]
 
 
 def _find_library() -> str:
@@ -92,6 +120,32 @@ def _find_library() -> str:
 _LIB = None
 
 
+def typed(lib: ctypes.CDLL) -> ctypes.CDLL:
+    """`lib`, a build of csrc/plant.c, plant_run.c and mil_loop.c, with its
+    functions' argument and result types set (a test loads another build so)."""
+    lib.plant_step.argtypes = [POINTER(CParams), POINTER(CState), c_int, c_double, c_double]
+    lib.plant_step.restype = c_int
+    lib.plant_normal_forces.argtypes = [POINTER(CParams), POINTER(c_double * N_CASTERS),
+                                        POINTER(c_double * N_SUPPORTS)]
+    lib.plant_normal_forces.restype = c_int
+    lib.plant_run_init.argtypes = [POINTER(CRun), POINTER(CParams), c_double, c_double,
+                                   c_uint64, c_double]
+    lib.plant_run_init.restype = c_int
+    lib.plant_run_step.argtypes = [POINTER(CParams), POINTER(CRun), c_int, c_double,
+                                   c_double]
+    lib.plant_run_step.restype = c_int
+    lib.plant_run_normal_pair.argtypes = [POINTER(CRun), POINTER(c_double),
+                                          POINTER(c_double)]
+    lib.plant_run_normal_pair.restype = None
+    lib.plant_motor_speeds.argtypes = [POINTER(CParams), POINTER(CState),
+                                       POINTER(c_double), POINTER(c_double)]
+    lib.plant_motor_speeds.restype = None
+    lib.mil_run.argtypes = [POINTER(CParams), POINTER(CRun), c_long, c_void_p,
+                            POINTER(MilFilter), c_void_p, c_void_p, POINTER(c_long)]
+    lib.mil_run.restype = c_int
+    return lib
+
+
 def library() -> ctypes.CDLL:
     """The compiled model, loaded once (see _find_library for where it is looked for).
 
@@ -105,21 +159,7 @@ def library() -> ctypes.CDLL:
             lib = ctypes.CDLL(path)
         except OSError as error:
             raise PlantError(f"cannot load the vehicle model {path}: {error}") from None
-        lib.plant_step.argtypes = [POINTER(CParams), POINTER(CState), c_int, c_double, c_double]
-        lib.plant_step.restype = c_int
-        lib.plant_normal_forces.argtypes = [POINTER(CParams), POINTER(c_double * N_CASTERS),
-                                            POINTER(c_double * N_SUPPORTS)]
-        lib.plant_normal_forces.restype = c_int
-        lib.plant_run_init.argtypes = [POINTER(CRun), POINTER(CParams), c_double, c_double,
-                                       c_uint64, c_double]
-        lib.plant_run_init.restype = c_int
-        lib.plant_run_step.argtypes = [POINTER(CParams), POINTER(CRun), c_int, c_double,
-                                       c_double]
-        lib.plant_run_step.restype = c_int
-        lib.plant_run_normal_pair.argtypes = [POINTER(CRun), POINTER(c_double),
-                                              POINTER(c_double)]
-        lib.plant_run_normal_pair.restype = None
-        _LIB = lib
+        _LIB = typed(lib)
     return _LIB
 
 
@@ -144,6 +184,20 @@ def normal_forces(params: PlantParams, phi: Sequence[float]) -> np.ndarray:
     if library().plant_normal_forces(byref(cp), byref(angles), byref(out)) == 0:
         raise _no_support(cp)
     return np.array(out)
+
+
+class MilFilterFailure(PlantError):
+    """A call of the Path Filter FMU in the C MiL loop returned fmi2Discard or worse.
+
+    Args:
+        call: which call.
+        status: its fmi2Status.
+        done: the steps recorded before it.
+    """
+
+    def __init__(self, call: str, status: int, done: int):
+        super().__init__(f"{call} returned fmi2Status {status} after {done} steps")
+        self.call, self.status, self.done = call, status, done
 
 
 def _no_support(cp: CParams) -> PlantError:
@@ -211,8 +265,9 @@ class Plant:
         if not (math.isfinite(v_cmd) and math.isfinite(w_cmd)):
             raise PlantError(f"refused a non-finite command (v={v_cmd}, w={w_cmd})")
         # the noise (every tau_xi, §3.5) is drawn inside plant_run_step
-        if self._step(self._pref, self._rref, VELOCITY, v_cmd, w_cmd) != PLANT_OK:
-            raise self._refusal("command", v_cmd, w_cmd)
+        code = self._step(self._pref, self._rref, VELOCITY, v_cmd, w_cmd)
+        if code != PLANT_OK:
+            raise self._refusal(code, "command", v_cmd, w_cmd)
 
     def step_torque(self, T_L: float, T_R: float) -> None:
         """One step h with the wheel torques applied directly (no controller).
@@ -220,13 +275,64 @@ class Plant:
         Raises:
             PlantError: as `step`.
         """
-        if self._step(self._pref, self._rref, TORQUE, T_L, T_R) != PLANT_OK:
-            raise self._refusal("torques", T_L, T_R)
+        code = self._step(self._pref, self._rref, TORQUE, T_L, T_R)
+        if code != PLANT_OK:
+            raise self._refusal(code, "torques", T_L, T_R)
 
-    def _refusal(self, what: str, a: float, b: float) -> PlantError:
+    def run_steps(self, command: np.ndarray, record: np.ndarray, sent: np.ndarray,
+                  mil_filter: MilFilter | None = None) -> int:
+        """Steps with the commands `command` (n x 2: v, w per step), in C: the
+        MiL loop of mil_loop.h, through the handed-over Path Filter FMU
+        `mil_filter` if given. The same states, bit for bit, as `step` per
+        command with the filter called in between (as_sim.mil's Python loop).
+
+        Args:
+            command: float64, C-contiguous, (n, 2).
+            record: STATE_DTYPE, n: the state after each step.
+            sent: float64, C-contiguous, (n, 2): what reached the engine driver.
+            mil_filter: the filter (its `pending` measured sample is carried on).
+
+        Returns:
+            The number of steps made: n, unless a step failed (then raised).
+
+        Raises:
+            PlantError: a non-finite command or a centre of gravity the
+                supports cannot carry (the steps before it are recorded).
+            MilFilterFailure: a call of the filter FMU failed; its `done`
+                says how many steps were recorded.
+        """
+        n = len(command)
+        if not (command.dtype == np.float64 and command.shape == (n, 2)
+                and command.flags.c_contiguous and sent.shape == (n, 2)
+                and sent.dtype == np.float64 and sent.flags.c_contiguous
+                and record.dtype == STATE_DTYPE and len(record) == n
+                and record.flags.c_contiguous):
+            raise PlantError("run_steps: command and sent must be C-contiguous float64 (n, 2) "
+                             "and record STATE_DTYPE of length n")
+        # the noise is the run's own (plant_run_step), drawn as `step` draws it
+        done = c_long(0)
+        status = self._lib.mil_run(self._pref, self._rref, n, command.ctypes.data,
+                                   byref(mil_filter) if mil_filter is not None else None,
+                                   record.ctypes.data, sent.ctypes.data, byref(done))
+        if status == MIL_FILTER_FAILED:
+            assert mil_filter is not None
+            raise MilFilterFailure(MIL_CALLS.get(mil_filter.call, "a call"), mil_filter.status,
+                                   done.value)
+        if status != PLANT_OK:
+            raise self._refusal(status, "command", *command[done.value])
+        return done.value
+
+    def _refusal(self, code: int, what: str, a: float, b: float) -> PlantError:
         # the C step checks its command and the normal-force solve itself
-        if not (math.isfinite(a) and math.isfinite(b)):
+        if code == PLANT_BAD_COMMAND:
             return PlantError(f"refused non-finite {what} ({a}, {b})")
+        if code == PLANT_TIPS:
+            a_x, a_y = self.state.a_G
+            return PlantError(
+                f"the vehicle tips over: the acceleration (a_x, a_y) = ({a_x:.3g}, {a_y:.3g}) "
+                f"m/s^2 at the CoG height z_G = {self.params.z_G:g} m moves the effective centre "
+                "of gravity outside the supports (load_transfer = 1; the normal-force model "
+                "holds only while every wheel keeps contact)")
         return _no_support(self._cparams)
 
     # ------------------------------------------------------------ readings
@@ -240,14 +346,31 @@ class Plant:
         """The caster angles LF, RF, LB, RB, rad."""
         return np.array(self.state.phi)
 
+    def motor_speeds(self) -> tuple[float, float]:
+        """The motor speeds (L, R) referred to the wheel, rad/s: what the engine
+        driver's encoders measure. With rigid drive trains the wheel speeds."""
+        left, right = c_double(), c_double()  # plant_run.c: one home with the C faces
+        self._lib.plant_motor_speeds(self._pref, byref(self.state), byref(left), byref(right))
+        return left.value, right.value
+
     def measured_motion(self) -> tuple[float, float]:
-        """(v, w) from the wheel speeds, as the engine driver reports it (§2.1)."""
+        """(v, w) from the motor encoders, as the engine driver reports it (§2.1)."""
         from as_core.kinematics import body_motion_from_wheels
-        return body_motion_from_wheels(self.state.Omega[0], self.state.Omega[1],
-                                       self.params.gauge, self.params.r_w)
+        left, right = self.motor_speeds()
+        return body_motion_from_wheels(left, right, self.params.gauge, self.params.r_w)
 
     def kinetic_energy(self) -> float:
-        """Body and wheel kinetic energy, J."""
+        """Body, wheel and (with compliance) motor kinetic energy, J."""
         s, p = self.state, self.params
-        return 0.5 * (p.m * (s.Vx ** 2 + s.Vy ** 2) + p.I_z * s.omega ** 2
-                      + p.J_w * (s.Omega[0] ** 2 + s.Omega[1] ** 2))
+        body = p.m * (s.Vx ** 2 + s.Vy ** 2) + p.I_z * s.omega ** 2
+        wheels = s.Omega[0] ** 2 + s.Omega[1] ** 2
+        if not p.compliance:
+            return 0.5 * (body + p.J_w * wheels)
+        motors = s.Omega_m[0] ** 2 + s.Omega_m[1] ** 2
+        return 0.5 * (body + (p.J_w - p.J_motor) * wheels + p.J_motor * motors)
+
+    def mechanical_energy(self) -> float:
+        """Kinetic energy plus the drive trains' twist energy (0 when rigid), J."""
+        s, p = self.state, self.params
+        spring = 0.5 * p.k_drive * (s.twist[0] ** 2 + s.twist[1] ** 2) if p.compliance else 0.0
+        return self.kinetic_energy() + spring

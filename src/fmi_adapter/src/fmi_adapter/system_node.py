@@ -183,7 +183,8 @@ class FMISystemNode:
         if shutting_down():
             return
         self._start(start.to_nsec())
-        self.timer = rospy.Timer(rospy.Duration.from_sec(self.update_period), self._on_timer)
+        self.timer = rospy.Timer(rospy.Duration.from_sec(self.update_period), self._on_timer,
+                                 reset=True)  # a clock set back must not end the timer thread
         rospy.spin()
 
     def _inputs_connected(self) -> bool:
