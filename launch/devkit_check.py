@@ -7,7 +7,7 @@ is one line on stderr naming it, what it got and what is allowed, and exit
 status 1, which makes roslaunch refuse the launch before anything drives.
 
 Checked here: the arguments only the launch interprets (``path_filter``,
-``record``, ``input``, ``sim_speed``), ``bag_dir`` (created if missing, so
+``record``, ``input``, ``sim_speed``, ``plant``), ``bag_dir`` (created if missing, so
 that rosbag never fails after the profile has started), and ``mass`` and
 ``profile`` through the very functions the nodes use (``as_sim`` plant
 parameters, ``as_core`` scenarios), so that no rule is written twice; so are
@@ -30,6 +30,7 @@ CHOICES = {
     "sim_speed": ("fast", "realtime"),
     "path_filter": ("true", "false", "feedback"),
     "record": ("true", "false"),
+    "plant": ("sim", "fmu"),
 }
 
 
@@ -130,13 +131,14 @@ def check(args: argparse.Namespace) -> str:
     record = check_choice("record", args.record) == "true"
     mode = check_choice("input", args.input)
     speed = check_choice("sim_speed", args.sim_speed)
+    plant = check_choice("plant", args.plant)
     mass = check_mass(args.mass)
     model = [name.replace("_", " ") for name in ("compliance", "load_transfer")
              if check_model_switch(name, getattr(args, name))]
     what = check_profile(args.profile) if mode == "profile" else mode
     words = {"true": "on", "false": "off", "feedback": "feedback"}[path_filter]
     summary = (f"{what} at {mass:g} kg{''.join(', ' + m for m in model)}, Path Filter "
-               f"{words}, sim_speed {speed}")
+               f"{words}, sim_speed {speed}" + (", filter and plant as FMUs" if plant == "fmu" else ""))
     if record:
         summary += f", bags in {prepare_bag_dir(args.bag_dir)}"
     return summary
@@ -147,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="devkit.launch")
     for name in ("path_filter", "record", "mass", "input", "profile", "sim_speed", "bag_dir"):
         parser.add_argument("--" + name, required=True)
+    parser.add_argument("--plant", default="sim")
     for name in ("compliance", "load_transfer"):   # the vehicle model's switches: rigid
         parser.add_argument("--" + name, default="0")
     try:

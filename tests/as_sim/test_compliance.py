@@ -11,7 +11,6 @@ import math
 import pathlib
 import shutil
 import subprocess
-from ctypes import POINTER, c_double, c_int
 
 import numpy as np
 import pytest
@@ -22,7 +21,7 @@ from as_sim.cli import main as mil_main
 from as_sim.compliance import current_oscillation, decay, yaw_load_inertia, yaw_mode
 from as_sim.fig12 import main as fig12_main
 from as_sim.mil import run_mil
-from as_sim.plant import CParams, CState, normal_forces
+from as_sim.plant import CState, normal_forces, typed
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -50,35 +49,40 @@ def same_states(a, b):
 # ------------------------------------------------------------ compliance = 0 is the rigid model
 
 @pytest.fixture(scope="module")
-def baseline_step(tmp_path_factory):
-    """plant_step of the rigid baseline, compiled from git as CMake compiles it."""
+def baseline_lib(tmp_path_factory):
+    """The vehicle-model library with the rigid baseline's plant.c, compiled
+    from git as CMake compiles it, with today's run (plant_run.c: the noise,
+    the start state) and MiL loop (mil_loop.c) around it: so both of
+    as_sim.mil's loops step the baseline."""
     if shutil.which("git") is None or shutil.which("cc") is None:
         pytest.skip("needs git and a C compiler to rebuild the rigid baseline")
     folder = tmp_path_factory.mktemp("baseline")
-    sources = {"plant.c": "src/as_sim/csrc/plant.c", "plant.h": "src/as_sim/csrc/plant.h",
-               "caster_kinematics.h": "src/as_core/include/as_core/caster_kinematics.h"}
-    for name, path in sources.items():
-        done = subprocess.run(["git", "-C", str(ROOT), "show", f"{RIGID_BASELINE}:{path}"],
-                              capture_output=True, check=False)
-        if done.returncode != 0:
-            pytest.skip(f"commit {RIGID_BASELINE} is not in this checkout's history")
-        (folder / name).write_bytes(done.stdout)
+    done = subprocess.run(["git", "-C", str(ROOT), "show",
+                           f"{RIGID_BASELINE}:src/as_sim/csrc/plant.c"],
+                          capture_output=True, check=False)
+    if done.returncode != 0:
+        pytest.skip(f"commit {RIGID_BASELINE} is not in this checkout's history")
+    (folder / "plant.c").write_bytes(done.stdout)
+    # today's headers: its structs are the prefixes of today's (fields are only appended)
+    csrc = ROOT / "src" / "as_sim" / "csrc"
     lib = folder / "libbaseline.so"
     subprocess.run(["cc", "-O3", "-DNDEBUG", "-fPIC", "-std=c99", "-O2", "-shared",
-                    f"-I{folder}", str(folder / "plant.c"), "-o", str(lib), "-lm"], check=True)
-    step = ctypes.CDLL(str(lib)).plant_step
-    # its structs are the prefixes of today's (fields are only appended)
-    step.argtypes = [POINTER(CParams), POINTER(CState), c_int, c_double, c_double]
-    step.restype = c_int
-    return step
+                    f"-I{csrc}", f"-I{ROOT / 'src' / 'as_core' / 'include' / 'as_core'}",
+                    str(folder / "plant.c"), str(csrc / "plant_run.c"),
+                    str(csrc / "mil_loop.c"), "-o", str(lib), "-lm"], check=True)
+    return typed(ctypes.CDLL(str(lib)))
 
 
-def run_with(step, profile, params, filt="off", seed=1, monkeypatch=None):
+def use_lib(plant, lib):
+    plant._lib, plant._step = lib, lib.plant_run_step
+
+
+def run_with(lib, profile, params, filt="off", seed=1, monkeypatch=None):
     original = Plant.__init__
 
     def init(self, *args, **kwargs):
         original(self, *args, **kwargs)
-        self._step = step
+        use_lib(self, lib)
     monkeypatch.setattr(Plant, "__init__", init)
     try:
         return run_mil(profile, params, filt, seed)
@@ -89,19 +93,19 @@ def run_with(step, profile, params, filt="off", seed=1, monkeypatch=None):
 @pytest.mark.parametrize("name, mass, filt, seed", [
     ("S_TURN", 200, "off", 1), ("S_TURN", 200, "reference", 1), ("S_REV", 250, "off", 2),
     ("S_BF", 200, "reference", 3)])
-def test_the_rigid_default_is_the_baseline_bit_for_bit(baseline_step, monkeypatch, name, mass,
+def test_the_rigid_default_is_the_baseline_bit_for_bit(baseline_lib, monkeypatch, name, mass,
                                                         filt, seed):
     params = PlantParams(m=mass)
-    old = run_with(baseline_step, scenario(name), params, filt, seed, monkeypatch)
+    old = run_with(baseline_lib, scenario(name), params, filt, seed, monkeypatch)
     new = run_mil(scenario(name), params, filt, seed)
     for field in old_fields():
         assert np.array_equal(old.state[field], new.state[field]), field
     assert np.array_equal(old.cmd, new.cmd)
 
 
-def test_torque_mode_is_the_baseline_bit_for_bit(baseline_step):
+def test_torque_mode_is_the_baseline_bit_for_bit(baseline_lib):
     plants = [Plant(PlantParams(m=200)), Plant(PlantParams(m=200))]
-    plants[0]._step = baseline_step
+    use_lib(plants[0], baseline_lib)
     for k in range(3000):
         torque = (6.0 * math.sin(k * 1e-3), -5.0)
         for plant in plants:

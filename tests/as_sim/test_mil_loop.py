@@ -33,6 +33,15 @@ def test_the_c_loop_is_the_python_loop_bit_for_bit(kind, mass):
     assert runs[0].t.tobytes() == runs[1].t.tobytes()
 
 
+def test_the_c_loop_feeds_the_motor_encoders_with_compliance_as_the_python_loop():
+    # with elastic drive trains the measured motion is the motors', not the wheels'
+    params = PlantParams(m=200.0).with_overrides(compliance=1, k_drive=40.0, c_drive=0.1)
+    runs = [run_mil(scenario("S_TURN"), params, "feedback", seed=3, loop=loop)
+            for loop in ("c", "python")]
+    assert same_states(runs[0].state, runs[1].state)
+    assert runs[0].cmd.tobytes() == runs[1].cmd.tobytes()
+
+
 def test_the_feedback_fmu_in_the_loop_equals_the_reference_in_the_loop():
     fmu = run_mil(scenario("S_FIELD"), PlantParams(m=200.0), "feedback")
     ref = run_mil(scenario("S_FIELD"), PlantParams(m=200.0), "feedback-reference")

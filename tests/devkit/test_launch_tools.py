@@ -34,6 +34,8 @@ def test_valid_arguments_give_the_summary_and_create_the_bag_dir(tmp_path, capsy
     assert bag_dir.is_dir()
     assert capsys.readouterr().out.strip() == (
         f"S_TURN at 250 kg, Path Filter on, sim_speed fast, bags in {bag_dir}")
+    assert check.main(VALID + ["--plant=fmu", f"--bag_dir={bag_dir}"]) == 0
+    assert "filter and plant as FMUs" in capsys.readouterr().out
 
 
 def test_the_feedback_filter_is_a_choice_of_path_filter(tmp_path, capsys):
@@ -55,6 +57,7 @@ def test_without_recording_the_bag_dir_is_left_alone(tmp_path):
     ("--input=mouse", ["input:=mouse", "profile, joystick, keyboard"]),
     ("--profile=S_X", ["profile:=S_X", "S_FIELD"]),
     ("--path_filter=1", ["path_filter:=1", "true, false, feedback"]),
+    ("--plant=FMU", ["plant:=FMU", "sim, fmu"]),
     ("--compliance=yes", ["compliance:=yes", "plant parameter compliance = 'yes'"]),
     ("--load_transfer=2", ["load_transfer:=2", "an integer in [0, 1]"]),
 ])

@@ -11,15 +11,17 @@
  *   step's measurement becomes the next sample;
  *   filter inputs <- command(t_k); (v, w) <- filter outputs;
  *   plant step; filter doStep(t_k, h).
- * The Python side (as_sim.mil) loads and initialises the FMU, draws the
- * micro-slip noise in its order and reports what failed.
+ * The vehicle steps as a PlantRun (plant_run.h), whose own generator draws
+ * the micro-slip noise, as it does under as_sim.Plant.step and in
+ * DevKitPlant.fmu. The Python side (as_sim.mil) loads and initialises the
+ * FMU and reports what failed.
  */
 #ifndef AS_SIM_MIL_LOOP_H
 #define AS_SIM_MIL_LOOP_H
 
 #include <stddef.h>
 
-#include "plant.h"
+#include "plant_run.h"
 
 /* fmi2SetReal, fmi2GetReal and fmi2DoStep as fmi2FunctionTypes.h types them
    (fmi2Component, fmi2ValueReference = unsigned int, fmi2Real = double,
@@ -53,16 +55,14 @@ typedef struct {
 #define MIL_FILTER_FAILED 10  /* a call of the FMU returned fmi2Discard or worse */
 
 /*
- * Runs steps first .. first + n - 1 (global step numbers: step k ends at
- * (k + 1) h). command: 2 n values, (v, w) of each step; noise: the held
- * micro-slip draws, 4 per draw, taken at the steps whose number is a
- * multiple of noise_every, in order; filter: NULL for none. After each step
- * the state goes to record[k] and what reached the engine driver to
- * sent[2k], sent[2k + 1]. *done is the number of steps completed: all n, or
- * those before the step that failed (its state left as it was).
+ * Runs the next n steps of `run` (global step numbers run->steps on: step k
+ * ends at (k + 1) h). command: 2 n values, (v, w) of each step; filter: NULL
+ * for none. After each step the state goes to record[k] and what reached the
+ * engine driver to sent[2k], sent[2k + 1]. *done is the number of steps
+ * completed: all n, or those before the step that failed (its state left as
+ * it was, but for the noise plant_run_step drew for it).
  */
-int mil_run(const PlantParams *p, PlantState *s, long first, long n, const double *command,
-            const double *noise, long noise_every, MilFilter *filter, PlantState *record,
-            double *sent, long *done);
+int mil_run(const PlantParams *p, PlantRun *run, long n, const double *command,
+            MilFilter *filter, PlantState *record, double *sent, long *done);
 
 #endif

@@ -36,7 +36,8 @@ static inline void wheel_speeds(double v, double w, double gauge, double r_w,
     *omega_r = (v + w * half) / r_w;
 }
 
-/* Measured body motion (v, w) from the wheel spin rates, as the paper's §5.1 does. */
+/* Body motion (v, w) from the driven-wheel spin rates, as the engine driver
+   reports it (§2.1, paper §5.1). */
 static inline void body_motion_from_wheels(double omega_l, double omega_r, double gauge,
                                            double r_w, double *v, double *w) {
     *v = r_w * (omega_r + omega_l) / 2.0;

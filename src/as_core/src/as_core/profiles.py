@@ -84,6 +84,62 @@ class Profile:
             out[inside, 1] = g * s.w
         return out
 
+    def knots(self) -> list[float]:
+        """The times where the command changes its slope, with 0 and the
+        duration: it is linear between two of them, so these times and the
+        command there describe it whole (an FMI importer's input table)."""
+        times = {0.0, self.duration}
+        for s in self.segments:
+            times.update((s.start, s.start + s.ramp, s.end - s.ramp, s.end))
+        return sorted(t for t in times if 0.0 <= t <= self.duration)
+
+
+class ProfilePlayer:
+    """Plays a profile on the grid of its command period, in ns of any clock.
+
+    Sample k is the command k periods after the start, due at start + k
+    periods; the start is the first grid point (a multiple of the period) at
+    or after the time the player is made. So the commands of a run fall on
+    the same times whenever it starts, and two runs see the same samples.
+    A player that falls behind skips to the latest due sample, as rospy.Rate
+    does, instead of sending a burst of stale ones.
+
+    Args:
+        profile: what to play.
+        rate: samples per second (> 0).
+        now_ns: the time it is made.
+    """
+
+    def __init__(self, profile: Profile, rate: float, now_ns: int):
+        self.profile = profile
+        self.period_ns = max(1, round(1e9 / rate))
+        self.start_ns = -(-now_ns // self.period_ns) * self.period_ns
+        self.k = 0
+
+    def due_ns(self) -> int:
+        """When the next sample is due."""
+        return self.start_ns + self.k * self.period_ns
+
+    def rebase(self, now_ns: int) -> None:
+        """The clock was set back (a simulator started again, a bag looped):
+        go on where the profile left off, the next sample due at the first
+        grid point at or after `now_ns` (none played twice, none skipped)."""
+        first = -(-now_ns // self.period_ns) * self.period_ns
+        self.start_ns = first - self.k * self.period_ns
+
+    def take(self, now_ns: int) -> tuple[int, float, float] | None:
+        """The sample to send at `now_ns`: (its due time, v, w); None once played."""
+        latest = (now_ns - self.start_ns) // self.period_ns
+        if latest > self.k:
+            self.k = latest
+        t = self.k * self.period_ns / 1e9  # correctly rounded: k / rate
+        if t > self.profile.duration:
+            return None
+        due = self.due_ns()
+        self.k += 1
+        v, w = self.profile.command(t)
+        return due, v, w
+
 
 def _segments(spec, ramp: float) -> tuple[Segment, ...]:
     out = []

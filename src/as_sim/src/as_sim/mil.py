@@ -457,6 +457,22 @@ def write_csv(run: MilRun, path: str) -> None:
                    fmt=fmt)
 
 
+INPUT_COLUMNS = ["time", "v_des", "w_des", "v_cmd", "w_cmd"]
+
+
+def write_profile_csv(profile: Profile, path: str) -> None:
+    """The command profile as an FMI importer's input file (``fmpy simulate
+    --input-file``), written atomically: one row per knot (the importer
+    interpolates linearly between them, as the profile is), the command under
+    the names of the Path Filter's inputs and of the plant's, so that one file
+    drives DevKitMiL.fmu and DevKitPlant.fmu alike."""
+    with written_atomically(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        f.write(",".join(INPUT_COLUMNS) + "\n")
+        for t in profile.knots():
+            v, w = profile.command(t)
+            f.write(f"{t!r},{v!r},{w!r},{v!r},{w!r}\n")
+
+
 def write_json(data: Any, path: str) -> None:
     """`data` as indented JSON, written atomically."""
     with written_atomically(path) as tmp, open(tmp, "w", encoding="utf-8") as f:

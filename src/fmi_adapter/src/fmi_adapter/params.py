@@ -73,18 +73,22 @@ class Param:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         words = [_KIND_WORD[self.kind]]
         unit = f" {self.unit}" if self.unit else ""
-        # an integer's bounds in full (2147483647, not 2.14748e+09)
-        fmt = (lambda x: str(int(x))) if self.kind is int else (lambda x: f"{x:g}")
+        low, high = _bound(self.low), _bound(self.high)
         if self.low is not None and self.high is not None:
-            words.append(f"in {'(' if self.low_open else '['}{fmt(self.low)}, {fmt(self.high)}"
+            words.append(f"in {'(' if self.low_open else '['}{low}, {high}"
                          f"{')' if self.high_open else ']'}{unit}")
         elif self.low is not None:
-            words.append(f"{'>' if self.low_open else '>='} {fmt(self.low)}{unit}")
+            words.append(f"{'>' if self.low_open else '>='} {low}{unit}")
         elif self.high is not None:
-            words.append(f"{'<' if self.high_open else '<='} {fmt(self.high)}{unit}")
+            words.append(f"{'<' if self.high_open else '<='} {high}{unit}")
         elif unit:
             words.append(f"(in{unit})")
         return " ".join(words)
+
+
+def _bound(x: float | None) -> str:
+    # an integer bound in full (2147483647, not 2.14748e+09)
+    return str(x) if isinstance(x, int) else f"{x:g}" if x is not None else ""
 
 
 def check_value(spec: Param, value: Any, resolved_name: str | None = None) -> Any:
