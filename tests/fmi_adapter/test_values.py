@@ -93,17 +93,12 @@ def test_input_samples_the_type_cannot_hold_are_refused_and_the_last_good_holds(
 
 
 def test_the_message_says_what_is_allowed():
-    # an Integer that may be set: PathFilter.fmu's estimator (TransportDelay's steps is a
-    # calculated output, refused before its value is looked at)
-    with FMIAdapter(built_fmu("path_filter", "PathFilter.fmu"), 0.001) as a, \
-            pytest.raises(VariableUsageError,
-                          match=r"variable 'estimator' is a Integer; 2.5 is not a whole number "
-                                r"in \[-2147483648, 2147483647\]"):
-        a.set_initial_value("estimator", 2.5)
     with FMIAdapter(DELAY[2], 0.001) as a:
         with pytest.raises(VariableUsageError,
                            match=r"variable 'bypass' is a Boolean; 2.5 is not true or false"):
             a.set_initial_value("bypass", 2.5)
+    # an Integer that may be set: PathFilter.fmu's estimator (TransportDelay's steps is a
+    # calculated output, refused before its value is looked at)
     with FMIAdapter(built_fmu("path_filter", "PathFilter.fmu"), 0.001) as a:
         with pytest.raises(VariableUsageError,
                            match=r"variable 'estimator' is an Integer; 2.5 is not a whole number "
