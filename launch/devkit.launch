@@ -74,6 +74,8 @@
     <param name="load_transfer" value="$(arg load_transfer)"/>
     <param name="publish_clock" value="$(arg fast)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <!-- time starts once the recorder listens: the bag has the profile's start -->
+    <param name="wait_for_recorder" value="$(arg record)"/>
   </node>
 
   <!-- a run without its bag is no run. 32 KB chunks (rosbag's default is

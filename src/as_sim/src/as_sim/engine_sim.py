@@ -41,8 +41,36 @@ NODE_PARAMS: tuple[Param, ...] = (
           doc="as clock master: simulated s per wall s (0: as fast as possible)"),
     Param("wait_for_command_publisher", 30.0, float, "s", 0.0, 3600.0,
           doc="as clock master: hold time until a command publisher connects"),
+    Param("wait_for_recorder", False, bool,
+          doc="as clock master: hold time also until engine_data and sim_truth have a "
+              "subscriber (a recorder), within wait_for_command_publisher"),
+    Param("wait_for_commands", 1.0, float, "s", 0.0, 60.0,
+          doc="as clock master: wall s time waits for a command once COMMAND_LEAD * "
+              "cmd_timeout past the last one (0: never)"),
     Param("frame_id", "base_link", str, doc="frame of the published messages"),
 )
+
+
+# As clock master, simulated time runs at most this fraction of ~cmd_timeout
+# past the last command's arrival while commands flow: a stalled commander
+# is waited for well before its command would time out.
+COMMAND_LEAD = 0.5
+
+
+def clock_awaits(command_topic: str, command_publishers: int,
+                 subscribers: Mapping[str, int]) -> str | None:
+    """What a clock master still waits for before it lets time run, in words,
+    or None when nothing.
+
+    Args:
+        command_topic: the command topic (resolved name).
+        command_publishers: publishers connected to it.
+        subscribers: for each topic that must be heard from the start (the
+            recorded ones; empty when none must), its connected subscribers.
+    """
+    missing = [f"publisher on {command_topic}"] if command_publishers <= 0 else []
+    missing += [f"subscriber of {topic}" for topic, n in subscribers.items() if n <= 0]
+    return ", ".join(missing) or None
 
 
 def known_param_names() -> list[str]:
@@ -58,8 +86,9 @@ class EngineSimConfig:
         params: the plant.
         rate: engine data rate, Hz.
         cmd_timeout, seed, caster_angle: see :class:`EngineSimulator`.
-        publish_clock, clock_period, real_time_factor, wait_for_command_publisher:
-            the clock master's settings (s, s/s, s).
+        publish_clock, clock_period, real_time_factor, wait_for_command_publisher,
+        wait_for_recorder, wait_for_commands: the clock master's settings (s, s/s,
+            s, bool, s).
         frame_id: frame of the published messages.
     """
 
@@ -72,6 +101,8 @@ class EngineSimConfig:
     clock_period: float = 0.005
     real_time_factor: float = 10.0
     wait_for_command_publisher: float = 30.0
+    wait_for_recorder: bool = False
+    wait_for_commands: float = 1.0
     frame_id: str = "base_link"
 
     @classmethod

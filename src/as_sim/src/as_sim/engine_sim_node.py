@@ -20,8 +20,13 @@ every ``~clock_period`` (0.005 s) of simulated time and runs at
 ``~real_time_factor`` (10; 0 = as fast as it can), so that a whole DevKit
 test profile takes seconds; the other nodes run with use_sim_time. It lets
 time run only once a publisher of its command topic is connected
-(``~wait_for_command_publisher``, 30 s), so that nodes that start slowly miss
-no simulated time.
+(``~wait_for_command_publisher``, 30 s), and, with ``~wait_for_recorder``
+(false), a subscriber of engine_data and of sim_truth, so that nodes that
+start slowly miss no simulated time. While commands flow, time runs at most
+COMMAND_LEAD * ``~cmd_timeout`` past the last one's arrival and then waits
+for the next, up to ``~wait_for_commands`` (1 s) of wall time: a commander
+slowed by a loaded machine does not time out, one that ended does not
+freeze the simulation.
 
 The node is wiring only: the simulator, its timeout and its report schedule
 are as_sim.engine_sim.EngineSimulator; the clock-master loop is
@@ -39,13 +44,21 @@ from nav_msgs.msg import Odometry
 
 from as_sim.msg import CasterTruth, EngineData
 from fmi_adapter.params import read_params, run_node, warn_unknown
-from fmi_adapter.ros_time import ClockMaster, Pacer, shutting_down, wait_for_ros_time
+from fmi_adapter.ros_time import (
+    ClockMaster,
+    CommandTether,
+    Pacer,
+    shutting_down,
+    wait_for_ros_time,
+)
 
 from .engine_sim import (
+    COMMAND_LEAD,
     NODE_PARAMS,
     TUPLE_PARAMS,
     EngineSimConfig,
     EngineSimulator,
+    clock_awaits,
     known_param_names,
 )
 from .errors import AsSimError, CommandError
@@ -85,8 +98,10 @@ class EngineSimNode:
         self.measured_pub = rospy.Publisher("measured_velocity", TwistStamped, queue_size=20)
         self.truth_pub = rospy.Publisher("sim_truth", CasterTruth, queue_size=20)
         self.odom_pub = rospy.Publisher("sim_odom", Odometry, queue_size=20)
+        self.tether = CommandTether(COMMAND_LEAD * c.cmd_timeout, c.wait_for_commands) \
+            if c.publish_clock and c.wait_for_commands > 0.0 else None
         self.clock = ClockMaster(self._advance, c.clock_period, c.real_time_factor,
-                                 CLOCK_START, self.name) if c.publish_clock else None
+                                 CLOCK_START, self.name, self.tether) if c.publish_clock else None
         self.sub = rospy.Subscriber("velDes", TwistStamped, self._on_command, queue_size=20,
                                     tcp_nodelay=True)
         self.pacer: Pacer | None = None  # real-time mode: judges plant time against ROS time
@@ -103,7 +118,10 @@ class EngineSimNode:
     def _on_command(self, msg: TwistStamped) -> None:
         with self.lock:
             try:
-                self.sim.set_command(msg.twist.linear.x, msg.twist.angular.z, self._now())
+                now = self._now()
+                self.sim.set_command(msg.twist.linear.x, msg.twist.angular.z, now)
+                if self.tether is not None:
+                    self.tether.arrived(now)
             except CommandError as error:
                 rospy.logwarn_throttle(1.0, f"{self.name}: {error} on {self.sub.resolved_name}")
 
@@ -149,12 +167,15 @@ class EngineSimNode:
 
     # ------------------------------------------------------------------ run
     def run(self) -> None:
-        """As clock master: hold time until a command publisher is there, then
-        let it run; otherwise: a timer at ~rate on ROS time. Until shutdown."""
+        """As clock master: hold time until a command publisher (and, with
+        ~wait_for_recorder, the recorder) is there, then let it run; otherwise:
+        a timer at ~rate on ROS time. Until shutdown."""
         if self.clock is not None:
-            self.clock.hold_until(lambda: self.sub.get_num_connections() > 0,
-                                  self.config.wait_for_command_publisher,
-                                  f"no publisher on {self.sub.resolved_name} yet")
+            heard = (self.engine_pub, self.truth_pub) if self.config.wait_for_recorder else ()
+            self.clock.hold_until(
+                lambda: clock_awaits(self.sub.resolved_name, self.sub.get_num_connections(),
+                                     {p.resolved_name: p.get_num_connections() for p in heard}),
+                self.config.wait_for_command_publisher)
             self.clock.run()
             return
         period = 1.0 / self.config.rate

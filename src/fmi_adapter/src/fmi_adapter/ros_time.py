@@ -9,13 +9,16 @@ Two things every node that runs a model needs, in one place:
 * :class:`ClockMaster`: the loop of a node that owns time. It advances the
   model by a fixed period of simulated time, publishes ``/clock``, and keeps
   to a real-time factor (0: as fast as it can). Slower than asked is said,
-  throttled, with the figures.
+  throttled, with the figures. With a :class:`CommandTether` it does not run
+  away from a commander that stalls.
 
-The pacing (:class:`Pacer`) is plain Python with an injectable wall clock,
-so tests drive it without a master.
+The pacing (:class:`Pacer`) and the tether are plain Python with an
+injectable wall clock, so tests drive them without a master.
 """
 from __future__ import annotations
 
+import math
+import threading
 import time
 from collections.abc import Callable
 
@@ -113,6 +116,76 @@ class Pacer:
                          f"{wall:.1f} s)")
 
 
+class CommandTether:
+    """Keeps a clock master's simulated time within `lead` s of the last
+    command's arrival, while commands flow.
+
+    A clock master runs simulated time at its own pace; a commander on a
+    loaded machine may fall behind it, and then the engine driver sees its
+    command grow stale in simulated time and stops the vehicle mid-profile
+    (its ``cmd_timeout``), although nothing failed. So time waits, in wall
+    time, for the next command, but only `patience` wall seconds: a commander
+    that ended or died must not freeze the simulation. Once waited out, time
+    runs free (and the timeout stops the vehicle) until a command arrives
+    again. Before the first command nothing is held.
+
+    Args:
+        lead: simulated s time may run past the last command's arrival (> 0).
+        patience: wall s to wait for a command before time runs on (>= 0;
+            0: never wait).
+        clock: the wall clock (time.monotonic; tests inject their own).
+        sleep: how to wait (time.sleep).
+        poll: wall s between looks while waiting.
+
+    Raises:
+        ValueError: a lead or patience out of range.
+    """
+
+    def __init__(self, lead: float, patience: float, clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep, poll: float = 0.001):
+        if not (math.isfinite(lead) and lead > 0.0):
+            raise ValueError(f"command lead {lead} must be > 0 s")
+        if not (math.isfinite(patience) and patience >= 0.0):
+            raise ValueError(f"command patience {patience} must be >= 0 s")
+        self.lead, self.patience = lead, patience
+        self._clock, self._sleep, self._poll = clock, sleep, poll
+        self._lock = threading.Lock()
+        self._arrival: float | None = None   # simulated time of the last command
+        self._given_up: float | None = None  # the arrival after which time was let run
+        self.waited = 0.0   # wall s spent waiting, in all
+        self.gave_up = 0    # times the patience ran out
+
+    def arrived(self, sim_time: float) -> None:
+        """Note a command arriving at simulated time `sim_time` (any thread)."""
+        with self._lock:
+            self._arrival = sim_time
+
+    def holds(self, t: float) -> bool:
+        """Whether advancing to simulated time `t` must wait for a command."""
+        with self._lock:
+            return (self._arrival is not None and self._arrival != self._given_up
+                    and t - self._arrival > self.lead * (1.0 + 1e-9))
+
+    def wait(self, t: float, stop: Callable[[], bool] = lambda: False) -> bool:
+        """Return once time may advance to `t`: a command came, `stop()` is
+        true, or `patience` wall s passed. True if the patience ran out (the
+        commander is taken as gone until its next command)."""
+        if not self.holds(t):
+            return False
+        began = self._clock()
+        try:
+            while self.holds(t) and not stop():
+                if self._clock() - began >= self.patience:
+                    with self._lock:
+                        self._given_up = self._arrival
+                    self.gave_up += 1
+                    return True
+                self._sleep(self._poll)
+            return False
+        finally:
+            self.waited += self._clock() - began
+
+
 class ClockMaster:
     """The loop of a node that owns ROS time.
 
@@ -123,10 +196,15 @@ class ClockMaster:
         real_time_factor: see :class:`Pacer`.
         start: the first simulated time (not zero: zero means "no clock yet").
         name: the node, for messages.
+        tether: if given, time waits for the commander (:class:`CommandTether`).
+
+    Raises:
+        ValueError: a period or start time out of range.
     """
 
     def __init__(self, advance: Callable[[float], bool], period: float,
-                 real_time_factor: float, start: float = 1.0, name: str = "clock master"):
+                 real_time_factor: float, start: float = 1.0, name: str = "clock master",
+                 tether: CommandTether | None = None):
         import rospy
         from rosgraph_msgs.msg import Clock
         if not period > 0.0:
@@ -137,6 +215,7 @@ class ClockMaster:
         self.advance, self.period, self.start = advance, period, start
         self.real_time_factor = real_time_factor
         self.name = name
+        self.tether = tether
         self.pub = rospy.Publisher("/clock", Clock, queue_size=20)
         self.time = start
 
@@ -146,18 +225,22 @@ class ClockMaster:
         # would go out as 1.149999999 s, off the period's grid.
         self.pub.publish(self._Clock(self._rospy.Time(0, int(round(self.time * 1e9)))))
 
-    def hold_until(self, ready: Callable[[], bool], timeout: float, what: str) -> bool:
-        """Publish the start time until `ready()` or `timeout` wall seconds;
-        True if ready. Warns when it lets time run without."""
+    def hold_until(self, awaited: Callable[[], str | None], timeout: float) -> bool:
+        """Publish the start time until nothing is `awaited()` any more (it
+        returns what the clock still waits for, None when ready) or `timeout`
+        wall seconds; True if ready. Warns, naming what was missing, when it
+        lets time run without."""
         rospy = self._rospy
         deadline = time.monotonic() + timeout
-        while not ready() and time.monotonic() < deadline and not shutting_down():
+        while awaited() is not None and time.monotonic() < deadline and not shutting_down():
             self.publish()
             time.sleep(0.05)
-        if ready():
+        missing = awaited()
+        if missing is None:
             return True
         if not shutting_down():
-            rospy.logwarn("%s: %s; letting time run anyway", self.name, what)
+            rospy.logwarn("%s: still no %s after %g s; letting time run anyway", self.name,
+                          missing, timeout)
         return False
 
     def run(self) -> None:
@@ -170,6 +253,10 @@ class ClockMaster:
         while not shutting_down():
             k += 1
             t = self.start + k * self.period  # by multiplication: no drift
+            if self.tether is not None and self.tether.wait(t, stop=shutting_down):
+                rospy.logwarn("%s: no command for %g s of wall time: letting time run (the "
+                              "command timeout stops the vehicle)", self.name,
+                              self.tether.patience)
             if not self.advance(t):
                 break
             self.time = t
