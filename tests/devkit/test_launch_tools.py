@@ -144,3 +144,21 @@ def test_the_launch_passes_the_model_switches_to_the_engine_simulator(tmp_path):
                           "compliance:=1", "load_transfer:=1", f"bag_dir:={tmp_path}"],
                          capture_output=True, text=True, timeout=60, check=True).stdout
     assert "/engine_sim/compliance: 1" in out and "/engine_sim/load_transfer: 1" in out
+
+
+@pytest.mark.parametrize("name", ["S_FIELD", "s_field", "S_Turn", "s-field", "nope", ""])
+def test_the_launch_check_and_the_profile_player_agree_on_a_profile(name, tmp_path):
+    # devkit_check passes a profile manual_input_node then plays, and refuses
+    # one it would refuse: the same rule, not two
+    from as_core.profiles import ProfileError
+    from as_sim.manual_input_node import PARAMS, profile_to_play
+    from fmi_adapter.params import ParameterError, check_params
+    launch_ok = check.main([a for a in VALID if not a.startswith("--profile")]
+                           + [f"--profile={name}", f"--bag_dir={tmp_path}"]) == 0
+    try:
+        cfg = check_params(PARAMS, {"profile": name})
+        profile_to_play(cfg)
+        node_ok = True
+    except (ParameterError, ProfileError):
+        node_ok = False
+    assert launch_ok == node_ok

@@ -19,13 +19,14 @@ as_sim.joystick.KeyboardTeleop; this module is wiring.
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 
 import rospy
 from geometry_msgs.msg import TwistStamped
 
-from as_core.profiles import SCENARIOS, ProfileError, scenario
+from as_core.profiles import SCENARIOS, Profile, ProfileError, scenario
 from fmi_adapter.params import Param, read_params, run_node, warn_unknown
 from fmi_adapter.ros_time import wait_for_ros_time
 
@@ -36,7 +37,10 @@ MODES = ("profile", "joystick", "keyboard")
 AXES = 255  # the kernel numbers axes and buttons in a byte
 PARAMS: tuple[Param, ...] = (
     Param("mode", "profile", str, choices=MODES, doc="where the commands come from"),
-    Param("profile", "S_FIELD", str, choices=tuple(SCENARIOS), doc="profile mode: what to play"),
+    # checked by as_core.profiles.scenario, as devkit_check checks the launch's
+    # profile: one rule (any case) for both
+    Param("profile", "S_FIELD", str, doc="profile mode: what to play (" + ", ".join(SCENARIOS)
+          + ", any case)"),
     Param("rate", 100.0, float, "Hz", 0.0, 1000.0, low_open=True, doc="command rate"),
     Param("frame_id", "base_link", str, doc="frame of the commands"),
     Param("start_delay", 1.0, float, "s", 0.0, 3600.0, doc="profile mode: wait before playing"),
@@ -50,6 +54,17 @@ PARAMS: tuple[Param, ...] = (
     Param("scale_angular", 0.5, float, "rad/s", -10.0, 10.0,
           doc="joystick mode: w at full stick"),
 )
+
+
+def profile_to_play(cfg: dict) -> Profile | None:
+    """The profile `cfg` (checked PARAMS) plays: in profile mode, ~profile
+    as as_core.profiles.scenario reads it (the rule devkit_check applies to
+    the launch's profile argument too); None in the other modes.
+
+    Raises:
+        ProfileError: an unknown profile, naming the known ones.
+    """
+    return scenario(cfg["profile"]) if cfg["mode"] == "profile" else None
 
 
 class ManualInput:
@@ -68,6 +83,8 @@ class ManualInput:
         if self.mode == "keyboard" and not sys.stdin.isatty():
             raise AsSimError("keyboard mode needs a terminal on stdin")
         self.rate = self.cfg["rate"]
+        # refused here, before anything plays (ProfileError: one FATAL line)
+        self.profile = profile_to_play(self.cfg)
         self.pub = rospy.Publisher("velDes", TwistStamped, queue_size=20)
 
     def publish(self, v: float, w: float) -> None:
@@ -93,8 +110,8 @@ class ManualInput:
     # ---------------------------------------------------------------- modes
     def run_profile(self) -> None:
         """Play ~profile once a subscriber listens, then stop (and end)."""
-        name = self.cfg["profile"]
-        profile = scenario(name)
+        name, profile = self.cfg["profile"], self.profile
+        assert profile is not None
         wait_for_ros_time()
         while self.pub.get_num_connections() == 0 and not rospy.is_shutdown():
             rospy.loginfo_once(f"{self.name}: waiting for a subscriber of "
@@ -116,8 +133,9 @@ class ManualInput:
             rate.sleep()
         if rospy.is_shutdown():  # interrupted: the engine driver's timeout stops the vehicle
             return
-        self.stop()
-        rospy.sleep(self.cfg["end_delay"])  # the standstill is recorded too
+        # the standstill is recorded too, and commanded: a clock master that
+        # waits for commands (engine_sim ~wait_for_commands) lets it pass at once
+        self.stop(max(5, math.ceil(self.cfg["end_delay"] * self.rate)))
         rospy.loginfo("%s: %s done", self.name, name)
         if self.cfg["exit_when_done"]:
             rospy.signal_shutdown("profile done")
