@@ -29,8 +29,10 @@
 
   <!-- Checked while the file loads, before a master or a node starts: a bad
        argument is one line naming it and the launch is refused (exit status 1).
-       bag_dir is created here, so that rosbag cannot fail once the vehicle drives. -->
-  <param name="devkit/run" command="$(dirname)/../.venv/bin/python $(dirname)/devkit_check.py
+       bag_dir is created here, so that rosbag cannot fail once the vehicle drives.
+       setsid: a Ctrl-C while the file loads stops roslaunch, not the check in the
+       middle of Python's start-up (which no handler can make quiet). -->
+  <param name="devkit/run" command="setsid $(dirname)/../.venv/bin/python $(dirname)/devkit_check.py
       --path_filter='$(arg path_filter)' --record='$(arg record)' --mass='$(arg mass)'
       --input='$(arg input)' --profile='$(arg profile)' --sim_speed='$(arg sim_speed)'
       --bag_dir='$(arg bag_dir)' --compliance='$(arg compliance)'

@@ -12,6 +12,7 @@ that rosbag never fails after the profile has started), and ``mass`` and
 ``profile`` through the very functions the nodes use (``as_sim`` plant
 parameters, ``as_core`` scenarios), so that no rule is written twice; so are
 the vehicle model's switches ``compliance`` and ``load_transfer`` (0 or 1).
+``input:=keyboard`` needs xterm, which the launch runs manual_input in.
 ``seed`` and ``real_time_factor`` are the engine simulator's own parameters:
 its parameter checks refuse them, and the launch ends because the node is
 required.
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import sys
 
 CHOICES = {
@@ -133,6 +135,10 @@ def check(args: argparse.Namespace) -> str:
     mass = check_mass(args.mass)
     model = [name.replace("_", " ") for name in ("compliance", "load_transfer")
              if check_model_switch(name, getattr(args, name))]
+    if mode == "keyboard" and shutil.which("xterm") is None:
+        # the launch runs manual_input in an xterm (launch-prefix) for its keys
+        raise LaunchArgError("input", args.input, "keyboard mode runs manual_input in an "
+                             "xterm, and xterm is not installed (apt-get install xterm)")
     what = check_profile(args.profile) if mode == "profile" else mode
     words = {"true": "on", "false": "off", "feedback": "feedback"}[path_filter]
     summary = (f"{what} at {mass:g} kg{''.join(', ' + m for m in model)}, Path Filter "
@@ -159,4 +165,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:  # Ctrl-C while the launch loads: roslaunch is stopping it
+        sys.exit(130)

@@ -13,7 +13,10 @@ with a process listener), prints what roslaunch prints, and then:
   ``--done-by`` (devkit.launch: ``manual_input``, when its profile is done)
   ended with status 0, or, without ``--done-by``, every node that ended on
   its own was a required one ending with status 0;
-* 1: the file did not load (a refused launch argument), or a node died with
+* 2: a bad command line: an option out of range, or a launch argument the
+  file does not declare (``mas:=250``: the close names are suggested);
+* 1: the file did not load (a refused launch argument), or a node of the
+  launch is already running on the master (another launch's), or a node died with
   a non-zero status, or a node that is not required ended before the run:
   one line per such node, with its status and log file. A node that is not
   required (the Path Filter) leaves the others running for ``--grace``
@@ -28,6 +31,8 @@ it was (deleted if it was unset) when the launch ends, so that a later
 from __future__ import annotations
 
 import argparse
+import difflib
+import math
 import os
 import re
 import signal
@@ -110,6 +115,12 @@ def master_uri(port: int | None) -> str:
     return parts._replace(netloc=f"{parts.hostname or 'localhost'}:{port}").geturl()
 
 
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM before roslaunch has its handlers: the launch ends
+    where it is (a BaseException, so that no ``except Exception`` on the way
+    takes it for a fault)."""
+
+
 class SimTimeGuard:
     """Remembers /use_sim_time on a master that runs before the launch and
     puts it back afterwards. On a master the launch starts it does nothing:
@@ -139,12 +150,138 @@ class SimTimeGuard:
             print(f"run_launch: could not restore /use_sim_time: {error}", file=sys.stderr)
 
 
+def port_number(text: str) -> int:
+    """argparse type of -p: a TCP port, 1 to 65535."""
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a port number (1 to 65535)") \
+            from None
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"{port} is not a port number (1 to 65535)")
+    return port
+
+
+def seconds(text: str) -> float:
+    """argparse type of --grace: a finite number of seconds, >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"{text} must be a finite number of seconds >= 0")
+    return value
+
+
+def launch_file_args(path: str) -> tuple[set[str], set[str]]:
+    """The <arg> names of a launch file: (those a caller may set, those it may
+    not: fixed with value=). The file's own parse errors are left to roslaunch.
+
+    Raises:
+        OSError: the file cannot be read.
+    """
+    import xml.etree.ElementTree as ElementTree
+    try:
+        root = ElementTree.parse(path).getroot()
+    except ElementTree.ParseError:
+        return set(), set()
+    settable: set[str] = set()
+    fixed: set[str] = set()
+    for arg in root.iter("arg"):
+        name = arg.get("name")
+        if name:
+            (fixed if "value" in arg.attrib else settable).add(name)
+    return settable, fixed
+
+
+def unknown_launch_args(names: list[str], settable: set[str], fixed: set[str]) -> list[str]:
+    """One message per name in `names` the launch file does not let a caller
+    set, with the close names it has."""
+    problems = []
+    for name in names:
+        if name in settable:
+            continue
+        if name in fixed:
+            problems.append(f"{name} is set by the launch file itself and cannot be given")
+            continue
+        close = difflib.get_close_matches(name, sorted(settable), n=3, cutoff=0.6)
+        hint = (f"did you mean {' or '.join(close)}?" if close
+                else f"it has {', '.join(sorted(settable))}")
+        problems.append(f"{name} is not an argument of the launch file ({hint})")
+    return problems
+
+
+def launch_node_names(path: str) -> list[str]:
+    """The global names of the nodes a launch file declares (under its
+    <group ns> and the node's ns), whether or not their if/unless holds."""
+    import xml.etree.ElementTree as ElementTree
+    try:
+        root = ElementTree.parse(path).getroot()
+    except ElementTree.ParseError:
+        return []
+    names: list[str] = []
+
+    def walk(element: Any, ns: str) -> None:
+        for child in element:
+            if child.tag == "group":
+                walk(child, ns + child.get("ns", "").strip("/") + "/"
+                     if child.get("ns") else ns)
+            elif child.tag == "node" and child.get("name"):
+                inner = child.get("ns", "").strip("/")
+                names.append(ns + (inner + "/" if inner else "") + child.get("name"))
+    walk(root, "/")
+    return names
+
+
+def running_nodes(uri: str, names: list[str]) -> list[str]:
+    """Which of `names` are registered on the master at `uri` by a node that
+    still answers (a registration left by a killed node does not count);
+    each as 'NAME (pid N)'. Empty when no master runs there."""
+    import xmlrpc.client
+
+    import rosgraph
+    if not rosgraph.is_master_online(uri):
+        return []
+    master = rosgraph.Master("/run_launch", master_uri=uri)
+    found = []
+    for name in names:
+        try:
+            node_uri = master.lookupNode(name)
+        except Exception:  # rosgraph.MasterError: not registered
+            continue
+        try:
+            proxy = xmlrpc.client.ServerProxy(node_uri)
+            with _socket_timeout(2.0):
+                answer: Any = proxy.getPid("/run_launch")
+            code, _, pid = answer
+        except Exception:  # gone without unregistering
+            continue
+        found.append(f"{name} (pid {pid})" if code == 1 else name)
+    return found
+
+
+class _socket_timeout:
+    """The default socket timeout for a while (xmlrpc.client has no timeout of its own)."""
+
+    def __init__(self, seconds: float):
+        self.seconds = seconds
+
+    def __enter__(self) -> None:
+        import socket
+        self.before = socket.getdefaulttimeout()
+        socket.setdefaulttimeout(self.seconds)
+
+    def __exit__(self, *exc: object) -> None:
+        import socket
+        socket.setdefaulttimeout(self.before)
+
+
 def parse(argv: list[str]) -> argparse.Namespace:
     """The command line; launch arguments (name:=value) are kept in order."""
     p = argparse.ArgumentParser(prog="run_launch.py", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("-p", "--port", type=int, help="master port (as roslaunch -p)")
-    p.add_argument("--grace", type=float, default=GRACE,
+    p.add_argument("-p", "--port", type=port_number, help="master port (as roslaunch -p)")
+    p.add_argument("--grace", type=seconds, default=GRACE,
                    help="s the others run on after a node that is not required died")
     p.add_argument("--done-by", metavar="NODE",
                    help="the node whose end with status 0 is the run's normal end")
@@ -154,41 +291,91 @@ def parse(argv: list[str]) -> argparse.Namespace:
     bad = [a for a in args.args if ":=" not in a]
     if bad:
         p.error(f"launch arguments are name:=value, got {' '.join(bad)}")
-    if not args.grace >= 0.0:
-        p.error(f"--grace {args.grace} must be >= 0 s")
+    if args.done_by is not None and not re.fullmatch(r"[A-Za-z_][\w/]*", args.done_by):
+        p.error(f"--done-by {args.done_by!r} is not a node name")
     if not os.path.isfile(args.launch):
         p.error(f"launch file {args.launch} does not exist")
+    try:
+        problems = unknown_launch_args([a.split(":=", 1)[0] for a in args.args],
+                                       *launch_file_args(args.launch))
+    except OSError as error:
+        p.error(f"launch file {args.launch} cannot be read: {error.strerror}")
+    if problems:
+        p.error(f"{args.launch}: " + "; ".join(problems))
     return args
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the launch; its exit status (see the module's doc)."""
-    args = parse(sys.argv[1:] if argv is None else argv)
+    got_signal: list[int] = []
+
+    def interrupt(number: int, frame: Any) -> None:
+        got_signal.append(number)
+        # roslaunch's handler calls this one too, from the thread that
+        # stops it (below): there it only notes the signal
+        if threading.current_thread() is threading.main_thread():
+            raise Interrupted
+
+    # until roslaunch installs its handlers (with its process monitor), a
+    # signal ends the launch where it is, quietly: an import, the file's load
+    signal.signal(signal.SIGINT, interrupt)
+    signal.signal(signal.SIGTERM, interrupt)
+    try:
+        return launch(parse(sys.argv[1:] if argv is None else argv), got_signal)
+    except Interrupted:
+        return 128 + got_signal[0]
+
+
+def launch(args: argparse.Namespace, got_signal: list[int]) -> int:
+    """Run the launch of `args`; its exit status. `got_signal` collects the
+    signals that stop it."""
     import roslaunch
     import roslaunch.core
     import roslaunch.parent
     import roslaunch.pmon
     import roslaunch.rlutil
 
-    got_signal: list[int] = []
     # roslaunch stops the nodes on SIGINT/SIGTERM in its handler rl_signal,
     # which is meant to call the handler it replaced; but when its monitor
     # re-acquires the signals it records rl_signal itself as the one replaced,
     # and the earlier handler is never called. So rl_signal is wrapped where
     # roslaunch looks it up, before any handler is installed.
     roslaunch_handler = roslaunch.pmon.rl_signal
+    uri = master_uri(args.port)
+    starting = threading.Event()  # set while parent.start() runs
+    starting.set()
+
+    def stop_when_master_is_up(number: int, frame: Any) -> None:
+        # roslaunch stops the master it started with SIGINT; one that still
+        # imports (its first half second) ends with a KeyboardInterrupt
+        # traceback of its own: so while the launch starts, its stop waits
+        # (5 s at most) for the master to answer
+        import rosgraph
+        deadline = time.monotonic() + 5.0
+        while starting.is_set() and time.monotonic() < deadline \
+                and not rosgraph.is_master_online(uri):
+            time.sleep(0.05)
+        roslaunch_handler(number, frame)
 
     def note_signal(number: int, frame: Any) -> None:
         got_signal.append(number)
-        roslaunch_handler(number, frame)
+        if starting.is_set():
+            threading.Thread(target=stop_when_master_is_up, args=(number, frame),
+                             daemon=True).start()
+        else:
+            roslaunch_handler(number, frame)
 
     roslaunch.pmon.rl_signal = note_signal
-    # until roslaunch installs its handler (with its first process), a signal
-    # only ends the launch before it starts anything
-    signal.signal(signal.SIGINT, lambda number, frame: got_signal.append(number))
-    signal.signal(signal.SIGTERM, lambda number, frame: got_signal.append(number))
 
-    guard = SimTimeGuard(master_uri(args.port))
+    # two launches on one master would share node names: the later one's
+    # nodes would replace the earlier one's, and both runs be spoiled
+    clash = running_nodes(uri, launch_node_names(args.launch))
+    if clash:
+        print(f"run_launch: {args.launch} was not started: {', '.join(clash)} already "
+              f"running on {uri} (another launch?); stop it, or give this one a master of "
+              "its own (-p PORT)", file=sys.stderr)
+        return 1
+    guard = SimTimeGuard(uri)
     uuid = roslaunch.rlutil.get_or_generate_uuid(None, False)
     roslaunch.configure_logging(uuid)
     watch = RunWatch(done_by=args.done_by)
@@ -205,12 +392,20 @@ def main(argv: list[str] | None = None) -> int:
         process_listeners=[Listener()])
     try:
         try:
-            parent.start()
+            try:
+                parent.start()
+            finally:
+                starting.clear()
         except (roslaunch.core.RLException, ValueError) as error:
-            # devkit.launch's checks have printed their line already
-            first = str(error).strip().splitlines()[0] if str(error).strip() else repr(error)
-            first = re.sub(r"command \[\[.*\]\] returned", "the command returned", first)
-            print(f"run_launch: {args.launch} was not started: {first}", file=sys.stderr)
+            if got_signal:  # interrupted while it loaded: the checks' end is no fault
+                return 128 + got_signal[0]
+            # devkit.launch's checks have printed their line already; the
+            # rest of roslaunch's message says what it could not run
+            text = str(error).strip() or repr(error)
+            text = re.sub(r"command \[\[.*?\]\] returned", "the command returned", text,
+                          flags=re.S)
+            text = text.split("\n\nParam xml is", 1)[0].strip()  # the tag, again
+            print(f"run_launch: {args.launch} was not started: {text}", file=sys.stderr)
             return 1
         while parent.runner.spin_once() and not got_signal:
             if watch.stop_at is not None and time.monotonic() >= watch.stop_at:

@@ -162,3 +162,56 @@ def test_the_launch_check_and_the_profile_player_agree_on_a_profile(name, tmp_pa
     except (ParameterError, ProfileError):
         node_ok = False
     assert launch_ok == node_ok
+
+
+@pytest.mark.parametrize("option", [["-p", "99999"], ["-p", "-5"], ["-p", "0"], ["-p", "x"],
+                                    ["--grace", "nan"], ["--grace", "-1"],
+                                    ["--grace", "inf"], ["--grace", "soon"],
+                                    ["--done-by", "no such node"]])
+def test_a_bad_option_is_a_usage_error(option, capsys):
+    with pytest.raises(SystemExit) as done:
+        run_launch.parse([*option, str(ROOT / "launch/devkit.launch")])
+    assert done.value.code == 2
+    err = capsys.readouterr().err
+    assert option[0] in err and option[1] in err, err
+
+
+def test_a_mistyped_launch_argument_is_refused_with_the_close_name(capsys):
+    with pytest.raises(SystemExit) as done:
+        run_launch.parse([str(ROOT / "launch/devkit.launch"), "mas:=250", "seed:=3"])
+    assert done.value.code == 2
+    err = capsys.readouterr().err
+    assert "mas is not an argument" in err and "did you mean mass" in err, err
+    assert "seed" not in err.split("error:")[1], err
+
+
+def test_an_argument_the_launch_file_fixes_cannot_be_given(capsys):
+    with pytest.raises(SystemExit):
+        run_launch.parse([str(ROOT / "launch/devkit.launch"), "filter_tag:=off"])
+    assert "filter_tag is set by the launch file itself" in capsys.readouterr().err
+
+
+def test_every_argument_the_launch_declares_may_be_given():
+    settable, fixed = run_launch.launch_file_args(str(ROOT / "launch/devkit.launch"))
+    assert {"mass", "path_filter", "record", "bag_dir", "seed"} <= settable
+    assert {"fast", "filter_tag", "filter_on"} == fixed
+    args = run_launch.parse([str(ROOT / "launch/devkit.launch"),
+                             *(f"{name}:=x" for name in sorted(settable))])
+    assert len(args.args) == len(settable)
+
+
+def test_the_nodes_of_the_launch_are_known_by_their_global_names(tmp_path):
+    assert sorted(run_launch.launch_node_names(str(ROOT / "launch/devkit.launch"))) == \
+        ["/PathFilter", "/engine_sim", "/manual_input", "/record"]
+    nested = tmp_path / "nested.launch"
+    nested.write_text('<launch><group ns="a"><node name="n" pkg="p" type="t" ns="b"/>'
+                      '</group><node name="top" pkg="p" type="t"/></launch>')
+    assert run_launch.launch_node_names(str(nested)) == ["/a/b/n", "/top"]
+
+
+def test_keyboard_input_without_xterm_is_refused_naming_it(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("PATH", str(tmp_path))        # no xterm on it
+    argv = [a if not a.startswith("--input") else "--input=keyboard" for a in VALID]
+    assert check.main(argv + [f"--bag_dir={tmp_path}"]) == 1
+    err = capsys.readouterr().err
+    assert "input:=keyboard" in err and "xterm is not installed" in err, err

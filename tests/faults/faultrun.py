@@ -112,10 +112,12 @@ class DevKitRun:
         args: launch arguments, ``name:=value``.
         command: ``run_launch`` (default) or ``roslaunch`` (plain).
         port: the master's port (default: a free one; roslaunch starts it).
+        launch: the launch file (default: launch/devkit.launch; another one
+            gets no bag_dir).
     """
 
     def __init__(self, tmp: pathlib.Path, *args: str, command: str = "run_launch",
-                 port: int | None = None):
+                 port: int | None = None, launch: str = DEVKIT):
         self.port = port or free_port()
         self.uri = f"http://127.0.0.1:{self.port}"
         self.home = tmp / "ros_home"
@@ -123,15 +125,15 @@ class DevKitRun:
         self.env = dict(os.environ, ROS_MASTER_URI=self.uri, ROS_IP="127.0.0.1",
                         ROS_HOSTNAME="127.0.0.1", ROS_HOME=str(self.home),
                         ROS_LOG_DIR=str(self.home / "log"))
-        given_dir = any(a.startswith("bag_dir:=") for a in args)
+        given_dir = launch != DEVKIT or any(a.startswith("bag_dir:=") for a in args)
         launch_args = [*([] if given_dir else [f"bag_dir:={self.bag_dir}"]), *args]
         if command == "run_launch":
             self.argv = [PY, RUN_LAUNCH, "-p", str(self.port), "--done-by", "manual_input",
-                         DEVKIT, *launch_args]
+                         launch, *launch_args]
         else:
-            self.argv = ["roslaunch", "-p", str(self.port), DEVKIT, *launch_args]
+            self.argv = ["roslaunch", "-p", str(self.port), launch, *launch_args]
         self.shown = " ".join(["scripts/run_launch.py" if command == "run_launch"
-                               else "roslaunch", "launch/devkit.launch", *args])
+                               else "roslaunch", os.path.relpath(launch, ROOT), *args])
         self.log_path = tmp / "launch.log"
         self._log = open(self.log_path, "w")
         self.process = subprocess.Popen(self.argv, env=self.env, stdout=self._log,
