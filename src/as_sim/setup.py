@@ -3,5 +3,5 @@ from setuptools import setup
 
 setup(**generate_distutils_setup(
     packages=["as_sim"], package_dir={"": "src"},
-    entry_points={"console_scripts": ["as_sim_mil = as_sim.cli:main",
-                                       "as_sim_fig12 = as_sim.fig12:main"]}))
+    entry_points={"console_scripts": ["as_sim_mil = as_core.entry:as_sim_mil",
+                                       "as_sim_fig12 = as_core.entry:as_sim_fig12"]}))

@@ -1,0 +1,66 @@
+"""Entry points that end quietly on Ctrl-C from their first moment.
+
+A node or tool spends most of a second importing rospy, numpy and the
+model before its own ``main`` can install a handler; a Ctrl-C (or SIGTERM)
+then would print a KeyboardInterrupt traceback from deep inside an import.
+:func:`run` imports the entry point's module with SIGINT and SIGTERM ending
+the process at once, with status 128 + signal and no traceback (nothing has
+been started yet that would need a clean stop), then calls its ``main``
+with Python's handlers back (the node's and tool's own Ctrl-C handling
+applies from there on); a KeyboardInterrupt ``main`` does not catch itself
+ends the process with 130, quietly.
+
+Light on purpose: it imports nothing but the standard library, so that the
+window before its handler is Python's own start-up.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import signal
+import sys
+from typing import NoReturn
+
+EXIT_INTERRUPTED = 130  # 128 + SIGINT
+
+
+def _end_now(signum: int, frame: object) -> None:
+    os._exit(128 + signum)
+
+
+def run(module: str, function: str = "main") -> NoReturn:
+    """Exit with the status of `module`.`function`(), imported quietly.
+
+    Args:
+        module: the entry point's module (``as_sim.engine_sim_node``).
+        function: its main, called without arguments; returns the exit status.
+    """
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, _end_now)
+    main = getattr(importlib.import_module(module), function)
+    # Python's own handlers (the script may have set SIG_DFL before it got here)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        status = main()
+    except KeyboardInterrupt:
+        status = EXIT_INTERRUPTED
+    sys.exit(status)
+
+
+# The console scripts of setup.py. They are here, by their modules' names,
+# and not in their own packages: importing as_sim or devkit_analysis runs
+# its __init__, which imports the heavy parts before any handler could help.
+def as_sim_mil() -> NoReturn:
+    """``as_sim_mil``: as_sim.cli (``rosrun as_sim mil``)."""
+    run("as_sim.cli")
+
+
+def as_sim_fig12() -> NoReturn:
+    """``as_sim_fig12``: as_sim.fig12 (``rosrun as_sim fig12``)."""
+    run("as_sim.fig12")
+
+
+def analyze_bags() -> NoReturn:
+    """``analyze_bags``: devkit_analysis.cli (``rosrun devkit_analysis analyze_bags``)."""
+    run("devkit_analysis.cli")
