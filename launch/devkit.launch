@@ -36,8 +36,10 @@
 
   <!-- Checked while the file loads, before a master or a node starts: a bad
        argument is one line naming it and the launch is refused (exit status 1).
-       bag_dir is created here, so that rosbag cannot fail once the vehicle drives. -->
-  <param name="devkit/run" command="$(dirname)/../.venv/bin/python $(dirname)/devkit_check.py
+       bag_dir is created here, so that rosbag cannot fail once the vehicle drives.
+       setsid: a Ctrl-C while the file loads stops roslaunch, not the check in the
+       middle of Python's start-up (which no handler can make quiet). -->
+  <param name="devkit/run" command="setsid $(dirname)/../.venv/bin/python $(dirname)/devkit_check.py
       --path_filter='$(arg path_filter)' --record='$(arg record)' --mass='$(arg mass)'
       --input='$(arg input)' --profile='$(arg profile)' --sim_speed='$(arg sim_speed)'
       --plant='$(arg plant)' --bag_dir='$(arg bag_dir)' --compliance='$(arg compliance)'
@@ -114,6 +116,8 @@
     <param name="update_period" value="$(arg clock_period)"/>
     <param name="clock_master" value="$(arg fast)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <!-- time starts once the recorder listens: the bag has the profile's start -->
+    <param name="wait_for_recorder" value="$(arg record)"/>
   </node>
 
   <!-- a run without its bag is no run. 32 KB chunks (rosbag's default is

@@ -173,10 +173,8 @@ class FMISystemNode:
                 # held a little past the connections, so that a publisher that
                 # polls for its subscribers (manual_input_node) starts at the
                 # start of time, whenever it was that the connection came
-                master.hold_until(self._inputs_connected, self.wait_for_inputs,
-                                  "no publisher on " + ", ".join(
-                                      s.resolved_name for s in self.subscribers
-                                      if s.get_num_connections() == 0), settle=INPUT_SETTLE)
+                master.hold_until(self._inputs_awaited, self.wait_for_inputs,
+                                  settle=INPUT_SETTLE)
             master.run()
             return
         start = wait_for_ros_time()
@@ -187,8 +185,11 @@ class FMISystemNode:
                                  reset=True)  # a clock set back must not end the timer thread
         rospy.spin()
 
-    def _inputs_connected(self) -> bool:
-        return all(s.get_num_connections() > 0 for s in self.subscribers[:len(self.runner.inputs)])
+    def _inputs_awaited(self) -> str | None:
+        """What the clock still waits for: the input topics without a publisher."""
+        missing = [s.resolved_name for s in self.subscribers[:len(self.runner.inputs)]
+                   if s.get_num_connections() == 0]
+        return "publisher on " + ", ".join(missing) if missing else None
 
     def _on_timer(self, event: Any) -> None:
         timer_tick(self._tick, self.timer, "the system")
