@@ -87,6 +87,8 @@
     <param name="publish_clock" value="$(arg fast)"/>
     <param name="clock_period" value="$(arg clock_period)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <!-- time starts once the recorder listens: the bag has the profile's start -->
+    <param name="wait_for_recorder" value="$(arg record)"/>
   </node>
 
   <!-- plant:=fmu: the filter and the vehicle as FMUs, connected by the system
@@ -116,8 +118,6 @@
     <param name="update_period" value="$(arg clock_period)"/>
     <param name="clock_master" value="$(arg fast)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
-    <!-- time starts once the recorder listens: the bag has the profile's start -->
-    <param name="wait_for_recorder" value="$(arg record)"/>
   </node>
 
   <!-- a run without its bag is no run. 32 KB chunks (rosbag's default is

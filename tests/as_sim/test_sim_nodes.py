@@ -85,8 +85,8 @@ def test_as_clock_master_time_waits_for_a_command_publisher(ros_master):
      ("parameter /{name}/mode = 'joy' is invalid: it must be one of 'profile', 'joystick', "
      "'keyboard'")),
     ("manual_input_node", ["_profile:=S_NONE"],
-     ("parameter /{name}/profile = 'S_NONE' is invalid: it must be one of 'S_FIELD', "
-     "'S_TURN', 'S_REV', 'S_BF'")),
+     ("parameter ~profile = 'S_NONE' is invalid: unknown scenario 'S_NONE'; known: S_FIELD, "
+      "S_TURN, S_REV, S_BF")),
     ("manual_input_node", ["_rate:=-1"], "parameter /{name}/rate = -1 is invalid"),
 ])
 def test_a_bad_parameter_ends_the_node_with_one_fatal_line(ros_master, node_type, args, words):

@@ -197,7 +197,7 @@ def test_an_argument_the_launch_file_fixes_cannot_be_given(capsys):
 def test_every_argument_the_launch_declares_may_be_given():
     settable, fixed = run_launch.launch_file_args(str(ROOT / "launch/devkit.launch"))
     assert {"mass", "path_filter", "record", "bag_dir", "seed"} <= settable
-    assert {"fast", "filter_tag", "filter_on"} == fixed
+    assert {"fast", "filter_tag", "filter_on", "fmu", "plant_tag"} == fixed
     args = run_launch.parse([str(ROOT / "launch/devkit.launch"),
                              *(f"{name}:=x" for name in sorted(settable))])
     assert len(args.args) == len(settable)
@@ -205,7 +205,7 @@ def test_every_argument_the_launch_declares_may_be_given():
 
 def test_the_nodes_of_the_launch_are_known_by_their_global_names(tmp_path):
     assert sorted(run_launch.launch_node_names(str(ROOT / "launch/devkit.launch"))) == \
-        ["/PathFilter", "/engine_sim", "/manual_input", "/record"]
+        ["/PathFilter", "/devkit_fmus", "/engine_sim", "/manual_input", "/record"]
     nested = tmp_path / "nested.launch"
     nested.write_text('<launch><group ns="a"><node name="n" pkg="p" type="t" ns="b"/>'
                       '</group><node name="top" pkg="p" type="t"/></launch>')

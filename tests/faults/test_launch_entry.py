@@ -74,9 +74,27 @@ def test_a_missing_launch_prefix_program_is_shown_with_its_command(tmp_path):
         run.close()
 
 
+# A SIGINT that lands while the interpreter itself starts (importing its site
+# module, before the first line of any script runs) makes CPython print
+# "Fatal Python error: init_import_site" with a traceback of <frozen site>:
+# no code of ours has run yet that could catch it. Known and left (README).
+INTERPRETER_START = "Fatal Python error: init_import_site"
+
+
+def interpreter_start_left_out(text: str) -> str:
+    """`text` without CPython's own start-up failure (see INTERPRETER_START)."""
+    out: list[str] = []
+    for block in text.split(INTERPRETER_START):
+        if out and "<frozen site>" in block and "KeyboardInterrupt" in block:
+            block = block.split("KeyboardInterrupt", 1)[1]
+        out.append(block)
+    return "".join(out)
+
+
 def our_tracebacks(text: str) -> list[str]:
     """The tracebacks in `text` with a frame in this repository (the system's
     own scripts that roslaunch runs, rosversion and rosmaster, are not ours)."""
+    text = interpreter_start_left_out(text)
     return [block for block in text.split("Traceback (most recent call last)")[1:]
             if str(ROOT) in block.split("\n\n")[0] or "devkit_check" in block]
 
@@ -113,7 +131,7 @@ def test_ctrl_c_while_an_entry_point_imports_ends_it_quietly(command, delay, mas
             time.sleep(delay)
             os.killpg(process.pid, signal.SIGINT)
             out, _ = process.communicate(timeout=20)
-            no_traceback(out, " ".join(command))
+            no_traceback(interpreter_start_left_out(out), " ".join(command))
             assert process.returncode in (0, 130, -signal.SIGINT), \
                 f"exit status {process.returncode}\n{out[-1500:]}"
     finally:

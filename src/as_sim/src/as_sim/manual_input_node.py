@@ -64,7 +64,13 @@ def profile_to_play(cfg: dict) -> Profile | None:
     Raises:
         ProfileError: an unknown profile, naming the known ones.
     """
-    return scenario(cfg["profile"]) if cfg["mode"] == "profile" else None
+    if cfg["mode"] != "profile":
+        return None
+    try:
+        return scenario(cfg["profile"])
+    except ProfileError as error:
+        raise ProfileError(f"parameter ~profile = {cfg['profile']!r} is invalid: {error}") \
+            from None
 
 
 class ManualInput:
