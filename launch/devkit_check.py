@@ -172,3 +172,8 @@ if __name__ == "__main__":
         sys.exit(main())
     except KeyboardInterrupt:  # Ctrl-C while the launch loads: roslaunch is stopping it
         sys.exit(130)
+    except BrokenPipeError:
+        # roslaunch, interrupted while it loads, no longer reads our line; the
+        # interpreter's own last flush would fail again, so stdout goes nowhere
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        sys.exit(130)

@@ -27,10 +27,17 @@ with a process listener), prints what roslaunch prints, and then:
 Against a master that was already running, ``/use_sim_time`` is put back as
 it was (deleted if it was unset) when the launch ends, so that a later
 ``rosrun`` does not wait for a /clock that nobody publishes.
+
+The nodes (and the master it starts) are tied to this process: should it
+die without its clean stop (``kill -9``), each gets SIGINT from the kernel
+(Linux's parent-death signal) and ends as on Ctrl-C, the recorder closing
+its bag. (``/use_sim_time`` of a master that was already running then stays
+as the launch set it.)
 """
 from __future__ import annotations
 
 import argparse
+import ctypes
 import difflib
 import math
 import os
@@ -44,6 +51,41 @@ from dataclasses import dataclass, field
 from typing import Any
 
 GRACE = 3.0  # s of wall time the others run on after a node that is not required died
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+class NodesDieWithUs:
+    """What roslaunch's node processes see as the module ``subprocess``: the
+    same, but each child started gets SIGINT when this process dies.
+
+    roslaunch starts every node in a session of its own (so that Ctrl-C on
+    the terminal reaches roslaunch alone, which then stops them in order);
+    a launcher killed with SIGKILL stops nothing, and its nodes, the master
+    among them, would run on unowned. The kernel's parent-death signal is
+    the one stop that needs no code of ours to run. It is sent when the
+    thread that started the child ends: roslaunch starts them from the main
+    thread (and respawns from its monitor's), which live as long as we do.
+    """
+
+    def __init__(self) -> None:
+        import subprocess
+        self._subprocess: Any = subprocess
+        self._prctl = ctypes.CDLL(None, use_errno=True).prctl  # loaded before any fork
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._subprocess, name)
+
+    def Popen(self, *args: Any, preexec_fn: Any = None, **kwargs: Any) -> Any:  # noqa: N802
+        """subprocess.Popen, the child tied to this process."""
+        parent, prctl = os.getpid(), self._prctl
+
+        def tie_to_parent() -> None:
+            if preexec_fn is not None:
+                preexec_fn()
+            prctl(PR_SET_PDEATHSIG, int(signal.SIGINT), 0, 0, 0)
+            if os.getppid() != parent:  # we died before the tie held
+                os.kill(os.getpid(), signal.SIGINT)
+        return self._subprocess.Popen(*args, preexec_fn=tie_to_parent, **kwargs)
 
 
 @dataclass
@@ -331,6 +373,7 @@ def launch(args: argparse.Namespace, got_signal: list[int]) -> int:
     signals that stop it."""
     import roslaunch
     import roslaunch.core
+    import roslaunch.nodeprocess
     import roslaunch.parent
     import roslaunch.pmon
     import roslaunch.rlutil
@@ -366,6 +409,7 @@ def launch(args: argparse.Namespace, got_signal: list[int]) -> int:
             roslaunch_handler(number, frame)
 
     roslaunch.pmon.rl_signal = note_signal
+    roslaunch.nodeprocess.subprocess = NodesDieWithUs()
 
     # two launches on one master would share node names: the later one's
     # nodes would replace the earlier one's, and both runs be spoiled

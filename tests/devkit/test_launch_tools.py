@@ -218,3 +218,28 @@ def test_keyboard_input_without_xterm_is_refused_naming_it(tmp_path, capsys, mon
     assert check.main(argv + [f"--bag_dir={tmp_path}"]) == 1
     err = capsys.readouterr().err
     assert "input:=keyboard" in err and "xterm is not installed" in err, err
+
+
+def test_a_reader_gone_before_the_summary_is_a_quiet_interrupted_end(tmp_path):
+    # roslaunch interrupted while it loads the file stops reading the check's
+    # output: the check ends as interrupted, without a traceback
+    import subprocess
+    done = subprocess.Popen([sys.executable, str(ROOT / "launch/devkit_check.py"), *VALID,
+                             f"--bag_dir={tmp_path / 'bags'}"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert done.stdout is not None and done.stderr is not None
+    done.stdout.close()
+    err = done.stderr.read().decode()
+    assert done.wait(60) == 130 and "Traceback" not in err and "Error" not in err, err
+
+
+def test_run_launch_ties_the_nodes_it_starts_to_itself():
+    # the parent-death signal set in the child, before it runs the node
+    import subprocess
+    tied = run_launch.NodesDieWithUs()
+    child = tied.Popen([sys.executable, "-c", "import ctypes, signal; sig = ctypes.c_int(); "
+                        "ctypes.CDLL(None).prctl(2, ctypes.byref(sig), 0, 0, 0); "
+                        "print(sig.value)"], stdout=subprocess.PIPE, text=True)
+    out, _ = child.communicate(timeout=60)
+    assert int(out) == int(run_launch.signal.SIGINT)
+    assert tied.PIPE == subprocess.PIPE   # the rest of the module as it is

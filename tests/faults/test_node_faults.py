@@ -145,3 +145,27 @@ def test_a_hurt_launch_ends_cleanly(fault, tmp_path):
                 assert_marked_incomplete(bag_path, MISSING_TOPIC[node], tmp_path / "analysis")
     finally:
         run.close()
+
+
+def test_a_launcher_killed_with_sigkill_takes_its_nodes_and_master_along(tmp_path):
+    # run_launch.py ties each node it starts to itself (the parent-death
+    # signal): killed without its clean stop, its nodes still end as on
+    # Ctrl-C, the recorder closing its bag
+    run = DevKitRun(tmp_path, "profile:=S_TURN", "real_time_factor:=5")
+    try:
+        with case("SIGKILL scripts/run_launch.py itself at 8 s of S_TURN",
+                  f"{run.shown}; kill -KILL <run_launch.py>"):
+            run.start_probe()
+            run.at_profile_time(8.0)
+            nodes = {name: run.node_pid(name) for name in ("/engine_sim", "/PathFilter",
+                                                           "/manual_input", "/record")}
+            run.process.send_signal(signal.SIGKILL)
+            run.process.wait(10)
+            wait_for(lambda: not run.leftovers(), AFTER_FAULT, 0.2,
+                     f"the nodes {sorted(nodes)} and the master to end")
+            assert not list(run.bag_dir.glob("*.bag.active")), "the recorder left its bag active"
+            bag = read_bag(run.bag())
+            assert bag.topics["/engine_data"].t[-1] - bag.topics["/engine_data"].t[0] >= 7.0
+            no_segfault(None, run.all_logs(), run.shown)
+    finally:
+        run.close()
