@@ -80,8 +80,8 @@ USAGE = 2
     (["--set", "x_G=1.5"], ("argument --set: plant parameters x_G = 1.5, y_G = 0 m: the centre "
                            "of gravity must lie inside the support polygon")),
     (["--set", "nosuch=1"], "argument --set: unknown plant parameter 'nosuch'"),
-    (["--set", "m=abc"], ("argument --set: plant parameter m = 'abc' is invalid: it must be a "
-                         "number in (0, 2000] kg")),
+    (["--set", "m=abc"], "argument --set: m=abc: the mass is --mass, not a --set item"),
+    (["--mass", "150", "--set", "m=250"], "argument --set: m=250: the mass is --mass"),
     (["--set", "h"], "argument --set: 'h': expected NAME=VALUE"),
     (["--csv", "/no/such/dir/run.csv"], "argument --csv: the folder /no/such/dir does not exist"),
     (["--plot", "/no/such/dir/run.png"], "argument --plot: the folder /no/such/dir does not"),

@@ -1,6 +1,7 @@
 """Bad FMU files get errors that name the problem."""
 from __future__ import annotations
 
+import warnings
 import zipfile
 
 import pytest
@@ -49,6 +50,24 @@ def test_no_binary_for_this_platform_names_the_ones_it_has(tmp_path):
     with pytest.raises(FMUFileError, match=r"no binary for this platform \(linux64\); "
                                            r"binaries it has: win64.*C sources"):
         FMIAdapter(path)
+
+
+@pytest.mark.parametrize("description", [
+    # a whole FMI 1.0 co-simulation description, and a bare root element
+    '<fmiModelDescription fmiVersion="1.0" modelName="F" modelIdentifier="F" guid="{1}" '
+    'numberOfContinuousStates="0" numberOfEventIndicators="0"><Implementation>'
+    '<CoSimulation_StandAlone><Capabilities/></CoSimulation_StandAlone></Implementation>'
+    '</fmiModelDescription>',
+    '<fmiModelDescription fmiVersion="1.0" modelName="F"/>'])
+def test_an_fmi_1_fmu_is_named_by_its_version(description, tmp_path):
+    path = tmp_path / "old.fmu"
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("modelDescription.xml", '<?xml version="1.0"?>\n' + description)
+    with warnings.catch_warnings(record=True) as seen, pytest.raises(
+            FMUFileError, match=r"old.fmu is an FMI 1.0 FMU; FMI 2.0 and 3.0 are supported"):
+        warnings.simplefilter("always")
+        FMIAdapter(str(path))
+    assert not [w for w in seen if issubclass(w.category, FMUValidationWarning)]
 
 
 def test_interface_not_offered():

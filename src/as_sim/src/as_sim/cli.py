@@ -119,7 +119,10 @@ def plant_params(p: argparse.ArgumentParser, mass: float, items: list[str],
                  **fixed: Any) -> PlantParams:
     """The plant parameters of `--mass` and the `--set NAME=VALUE` items (then
     `fixed`), or a usage error naming --set (`p.error` exits)."""
-    overrides: dict[str, Any] = {"m": mass, **name_values(p, "--set", items), **fixed}
+    values = name_values(p, "--set", items)
+    if "m" in values:  # two ways to one number: one of them would be dropped unsaid
+        p.error(f"argument --set: m={values['m']}: the mass is --mass, not a --set item")
+    overrides: dict[str, Any] = {"m": mass, **values, **fixed}
     try:
         return PlantParams().with_overrides(**overrides)
     except AsSimError as error:

@@ -62,6 +62,25 @@ def read_model_description(path: str) -> ModelDescription:
         raise FMUFileError(f"{path}: modelDescription.xml cannot be read: {error}") from error
 
 
+def declared_version(path: str) -> str | None:
+    """The fmiVersion attribute of the root element of `path`'s
+    modelDescription.xml; None if it cannot be read (the full parse says why)."""
+    import xml.etree.ElementTree as ElementTree
+    try:
+        with zipfile.ZipFile(path) as archive, archive.open("modelDescription.xml") as xml:
+            for _, element in ElementTree.iterparse(xml, events=("start",)):
+                return element.get("fmiVersion")
+    except (OSError, KeyError, zipfile.BadZipFile, ElementTree.ParseError):
+        pass
+    return None
+
+
+def _check_version(path: str, version: str | None) -> None:
+    major = (version or "").split(".")[0]
+    if version and major not in ("2", "3"):
+        raise FMUFileError(f"{path} is an FMI {version} FMU; FMI 2.0 and 3.0 are supported")
+
+
 UNPACK_PREFIX = "fmi_adapter_"
 
 
@@ -128,10 +147,11 @@ def open_fmu(path: str, interface: str | None = None, tmp_path: str | None = Non
     if "modelDescription.xml" not in names:
         raise FMUFileError(f"{path} is not an FMU: it has no modelDescription.xml")
 
+    # the version first, from the root element alone: an FMI 1.0 description
+    # fails FMI 2/3 parsing with errors that do not say why
+    _check_version(path, declared_version(path))
     md = read_model_description(path)
-    major = int(md.fmiVersion.split(".")[0])
-    if major not in (2, 3):
-        raise FMUFileError(f"{path} is an FMI {md.fmiVersion} FMU; FMI 2.0 and 3.0 are supported")
+    _check_version(path, md.fmiVersion)
     offered = {CO_SIMULATION: md.coSimulation, MODEL_EXCHANGE: md.modelExchange}
     # FMI 3.0's third interface: the importer activates model partitions by
     # clocks; a stepping adapter has no clocks to give it.
