@@ -261,6 +261,43 @@ def test_plots_of_an_earlier_analysis_do_not_stay(tmp_path, capsys):
     capsys.readouterr()
 
 
+def test_topic_csvs_of_an_earlier_analysis_do_not_stay_but_others_files_do(tmp_path, capsys):
+    off, on = tmp_path / "devkit_200kg_filter-off_q.bag", tmp_path / "devkit_200kg_filter-on_q.bag"
+    write_bag(off, filtered=False)
+    write_bag(on, scale=0.5)
+    out = tmp_path / "o"
+    assert main([str(off), str(on), "--out", str(out)]) == 0
+    mine = out / "topics" / "notes.txt"
+    mine.write_text("a user's file")
+    assert sorted(p.name for p in (out / "topics").glob(f"{on.stem}_*.csv"))
+    assert main([str(off), "--out", str(out)]) == 0
+    assert not list((out / "topics").glob(f"{on.stem}_*.csv"))
+    assert list((out / "topics").glob(f"{off.stem}_*.csv")) and mine.exists()
+    capsys.readouterr()
+
+
+def test_a_filtered_run_without_its_unfiltered_one_says_it_has_no_ratios(tmp_path, capsys):
+    off, on = tmp_path / "devkit_200kg_filter-off_q.bag", tmp_path / "run_filter-on_q.bag"
+    write_bag(off, filtered=False)
+    write_bag(on, scale=0.5)
+    out = tmp_path / "o"
+    assert main([str(off), str(on), "--out", str(out)]) == 0
+    line = (f"{on}: no ratios: no run without the filter of an unknown mass (its name has no "
+            "'<mass>kg'); runs without it are at 200 kg")
+    assert f"note: {line}" in capsys.readouterr().err
+    assert f"No ratios:\n\n- {line}\n" in (out / "ratios.md").read_text()
+
+
+def test_an_out_folder_whose_plots_is_a_file_names_it(tmp_path, good, capsys):
+    (tmp_path / "o").mkdir()
+    (tmp_path / "o" / "plots").write_text("x")
+    assert main([good, "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err == (f"analyze_bags: --out {tmp_path / 'o'}: "
+                                       f"{tmp_path / 'o' / 'plots'} is a file; the plots are "
+                                       "written into a folder of that name: move it, or give "
+                                       "another --out\n")
+
+
 def test_no_arguments_and_a_run_without_motion(tmp_path, capsys):
     assert status_of([]) == 2
     assert capsys.readouterr().err == ("analyze_bags: the following arguments are required: bags "

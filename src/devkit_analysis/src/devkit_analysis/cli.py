@@ -156,6 +156,9 @@ def expand(paths: list[str]) -> list[str]:
     return unique
 
 
+OUT_FOLDERS = ("plots", "topics")
+
+
 def output_folder(path: str) -> pathlib.Path:
     """--out, created with its plots/ and topics/ folders.
 
@@ -168,12 +171,49 @@ def output_folder(path: str) -> pathlib.Path:
     out = pathlib.Path(path)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {path}: is a file; give a folder (it is created if missing)")
+    for sub in OUT_FOLDERS:
+        if (out / sub).exists() and not (out / sub).is_dir():
+            raise UsageError(f"--out {path}: {out / sub} is a file; the {sub} are written "
+                             "into a folder of that name: move it, or give another --out")
     try:
-        for sub in ("plots", "topics"):
+        for sub in OUT_FOLDERS:
             (out / sub).mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise UsageError(f"--out {path}: cannot be created: {error.strerror}") from None
     return out
+
+WRITTEN = ".analyze_bags_topics"  # in --out: the topic CSVs of the last call, one per line
+
+
+def remove_earlier_topics(out: pathlib.Path) -> None:
+    """Remove the topic CSVs that the last call into `out` wrote (and only
+    those: they are listed in `out`/WRITTEN), so that topics/ holds this
+    call's bags alone; files of others stay. (draw_plots does the same for
+    the plots.)
+
+    Args:
+        out: the --out folder.
+    """
+    try:
+        listed = (out / WRITTEN).read_text(encoding="utf-8").splitlines()
+    except OSError:
+        return
+    for name in listed:
+        parts = pathlib.PurePath(name).parts
+        # a file of topics/ as we wrote it: a hand-edited list reaches no further
+        if len(parts) == 2 and parts[0] == "topics" and (out / name).is_file():
+            (out / name).unlink()
+
+
+def record_topics(out: pathlib.Path, stems: list[str]) -> None:
+    """List in `out`/WRITTEN the topic CSVs of the bags of `stems`.
+
+    Raises:
+        OSError: the list cannot be written.
+    """
+    names = sorted({f"topics/{p.name}" for stem in stems
+                    for p in (out / "topics").glob(f"{glob.escape(stem)}_*.csv")})
+    (out / WRITTEN).write_text("".join(f"{n}\n" for n in names), encoding="utf-8")
 
 
 def vehicle_of(args: argparse.Namespace) -> Vehicle:
@@ -292,6 +332,26 @@ def pair_ratios(runs: list[RunAnalysis]) -> tuple[dict, list[dict], list[str]]:
     return pairs, rows, notes
 
 
+def unpaired_runs(pairs: dict) -> list[str]:
+    """A line for each filtered run without an unfiltered one of its mass:
+    it has no ratios (the mass comes from the bag's name, ``200kg``).
+
+    Args:
+        pairs: as pair_ratios gives them.
+    """
+    lines = []
+    for mass, pair in pairs.items():
+        if "off" in pair:
+            continue
+        at = (f"at {mass:g} kg" if mass is not None else
+              "of an unknown mass (its name has no '<mass>kg')")
+        masses = sorted(f"{m:g} kg" for m, p in pairs.items() if "off" in p and m is not None)
+        there = f"; runs without it are at {', '.join(masses)}" if masses else ""
+        lines += [f"{pair[side].bag.path}: no ratios: no run without the filter {at}{there}"
+                  for side in ("on", "feedback") if side in pair]
+    return lines
+
+
 def comparison(pairs: dict) -> list[dict]:
     """One row per mass and segment: the unfiltered run, the paper's filter and
     the feedback filter side by side (whichever the bags hold), with the
@@ -394,6 +454,7 @@ def run(args: argparse.Namespace) -> int:
     vehicle = vehicle_of(args)
     bags = expand(args.bags)
     out = output_folder(args.out)
+    remove_earlier_topics(out)
     stems, same_names = topic_stems(bags)
     results = analyse_all([(p, args.time, vehicle, args.max_gap, out, s)
                            for p, s in zip(bags, stems, strict=True)], args.jobs)
@@ -402,6 +463,8 @@ def run(args: argparse.Namespace) -> int:
     failed = [r for r in results if isinstance(r, str)]
     runs = [r for r in results if not isinstance(r, str)]
     pairs, ratio_rows, pair_notes = pair_ratios(runs)
+    unpaired = unpaired_runs(pairs)
+    pair_notes += unpaired
     for line in failed + [p for r in runs for p in r.problems()]:
         print(f"{PROG}: {line}", file=sys.stderr)
     for line in [n for r in runs for n in r.bag.notes] + same_names + pair_notes:
@@ -416,10 +479,14 @@ def run(args: argparse.Namespace) -> int:
                 f.write("\nNot analysed (no number given, left out of the ratios):\n\n" +
                         "".join(f"- {line}\n" for line in left_out))
         write_table(ratio_rows, RATIO_KEYS, out / "ratios")
+        if not ratio_rows and unpaired:
+            with open(out / "ratios.md", "a", encoding="utf-8") as f:
+                f.write("\nNo ratios:\n\n" + "".join(f"- {line}\n" for line in unpaired))
         compared = comparison(pairs)
         write_table(compared, COMPARISON_KEYS, out / "comparison")
         plots = draw_plots(pairs, vehicle, out / "plots")
         write_json(out / "summary.json", runs, failed, ratio_rows, plots, status)
+        record_topics(out, stems)
     except OSError as error:
         raise AnalysisError(f"cannot write into --out {out}: {error.strerror}") from None
     print(markdown(rows, TABLE_KEYS))
