@@ -243,11 +243,17 @@ def test_two_bags_of_one_name_keep_their_topic_csvs_apart(tmp_path, capsys):
     assert first[150, 3] == 2.0 and second[150, 3] == 1.0
 
 
-def test_plots_of_an_earlier_analysis_do_not_stay(tmp_path, capsys):
-    off, on = tmp_path / "devkit_200kg_filter-off_q.bag", tmp_path / "devkit_200kg_filter-on_q.bag"
+def two_runs(tmp_path, on_name: str = "devkit_200kg_filter-on_q.bag"):
+    """A run without the filter at 200 kg and one with it (half the currents),
+    and the --out folder."""
+    off, on = tmp_path / "devkit_200kg_filter-off_q.bag", tmp_path / on_name
     write_bag(off, filtered=False)
     write_bag(on, scale=0.5)
-    out = tmp_path / "o"
+    return off, on, tmp_path / "o"
+
+
+def test_plots_of_an_earlier_analysis_do_not_stay(tmp_path, capsys):
+    off, on, out = two_runs(tmp_path)
     assert main([str(off), str(on), "--out", str(out)]) == 0
     turn = out / "plots" / "fig12_currents_200kg_turn_cw_after_forward.png"
     assert turn.exists()
@@ -262,10 +268,7 @@ def test_plots_of_an_earlier_analysis_do_not_stay(tmp_path, capsys):
 
 
 def test_topic_csvs_of_an_earlier_analysis_do_not_stay_but_others_files_do(tmp_path, capsys):
-    off, on = tmp_path / "devkit_200kg_filter-off_q.bag", tmp_path / "devkit_200kg_filter-on_q.bag"
-    write_bag(off, filtered=False)
-    write_bag(on, scale=0.5)
-    out = tmp_path / "o"
+    off, on, out = two_runs(tmp_path)
     assert main([str(off), str(on), "--out", str(out)]) == 0
     mine = out / "topics" / "notes.txt"
     mine.write_text("a user's file")
@@ -277,10 +280,7 @@ def test_topic_csvs_of_an_earlier_analysis_do_not_stay_but_others_files_do(tmp_p
 
 
 def test_a_filtered_run_without_its_unfiltered_one_says_it_has_no_ratios(tmp_path, capsys):
-    off, on = tmp_path / "devkit_200kg_filter-off_q.bag", tmp_path / "run_filter-on_q.bag"
-    write_bag(off, filtered=False)
-    write_bag(on, scale=0.5)
-    out = tmp_path / "o"
+    off, on, out = two_runs(tmp_path, "run_filter-on_q.bag")
     assert main([str(off), str(on), "--out", str(out)]) == 0
     line = (f"{on}: no ratios: no run without the filter of an unknown mass (its name has no "
             "'<mass>kg'); runs without it are at 200 kg")
