@@ -5,6 +5,7 @@ by itself. Plus /use_sim_time on a master the launch did not start.
 """
 from __future__ import annotations
 
+import os
 import subprocess
 
 import pytest
@@ -240,3 +241,22 @@ def test_a_mistyped_parameter_is_warned_about_with_the_close_name(master):
         assert "w_max" in line.replace("w_maxx", ""), line
         assert node.process.poll() is None, node.output()[-800:]
         stop_process(node.process)
+
+
+@pytest.mark.parametrize("package, node", [("as_sim", "engine_sim_node"),
+                                           ("as_sim", "manual_input_node"),
+                                           ("path_filter", "path_filter_node"),
+                                           ("fmi_adapter", "fmi_adapter_node")])
+def test_private_parameters_without_a_master_are_one_line(package, node, tmp_path):
+    # rosrun's _name:=value is set on the master inside rospy.init_node: with
+    # none there it died in a ConnectionRefusedError traceback
+    from rosharness import free_port
+    uri = f"http://127.0.0.1:{free_port()}"
+    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_HOME=str(tmp_path))
+    command = ["rosrun", package, node, "_rate:=5"]
+    with case("a private parameter, no master", " ".join(command)):
+        done = subprocess.run(command, env=env, capture_output=True, text=True, timeout=60)
+        no_traceback(done.stdout + done.stderr, node)
+        assert done.returncode == 1, done.stderr[-800:]
+        assert f"no ROS master answers at {uri}" in done.stderr and "start roscore" in \
+            done.stderr, done.stderr[-800:]

@@ -266,7 +266,17 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
         # rospy.init_node would die in XML-RPC with an OverflowError traceback
         print(f"[FATAL] {name}: {too_large}", file=sys.stderr)
         return 1
-    rospy.init_node(name, anonymous=anonymous, disable_signals=True)
+    try:
+        rospy.init_node(name, anonymous=anonymous, disable_signals=True)
+    except OSError as error:
+        # init_node sets the _name:=value parameters on the master at once
+        # (otherwise it waits for one): none there is a refused connection
+        import rosgraph
+        print(f"[FATAL] {name}: no ROS master answers at {rosgraph.get_master_uri()} "
+              f"({error.strerror or error}), and the node sets its _name:=value parameters "
+              "there: start roscore, or point ROS_MASTER_URI at the one that runs",
+              file=sys.stderr)
+        return 1
     install_shutdown_signals()
     refused: tuple[type[BaseException], ...] = (ParameterError, *errors)
     try:
