@@ -25,7 +25,9 @@ import time
 import xmlrpc.client
 from collections.abc import Iterator
 
-from rosharness import free_port, wait_for
+import pytest
+
+from rosharness import RosMaster, free_port, wait_for
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 PY = sys.executable
@@ -61,6 +63,22 @@ def write_case_table() -> None:
         cells = [c[k].replace("|", "\\|") for k in ("case", "command", "outcome")]
         lines.append(f"| {cells[0]} | `{cells[1]}` | {cells[2]} |")
     TABLE.write_text("\n".join(lines) + "\n")
+
+
+# The fault modules' shared fixtures; a module imports them by these names
+# (the fixtures' own names are case_table and master).
+@pytest.fixture(name="case_table", scope="module", autouse=True)
+def case_table_fixture():
+    """The table of cases (out/faults/cases.md), written when a module is done."""
+    yield
+    write_case_table()
+
+
+@pytest.fixture(name="master", scope="module")
+def master_fixture():
+    """A roscore of the module's own, for the cases that need a running one."""
+    with RosMaster() as m:
+        yield m
 
 
 def no_traceback(text: str, what: str) -> None:

@@ -9,26 +9,13 @@ import os
 import subprocess
 
 import pytest
-from faultrun import DevKitRun, case, no_segfault, no_traceback, write_case_table
+from faultrun import DevKitRun, case, case_table_fixture, master_fixture, no_segfault, no_traceback  # noqa: F401 (pytest fixtures)
 
 from conftest import built_fmu
 from rosharness import Node, RosMaster, stop_process, wait_for
 
 LOAD_BOUND = 30.0   # s: a refused launch or node ends well within this
 NODE_BOUND = 10.0   # s: a node refusing a parameter at start
-
-
-@pytest.fixture(scope="module", autouse=True)
-def case_table():
-    yield
-    write_case_table()
-
-
-@pytest.fixture(scope="module")
-def master():
-    """A roscore of this module's own, for the rosrun cases."""
-    with RosMaster() as m:
-        yield m
 
 
 def fatal_lines(text: str) -> list[str]:

@@ -9,23 +9,11 @@ import subprocess
 import time
 
 import pytest
-from faultrun import PY, ROOT, DevKitRun, case, no_traceback, write_case_table
+from faultrun import PY, ROOT, DevKitRun, case, case_table_fixture, master_fixture, no_traceback  # noqa: F401 (pytest fixtures)
 
-from rosharness import Node, RosMaster, wait_for
+from rosharness import Node, wait_for
 
 LOAD_BOUND = 30.0   # s: a refused launch ends well within this
-
-
-@pytest.fixture(scope="module", autouse=True)
-def case_table():
-    yield
-    write_case_table()
-
-
-@pytest.fixture(scope="module")
-def master():
-    with RosMaster() as m:
-        yield m
 
 
 def test_a_launch_whose_nodes_run_already_is_refused_naming_them(tmp_path, master):

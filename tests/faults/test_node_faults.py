@@ -24,7 +24,13 @@ import subprocess
 
 import numpy as np
 import pytest
-from faultrun import DevKitRun, case, no_segfault, no_traceback, write_case_table
+from faultrun import (
+    DevKitRun,
+    case,
+    case_table_fixture,  # noqa: F401 (pytest fixtures)
+    no_segfault,
+    no_traceback,
+)
 
 from devkit_analysis.bagio import read_bag
 from rosharness import wait_for
@@ -59,12 +65,6 @@ FAULTS = [
 # the topic a mid-profile fault of the node leaves missing
 MISSING_TOPIC = {"PathFilter": "/velDesFil", "engine_sim": "/engine_data",
                  "manual_input": "/velDes", "record": "/", "launch": "/"}
-
-
-@pytest.fixture(scope="module", autouse=True)
-def case_table():
-    yield
-    write_case_table()
 
 
 def fault_id(fault) -> str:
