@@ -50,6 +50,12 @@ import urllib.parse
 from dataclasses import dataclass, field
 from typing import Any
 
+try:
+    from as_core.argtypes import number
+except ImportError:  # the workspace not sourced: nothing of the launch would be found
+    sys.exit("run_launch: the catkin workspace is not set up here: run `make build` and "
+             "`source devel/setup.bash` first")
+
 GRACE = 3.0  # s of wall time the others run on after a node that is not required died
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
@@ -194,25 +200,12 @@ class SimTimeGuard:
 
 def port_number(text: str) -> int:
     """argparse type of -p: a TCP port, 1 to 65535."""
-    try:
-        port = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a port number (1 to 65535)") \
-            from None
-    if not 1 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"{port} is not a port number (1 to 65535)")
-    return port
+    return number(lambda port: 1 <= port <= 65535, "a port number (1 to 65535)", int)(text)
 
 
 def seconds(text: str) -> float:
     """argparse type of --grace: a finite number of seconds, >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not (math.isfinite(value) and value >= 0.0):
-        raise argparse.ArgumentTypeError(f"{text} must be a finite number of seconds >= 0")
-    return value
+    return number(lambda s: math.isfinite(s) and s >= 0.0, "a finite number of seconds >= 0")(text)
 
 
 def launch_file_args(path: str) -> tuple[set[str], set[str]]:

@@ -243,3 +243,14 @@ def test_run_launch_ties_the_nodes_it_starts_to_itself():
     out, _ = child.communicate(timeout=60)
     assert int(out) == int(run_launch.signal.SIGINT)
     assert tied.PIPE == subprocess.PIPE   # the rest of the module as it is
+
+
+@pytest.mark.parametrize("option, words", [
+    (["-p", "x"], "argument -p/--port: 'x' is not a port number (1 to 65535)"),
+    (["-p", "99999"], "argument -p/--port: 99999 is invalid: it must be a port number (1 to 65535)"),
+    (["--grace", "-1"], "argument --grace: -1 is invalid: it must be a finite number of seconds >= 0"),
+])
+def test_run_launch_words_a_bad_number_as_the_other_tools_do(option, words, capsys):
+    with pytest.raises(SystemExit):
+        run_launch.parse([*option, str(ROOT / "launch/devkit.launch")])
+    assert words in capsys.readouterr().err

@@ -192,9 +192,14 @@ def status_of(argv: list[str]) -> int:
     (["--gauge", "inf"], "--gauge inf: it must be a finite number > 0"),
     (["--torque-per-ampere", "0"], "--torque-per-ampere 0.0: it must be a finite number > 0"),
     (["--gear", "abc"], "argument --gear: invalid float value: 'abc' (see analyze_bags --help)"),
-    (["--jobs", "0"], "argument --jobs: '0': it must be 1 or more (see analyze_bags --help)"),
-    (["--max-gap", "-1"], ("argument --max-gap: '-1': it must be a finite number > 0 "
+    (["--jobs", "0"], "argument --jobs: 0 is invalid: it must be a whole number >= 1 (see "
+                     "analyze_bags --help)"),
+    (["--jobs", "two"], "argument --jobs: 'two' is not a whole number >= 1 (see analyze_bags "
+                        "--help)"),
+    (["--max-gap", "-1"], ("argument --max-gap: -1 is invalid: it must be a finite number > 0 "
                            "(see analyze_bags --help)")),
+    (["--max-gap", "inf"], ("argument --max-gap: inf is invalid: it must be a finite number > 0 "
+                            "(see analyze_bags --help)")),
     (["--time", "wall"], ("argument --time: invalid choice: 'wall' (choose from 'header', "
                           "'record') (see analyze_bags --help)")),
     (["--out", ""], ("argument --out: an empty name is no folder (for this folder, give .) "

@@ -14,6 +14,7 @@ import sys
 from collections.abc import Callable
 from typing import Any, NoReturn
 
+from as_core.argtypes import number
 from as_core.profiles import SCENARIOS, ProfileError, scenario
 
 from .errors import AsSimError
@@ -29,19 +30,6 @@ class Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         """Exit with status 2 and `message` in one line."""
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
-
-
-def number(check: Callable[[float], bool], allowed: str, kind: type = float) -> Callable:
-    """An argparse type: `kind(text)` for which `check` holds, else a message naming `allowed`."""
-    def convert(text: str) -> Any:
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not {allowed}") from None
-        if not check(value):
-            raise argparse.ArgumentTypeError(f"{text} is invalid: it must be {allowed}")
-        return value
-    return convert
 
 
 def mass(text: str) -> float:

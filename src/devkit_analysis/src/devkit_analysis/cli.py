@@ -27,6 +27,8 @@ import sys
 from dataclasses import fields
 from typing import NoReturn
 
+from as_core.argtypes import number, positive
+
 from .analysis import (
     FILTER_KINDS,
     MAX_GAP,
@@ -71,26 +73,6 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{PROG}: {message} (see {PROG} --help)\n")
 
 
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (value > 0 and value != float("inf")):
-        raise argparse.ArgumentTypeError(f"{text!r}: it must be a finite number > 0")
-    return value
-
-
-def _jobs(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: it must be 1 or more")
-    return value
-
-
 def _folder(text: str) -> str:
     if not text.strip():
         raise argparse.ArgumentTypeError("an empty name is no folder (for this folder, give .)")
@@ -108,9 +90,9 @@ def parser() -> argparse.ArgumentParser:
                    help="output folder (created if missing)")
     p.add_argument("--time", choices=("header", "record"), default="header",
                    help="time base: header stamps where set (default) or record time")
-    p.add_argument("--jobs", type=_jobs, default=os.cpu_count() or 1,
+    p.add_argument("--jobs", type=number(lambda n: n >= 1, "a whole number >= 1", int), default=os.cpu_count() or 1,
                    help="bags analysed in parallel")
-    p.add_argument("--max-gap", type=_positive, default=MAX_GAP,
+    p.add_argument("--max-gap", type=positive, default=MAX_GAP,
                    help=f"s: a needed topic silent for longer inside a segment makes it "
                         f"incomplete (default {MAX_GAP:g})")
     p.add_argument("--gear", type=float, default=d.gear, help="motor to wheel gear ratio")
