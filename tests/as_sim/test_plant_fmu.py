@@ -33,6 +33,7 @@ def expected_outputs(plant: Plant) -> dict[str, float]:
            "X": s.X, "Y": s.Y, "theta": s.theta, "v": s.u, "v_y": s.v_y, "w": s.omega,
            "T_bore_sum": s.T_bore[0] + s.T_bore[1] + s.T_bore[2] + s.T_bore[3]}
     out["v_meas"], out["w_meas"] = plant.measured_motion()
+    out["I_rep_L"], out["I_rep_R"] = plant.reported_currents()  # the engine driver's low-pass
     for i, c in enumerate(CASTERS):
         out[f"phi_{c}"] = s.phi[i]
         out[f"T_bore_{c}"] = s.T_bore[i]

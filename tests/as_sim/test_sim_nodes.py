@@ -79,6 +79,8 @@ def test_as_clock_master_time_waits_for_a_command_publisher(ros_master):
     ("engine_sim_node", ["_cmd_timeout:=-1"], "parameter /{name}/cmd_timeout = -1 is invalid"),
     ("engine_sim_node", ["_seed:=abc"],
      "parameter /{name}/seed = 'abc' is invalid: it must be an integer in [0, 2147483647]"),
+    ("engine_sim_node", ["_tau_I:=-0.1"],
+     "parameter /{name}/tau_I = -0.1 is invalid: it must be a number in [0, 1] s"),
     ("engine_sim_node", ["_x_G:=1.5"],
      "plant parameters x_G = 1.5, y_G = 0 m: the centre of gravity must lie"),
     ("manual_input_node", ["_mode:=joy"],

@@ -8,13 +8,15 @@ time of the plant's noise (the clock master holds time until the command
 publisher has seen its subscriber), so that only the ROS latencies differ,
 and the median of two runs each is compared.
 
-The peak currents are those of the 100 Hz engine data. At the start of the
-turn the right drive reaches its torque limit for a few milliseconds; the
-two-node pipeline's commands reach the plant about 2 ms after the report
-grid, where that saturation falls between two reports, and its table shows
-17.8 A for the 18.2 A of the FMU node (and of the MiL loop, and of both
-pipelines sampled at 1 kHz: a replay of the command path in Python holds
-the saturation for every latency). That one entry is held to 2.5 %.
+The peak currents are those of the 100 Hz engine data, which report the
+engine driver's low-pass of the current (plant parameter tau_I, 5 ms), as a
+real driver's anti-aliasing filter does. At the start of the turn the right
+drive reaches its torque limit for a few milliseconds; a report of the
+instantaneous current (tau_I = 0) sampled that plateau or missed it as the
+two-node pipeline's commands reached the plant about 2 ms later relative to
+the report grid (17.8 A against the FMU node's 18.2 A, 2.2 %). Filtered, a
+report no longer depends on where a short plateau falls between two
+samples, and every peak agrees within 2 %.
 """
 from __future__ import annotations
 
@@ -31,8 +33,6 @@ pytestmark = [pytest.mark.slow, pytest.mark.ros]
 RUNS = 2
 SPEED = 2  # the launch's default is 3: a little slower leaves room for a busy machine
 PEAKS = ("peak_current_left_A", "peak_current_right_A")
-# (segment kind, peak) -> relative tolerance where it is not the 2 % of issue 11
-SAMPLED_SATURATION = {("turn_cw", "peak_current_right_A"): 0.025}
 
 
 @pytest.fixture(scope="module")
@@ -78,8 +78,7 @@ def test_analyze_bags_gives_the_same_table_as_the_engine_sim_pipeline(analysis):
         for key in PEAKS:
             fmu = statistics.median(run["segments"][k][key] for run in analysis["fmu"])
             sim = statistics.median(run["segments"][k][key] for run in analysis["sim"])
-            rel = SAMPLED_SATURATION.get((segment["kind"], key), 0.02)
-            assert fmu == pytest.approx(sim, rel=rel), (segment["kind"], key, fmu, sim)
+            assert fmu == pytest.approx(sim, rel=0.02), (segment["kind"], key, fmu, sim)
 
 
 def test_without_the_filter_the_casters_lock(tmp_path):

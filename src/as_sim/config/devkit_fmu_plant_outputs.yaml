@@ -1,7 +1,9 @@
 # What the DevKit's engine driver and the simulator's ground truth report, read
 # off DevKitPlant.fmu (the component "plant" of the system) by fmi_adapter_node:
 # the topics engine_sim_node publishes, with the same message types, at 100 Hz
-# of FMU time. Loaded by launch/devkit.launch plant:=fmu with either
+# of FMU time. The currents are those the engine driver reports (I_rep_L,
+# I_rep_R: the controller's I_L, I_R through its low-pass tau_I), as
+# engine_sim_node's. Loaded by launch/devkit.launch plant:=fmu with either
 # devkit_fmu_io.yaml (with the Path Filter) or devkit_fmu_io_no_filter.yaml.
 outputs:
   engine_data:
@@ -11,8 +13,8 @@ outputs:
     fields:
       speed_left: plant.n_L
       speed_right: plant.n_R
-      current_left: plant.I_L
-      current_right: plant.I_R
+      current_left: plant.I_rep_L
+      current_right: plant.I_rep_R
       torque_left: plant.T_L
       torque_right: plant.T_R
   measured_velocity:

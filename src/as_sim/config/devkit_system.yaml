@@ -30,6 +30,8 @@ connectors:             # the system's own interface (DevKitMiL.fmu's variables)
   n_R: plant.n_R
   I_L: plant.I_L
   I_R: plant.I_R
+  I_rep_L: plant.I_rep_L
+  I_rep_R: plant.I_rep_R
   T_L: plant.T_L
   T_R: plant.T_R
   v_meas: plant.v_meas

@@ -45,7 +45,7 @@ void plant_run_normal_pair(PlantRun *run, double *z0, double *z1) {
 }
 
 int plant_run_init(PlantRun *run, const PlantParams *p, double sigma_rel, double tau_xi,
-                   uint64_t seed, double caster_angle) {
+                   double tau_I, uint64_t seed, double caster_angle) {
     memset(run, 0, sizeof *run);
     uint64_t x = seed;
     for (int k = 0; k < 4; k++) run->rng[k] = splitmix64(&x);
@@ -53,6 +53,10 @@ int plant_run_init(PlantRun *run, const PlantParams *p, double sigma_rel, double
     /* round half to even, as Python's round() */
     const double every = nearbyint(tau_xi / p->h);
     run->noise_every = every >= 1.0 ? (int64_t)every : 1;
+    if (tau_I > 0.0) {
+        run->rep_keep = exp(-p->h / tau_I);
+        run->rep_gain = -expm1(-p->h / tau_I);
+    } /* else 0, 0 (memset): plant_run_step copies I */
     for (int i = 0; i < N_CASTERS; i++) run->state.phi[i] = caster_angle;
     return plant_normal_forces(p, run->state.phi, run->state.F_N) ? PLANT_OK : PLANT_NO_SUPPORT;
 }
@@ -71,7 +75,14 @@ int plant_run_step(const PlantParams *p, PlantRun *run, int command_mode, double
         }
     }
     run->steps++;
-    return plant_step(p, &run->state, command_mode, a, b);
+    const int status = plant_step(p, &run->state, command_mode, a, b);
+    if (status != PLANT_OK) return status;
+    const double *I = run->state.I;
+    for (int side = 0; side < 2; side++) {
+        if (run->rep_keep == 0.0) run->I_rep[side] = I[side];
+        else run->I_rep[side] = run->rep_keep * run->I_rep[side] + run->rep_gain * I[side];
+    }
+    return PLANT_OK;
 }
 
 void plant_motor_speeds(const PlantParams *p, const PlantState *s, double *left, double *right) {

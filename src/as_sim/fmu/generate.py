@@ -40,7 +40,7 @@ from xml.sax.saxutils import quoteattr
 MODEL_IDENTIFIER = "DevKitPlant"
 INT32_MAX = 2**31 - 1
 # PlantParams fields that plant_run_init takes instead of plant.h's PlantParams.
-RUN_PARAMETERS = ("sigma_rel", "tau_xi")
+RUN_PARAMETERS = ("sigma_rel", "tau_xi", "tau_I")
 # engine_sim_node's parameters that the FMU has too: the start state of a run.
 NODE_PARAMETERS = ("seed", "caster_angle")
 
@@ -94,8 +94,14 @@ SUPPORT_NAMES = ("L", "R", "LF", "RF", "LB", "RB")
 OUTPUTS = [
     Var("n_L", "real", "output", "rpm", "left motor speed (EngineData speed_left)"),
     Var("n_R", "real", "output", "rpm", "right motor speed (EngineData speed_right)"),
-    Var("I_L", "real", "output", "A", "left motor current (EngineData current_left)"),
-    Var("I_R", "real", "output", "A", "right motor current (EngineData current_right)"),
+    Var("I_L", "real", "output", "A", "left motor current of the controller, I = T_L/K_I "
+        "(+ I_0 sign of the speed)"),
+    Var("I_R", "real", "output", "A", "right motor current of the controller, I = T_R/K_I "
+        "(+ I_0 sign of the speed)"),
+    Var("I_rep_L", "real", "output", "A", "left motor current as the engine driver reports it: "
+        "I_L through its low-pass tau_I (EngineData current_left)"),
+    Var("I_rep_R", "real", "output", "A", "right motor current as the engine driver reports "
+        "it: I_R through its low-pass tau_I (EngineData current_right)"),
     Var("T_L", "real", "output", "N m", "left wheel torque (EngineData torque_left)"),
     Var("T_R", "real", "output", "N m", "right wheel torque (EngineData torque_right)"),
     Var("v_meas", "real", "output", "m/s", "velocity v from the wheel speeds (§2.1)"),

@@ -140,7 +140,8 @@ ModelStatus model_exit_initialization(ModelInstance *m) {
     plant_params_from(d, &d->p);
     if (!combinations_hold(m, &d->p)) return MODEL_ERROR;
     const int status = plant_run_init(&d->run, &d->p, d->r[VR_sigma_rel], d->r[VR_tau_xi],
-                                      (uint64_t)d->i[IVR_seed], d->r[VR_caster_angle]);
+                                      d->r[VR_tau_I], (uint64_t)d->i[IVR_seed],
+                                      d->r[VR_caster_angle]);
     if (status != PLANT_OK) {
         model_log(m, MODEL_ERROR, "logStatusError",
                   "the normal forces have no solution: the centre of gravity x_G = %g, y_G = "
@@ -166,6 +167,8 @@ void model_calculate_values(ModelInstance *m) {
     r[VR_n_R] = right * p->N_g * RPM_PER_RAD_S;
     r[VR_I_L] = s->I[0];
     r[VR_I_R] = s->I[1];
+    r[VR_I_rep_L] = d->run.I_rep[0];
+    r[VR_I_rep_R] = d->run.I_rep[1];
     r[VR_T_L] = s->T[0];
     r[VR_T_R] = s->T[1];
     plant_measured_motion(p, s, &r[VR_v_meas], &r[VR_w_meas]);

@@ -290,11 +290,14 @@ class EngineSimulator:
         return message
 
     def report(self) -> EngineReport:
-        """The engine driver's report at the plant's current time."""
+        """The engine driver's report at the plant's current time: the
+        currents it reports (its low-pass, `tau_I`), the torques it commands."""
         s, p = self.plant.state, self.plant.params
         left, right = self.plant.motor_speeds()
+        current_left, current_right = self.plant.reported_currents()
         return EngineReport(self.time, left * p.N_g * RPM_PER_RAD_S,
-                            right * p.N_g * RPM_PER_RAD_S, s.I[0], s.I[1], s.T[0], s.T[1])
+                            right * p.N_g * RPM_PER_RAD_S, current_left, current_right,
+                            s.T[0], s.T[1])
 
     def measured(self) -> tuple[float, float]:
         """(v, w) from the motor encoders, as the engine driver reports it (m/s, rad/s)."""

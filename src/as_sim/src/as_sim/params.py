@@ -34,6 +34,11 @@ CASTER_RANGE = 2.0  # m: a swivel axis further than this from the reference poin
 # The elastic drive train's defaults, chosen in doc/compliance.md §2.4.
 DRIVE_STIFFNESS = 500.0 # N m/rad at the wheel
 DRIVE_DAMPING = 0.5     # N m s/rad at the wheel
+# The engine driver's reported-current filter: half the 10 ms period of the
+# 100 Hz engine data, so that the first-order low-pass's equivalent noise
+# bandwidth 1/(4 tau_I) is the reports' Nyquist frequency, 50 Hz (README,
+# "engine_sim_node").
+REPORTED_CURRENT_TAU = 0.005  # s
 Point = tuple[float, float]  # (x, y) in the AS frame, m
 
 
@@ -88,6 +93,11 @@ class PlantParams:
     N_g: float = _positive(20.0, "", 1000.0, "gear ratio")
     k_t: float = _positive(0.022, "N m/A", 10.0, "motor torque constant")
     I_0: float = _non_negative(0.0, "A", 100.0, "no-load current")
+    tau_I: float = _non_negative(
+        REPORTED_CURRENT_TAU, "s", 1.0,
+        "time constant of the engine driver's low-pass on the current it reports (its "
+        "anti-aliasing filter: a 100 Hz report of the instantaneous current would alias a "
+        "torque-limit plateau of a few ms); 0: the controller's current T/K_I as it is")
     # casters: swivel axes LF, RF, LB, RB
     caster_x: tuple = _p((0.40, 0.40, -0.40, -0.40), "m", -CASTER_RANGE, CASTER_RANGE,
                          doc="swivel axes, x (LF, RF, LB, RB)", kind=tuple)

@@ -83,11 +83,13 @@ STATE_DTYPE = np.dtype(CState)
 
 
 class CRun(Structure):
-    """plant_run.h's PlantRun: the state, the noise generator and the step count."""
+    """plant_run.h's PlantRun: the state, the noise generator, the step count
+    and the engine driver's reported current."""
 
     _fields_: ClassVar[_Fields] = [
         ("state", CState), ("rng", c_uint64 * 4), ("sigma_rel", c_double),
-        ("noise_every", c_int64), ("steps", c_int64)]
+        ("noise_every", c_int64), ("steps", c_int64),
+        ("I_rep", c_double * 2), ("rep_keep", c_double), ("rep_gain", c_double)]
 
 
 class MilFilter(Structure):
@@ -129,7 +131,7 @@ def typed(lib: ctypes.CDLL) -> ctypes.CDLL:
                                         POINTER(c_double * N_SUPPORTS)]
     lib.plant_normal_forces.restype = c_int
     lib.plant_run_init.argtypes = [POINTER(CRun), POINTER(CParams), c_double, c_double,
-                                   c_uint64, c_double]
+                                   c_double, c_uint64, c_double]
     lib.plant_run_init.restype = c_int
     lib.plant_run_step.argtypes = [POINTER(CParams), POINTER(CRun), c_int, c_double,
                                    c_double]
@@ -237,7 +239,8 @@ class Plant:
         self.run = CRun()
         self._rref = byref(self.run)
         status = self._lib.plant_run_init(self._rref, self._pref, self.params.sigma_rel,
-                                          self.params.tau_xi, int(seed), float(caster_angle))
+                                          self.params.tau_xi, self.params.tau_I, int(seed),
+                                          float(caster_angle))
         self.state = self.run.state  # a view into the run: one memory
         self.view = np.frombuffer(self.state, dtype=STATE_DTYPE, count=1)
         self._step = self._lib.plant_run_step
@@ -345,6 +348,12 @@ class Plant:
     def caster_angles(self) -> np.ndarray:
         """The caster angles LF, RF, LB, RB, rad."""
         return np.array(self.state.phi)
+
+    def reported_currents(self) -> tuple[float, float]:
+        """The motor currents (L, R) the engine driver reports, A: its low-pass
+        (time constant `tau_I`, csrc/plant_run.h) of the controller's current
+        ``state.I`` = T/K_I; equal to it bit for bit when tau_I = 0."""
+        return self.run.I_rep[0], self.run.I_rep[1]
 
     def motor_speeds(self) -> tuple[float, float]:
         """The motor speeds (L, R) referred to the wheel, rad/s: what the engine
