@@ -127,3 +127,66 @@ def test_the_container_is_valid_and_shows_the_systems_connectors():
     assert variables["seed"].type == "Int32"
     assert variables["I_L"].causality == "output" and variables["I_L"].unit == "A"
     assert md.defaultExperiment.stopTime == "13.0"
+
+
+def test_a_clock_set_back_restarts_every_fmu_there_with_its_parameters():
+    # fmi_adapter_node's ~system logic (SystemRunner, no master): ROS time set
+    # back by more than CLOCK_RESET_NS restarts the filter and the plant at the
+    # new time with their parameters (here m = 150 kg, not the FMU's 250),
+    # connected as before: from there the run is a fresh system's, bit for bit
+    from fmi_adapter.messages import read_inputs, read_outputs
+    from fmi_adapter.system_runner import SystemRunner
+    from geometry_msgs.msg import TwistStamped
+
+    desc = yaml.safe_load((CONFIG / "devkit_system.yaml").read_text())
+    desc["components"]["plant"]["parameters"] = {"m": 150.0, "seed": 3}
+    ns = 1_000_000_000
+    inputs = {"cmd": {"type": "geometry_msgs/TwistStamped",
+                      "fields": {"twist.linear.x": "filter.v_des",
+                                 "twist.angular.z": "filter.w_des"}}}
+    outputs = {"motion": {"type": "geometry_msgs/TwistStamped", "rate": 100.0,
+                          "fields": {"twist.linear.x": "plant.v", "twist.angular.z": "plant.w"}}}
+
+    def runner(reports: list) -> SystemRunner:
+        s = FMISystem(read_system(desc), interpolate_input=False)
+        return SystemRunner(s, read_inputs(inputs, s), read_outputs(outputs, s), budget=60.0,
+                            report=reports.append)
+
+    def turn() -> TwistStamped:
+        msg = TwistStamped()
+        msg.twist.angular.z = -0.5
+        return msg
+
+    def drive(r: SystemRunner, start_ns: int, sent: list) -> None:
+        def publish(key, msg):
+            sent.append((msg.header.stamp.to_nsec(), msg.twist.linear.x, msg.twist.angular.z))
+        r.advance(start_ns, publish)           # the node's first tick at that time
+        r.on_input(0, turn(), start_ns)
+        r.advance(start_ns + 2 * ns, publish)
+        r.advance(start_ns + 2 * ns, publish)  # nothing more is due there
+
+    reports: list = []
+    restarted = runner(reports)
+    fresh = runner([])
+    try:
+        before: list = []
+        restarted.start(100 * ns, lambda key, msg: None)
+        drive(restarted, 100 * ns, before)
+        old = restarted.system
+        assert old.get_value("plant.theta") < -0.5 and old.time_ns() == 102 * ns
+        after: list = []
+        drive(restarted, 50 * ns, after)            # the clock set back to 50 s
+        assert reports == ["ROS time jumped back from 102.000 s to 50.000 s: every FMU of "
+                           "the system (filter, plant) restarted there from its parameters"]
+        assert old.closed and restarted.system is not old
+        assert restarted.system.get_value("plant.m") == 150.0
+        assert after[0] == (50 * ns, 0.0, 0.0)      # at rest at the new start, published there
+        expected: list = []
+        fresh.start(50 * ns, lambda key, msg: expected.append(
+            (msg.header.stamp.to_nsec(), msg.twist.linear.x, msg.twist.angular.z)))
+        drive(fresh, 50 * ns, expected)
+        assert after == expected and len(after) == 201  # 50.00 ... 52.00 s at 100 Hz
+        assert restarted.system.get_value("plant.theta") == fresh.system.get_value("plant.theta")
+    finally:
+        restarted.close()
+        fresh.close()

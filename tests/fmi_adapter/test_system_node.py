@@ -3,6 +3,7 @@ several FMUs in one node, messages mapped field by field, free topics, the
 clock master, and the start-up errors (one FATAL line, exit status 1)."""
 from __future__ import annotations
 
+import time
 from itertools import pairwise
 
 import pytest
@@ -93,3 +94,67 @@ def test_as_clock_master_it_owns_time_and_ends_at_the_stop_time(ros_master):
         ns = [m.clock.to_nsec() for _, m in clock.messages]
         assert ns and ns[-1] == 11_000_000_000  # TransportDelay's 10 s from 1 s
         assert all((t - 1_000_000_000) % 50_000_000 == 0 for t in ns)
+
+
+def test_a_clock_set_back_restarts_every_fmu_there(ros_master):
+    # As the one-FMU node does (test_adapter_node): a simulator started again
+    # sets ROS time back; every FMU of the system starts afresh at the new
+    # time with its parameters (a.d = 0.5 s), connected as before, and the
+    # mapped and free topics go on from there.
+    system = {**CHAIN, "components": {**CHAIN["components"],
+                                      "a": {"fmu": DELAY2, "parameters": {"d": 0.5}}}}
+    configure("chain_reset", system=system, inputs=INPUTS, outputs=OUTPUTS)
+    rospy.set_param("/use_sim_time", True)
+    clock = rospy.Publisher("/clock", Clock, queue_size=10)
+    try:
+        node = Node(ros_master, rosrun("__name:=chain_reset", "cmd:=/reset_cmd",
+                                       "out:=/reset_out"))
+        with node, Collector("/reset_out", TwistStamped) as out, \
+                Collector("/chain_reset/b/steps", Int32) as steps:
+            pub = rospy.Publisher("/reset_cmd", TwistStamped, queue_size=10)
+            sim = rospy.Time(100)
+            publish_until(clock, lambda: Clock(sim), lambda: pub.get_num_connections() > 0,
+                          30.0, "chain_reset started at 100 s and subscribing")
+
+            def command(value: float) -> TwistStamped:
+                msg = TwistStamped()
+                msg.twist.linear.x = value
+                return msg
+
+            def tick(until: float, value: float) -> None:
+                nonlocal sim
+                while sim < rospy.Time.from_sec(until):
+                    sim += rospy.Duration.from_sec(0.01)
+                    pub.publish(command(value))
+                    clock.publish(Clock(sim))
+                    time.sleep(0.002)  # pacing the publisher, not an ordering
+            tick(100.2, 0.0)
+            tick(101.5, 4.0)
+            wait_for(lambda: out.messages and out.messages[-1][1].twist.linear.x == 4.0, 5.0,
+                     what="b.y = 4")
+            wait_for(lambda: steps.messages, 5.0, what="the free topic b/steps")
+            steps_before = steps.messages[-1][1].data
+            sim = rospy.Time(50)
+            publish_until(clock, lambda: Clock(sim),
+                          lambda: "ROS time jumped back from 101." in node.output(), 10.0,
+                          "the restart's warning")
+            assert ("to 50.000 s: every FMU of the system (a, b) restarted there from its "
+                    "parameters") in node.output()
+            n, m = len(out.messages), len(steps.messages)
+            tick(50.3, 0.0)
+            tick(51.5, 4.0)
+            wait_for(lambda: out.messages[-1][1].twist.linear.x == 4.0, 5.0,
+                     what="b.y = 4 after the reset")
+            wait_for(lambda: len(steps.messages) > m, 5.0, what="b/steps after the reset")
+        after = [(msg.header.stamp.to_sec(), msg.twist.linear.x) for _, msg in out.messages[n:]]
+        # stamped on the new clock; 0 (the old system, stuck at 101.5 s, showed 4)
+        # until x = 4, which came at about 50.3 s, has passed the delay d = 0.5 s
+        assert all(50.0 <= t < 52.0 for t, _ in after), after
+        first_four = min(t for t, y in after if y == 4.0)
+        assert 50.3 + 0.5 - 0.05 <= first_four <= 50.3 + 0.5 + 0.05, after
+        assert all(y == 0.0 for t, y in after if t < first_four)
+        # b counts its steps anew from the new start (1500 at 101.5 s before)
+        assert min(msg.data for _, msg in steps.messages[m:]) < steps_before / 2
+    finally:
+        clock.unregister()  # nothing of this test's clock may reach the next one
+        rospy.set_param("/use_sim_time", False)

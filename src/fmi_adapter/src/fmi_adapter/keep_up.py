@@ -8,13 +8,23 @@ wall time is checked. When one update's budget is spent before ROS time is
 reached, the node publishes what it has and goes on at the next update,
 rather than vanishing into one call whose length grows without bound (a
 1 µs step on a pendulum, say). That the FMU lags is reported, throttled,
-with the figures. Plain Python with an injectable clock: tested without ROS.
+with the figures.
+
+A ROS time more than ``CLOCK_RESET_NS`` behind the FMU is a clock set back
+(a simulator started again, ``rosbag play --loop``): the FMU cannot step
+back, so with a ``restart`` the CatchUp asks for a fresh one started there,
+steps that from then on and says so; the one-FMU node and the ``~system``
+node (fmi_adapter.system_runner) both restart so. Plain Python with an
+injectable clock: tested without ROS.
 """
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
 from typing import Any
+
+from .ros_time import CLOCK_RESET_NS
+from .timebase import nsec
 
 CHUNK_STEPS = 2000  # steps between two looks at the clock (and two chances to close)
 
@@ -29,24 +39,38 @@ class CatchUp:
             every `report_period` wall seconds.
         clock: the wall clock (time.monotonic; tests inject their own).
         chunk: steps per do_steps_until call.
+        restart: for a clock set back: called with the new ROS time in ns, it
+            returns a fresh model (an FMIAdapter or FMISystem) started there
+            with its initial values, which this CatchUp steps from then on
+            (the caller frees the old one); None: no restart (a model ahead
+            of ROS time waits for it).
+        restarted: what became of the model, the end of the warning given
+            through `report` ("the FMU restarted there from its initial values").
     """
 
     def __init__(self, adapter: Any, budget: float, report: Callable[[str], None] | None = None,
                  report_period: float = 5.0, clock: Callable[[], float] = time.monotonic,
-                 chunk: int = CHUNK_STEPS):
+                 chunk: int = CHUNK_STEPS, restart: Callable[[int], Any] | None = None,
+                 restarted: str = "the FMU restarted there"):
         if not budget > 0.0:
             raise ValueError(f"budget {budget} must be > 0 s")
         self.adapter, self.budget, self.chunk = adapter, budget, chunk
         self.report, self._report_period, self._clock = report, report_period, clock
+        self.restart, self.restarted = restart, restarted
         self._last_report: float | None = None
         self.lag = 0.0  # s of ROS time the FMU was behind at the end of the last advance
 
     def advance(self, target: Any) -> bool:
         """Step toward ROS time `target` (rospy.Time or seconds); True if reached.
+        A `target` more than CLOCK_RESET_NS behind the model restarts it there
+        first (with `restart`; the warning goes to `report`).
 
         Raises:
-            what do_steps_until raises (AdapterStateError once the adapter is closed).
+            what do_steps_until raises (AdapterStateError once the adapter is
+            closed), and what `restart` raises.
         """
+        if self.restart is not None:
+            self._restart_if_set_back(nsec(target))
         adapter = self.adapter
         start = self._clock()
         deadline = start + self.budget
@@ -72,3 +96,14 @@ class CatchUp:
                          f"({stepped / step:.0f} steps of {step:g} s in {wall:.3g} s); "
                          "a larger ~step_size keeps up")
         return False
+
+    def _restart_if_set_back(self, target_ns: int) -> None:
+        model_ns = nsec(self.adapter.get_simulation_time())
+        if model_ns - target_ns <= CLOCK_RESET_NS:
+            return  # a little behind: a race between callbacks, nothing to step
+        assert self.restart is not None
+        self.adapter = self.restart(target_ns)
+        self.lag = 0.0
+        if self.report:
+            self.report(f"ROS time jumped back from {model_ns * 1e-9:.3f} s to "
+                        f"{target_ns * 1e-9:.3f} s: {self.restarted}")

@@ -37,7 +37,7 @@ from .errors import AdapterStateError, FMIAdapterError, FMUCallError, VariableUs
 from .fmu_instance import BOOLEAN, INTEGER, REAL
 from .keep_up import CHUNK_STEPS, CatchUp
 from .params import Param, read_params, run_node, warn_unknown
-from .ros_time import CLOCK_RESET_NS, ClockMaster, shutting_down, wait_for_ros_time
+from .ros_time import ClockMaster, shutting_down, wait_for_ros_time
 from .timebase import checked_step
 
 MESSAGE_OF_KIND = {REAL: Float64, INTEGER: Int32, BOOLEAN: Bool}
@@ -177,7 +177,9 @@ class FMIAdapterNode:
             return
         self._start(start)
         self.catch_up = CatchUp(self.adapter, self.update_period,
-                                report=lambda m: rospy.logwarn("%s: %s", rospy.get_name(), m))
+                                report=lambda m: rospy.logwarn("%s: %s", rospy.get_name(), m),
+                                restart=self._restart,
+                                restarted="the FMU restarted there from its initial values")
         # reset: a clock set back (ROS time reset) must not end the timer thread
         self.timer = rospy.Timer(rospy.Duration.from_sec(self.update_period), self._on_timer,
                                  reset=True)
@@ -187,28 +189,22 @@ class FMIAdapterNode:
         timer_tick(self._tick, self.timer, "the FMU")
 
     def _tick(self) -> bool:
-        now = rospy.Time.now()
-        if self.adapter.get_simulation_time() - now > rospy.Duration(0, CLOCK_RESET_NS):
-            self._restart(now)
-        self.catch_up.advance(now)
+        self.catch_up.advance(rospy.Time.now())  # a clock set back: _restart, then on
         self._publish_outputs()
         return self.adapter.reached_stop_time
 
-    def _restart(self, now: rospy.Time) -> None:
-        """ROS time jumped back (a reset clock): a fresh FMU from the same
-        parameters, started at `now`; the old one is freed. Inputs sampled
-        since are lost with it: they belong to the time before the reset."""
+    def _restart(self, now_ns: int) -> FMIAdapter:
+        """ROS time jumped back (a reset clock; CatchUp decides): a fresh FMU
+        from the same parameters, started at `now_ns`; the old one is freed.
+        Inputs sampled since are lost with it: they belong to the time before
+        the reset."""
         old = self.adapter
-        fmu_time = old.get_simulation_time()
         self.adapter = self._make_adapter()  # the inputs' callbacks take it from here on
         old.close()
         self.outputs = [(name, self.adapter.output_reader(name), pub, msg_type)
                         for name, _, pub, msg_type in self.outputs]
-        self._start(now, subscribe=False)
-        self.catch_up = CatchUp(self.adapter, self.update_period, report=self.catch_up.report)
-        rospy.logwarn("%s: ROS time jumped back from %.3f s to %.3f s: the FMU restarted there "
-                      "from its initial values", rospy.get_name(), fmu_time.to_sec(),
-                      now.to_sec())
+        self._start(rospy.Time(nsecs=now_ns), subscribe=False)
+        return self.adapter
 
     def _run_as_clock_master(self) -> None:
         master = ClockMaster(self._advance_to, self.update_period, self.real_time_factor,

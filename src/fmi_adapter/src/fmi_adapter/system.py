@@ -122,6 +122,8 @@ class FMISystem:
                  tmp_path: str | None = None, *, interface: str | None = None,
                  honour_stop_time: bool = False, instance_prefix: str = ""):
         self.description = description
+        self._options = (interpolate_input, tmp_path, interface, honour_stop_time,
+                         instance_prefix)  # for fresh()
         self._lock = threading.Lock()
         self._closed = False
         self._members: dict[str, _Member] = {}
@@ -350,6 +352,18 @@ class FMISystem:
     def get_step_size(self) -> rospy.Duration:
         """The master step."""
         return rospy.Duration(nsecs=self._base_ns)
+
+    def fresh(self) -> FMISystem:
+        """A new system of the same description and options: every FMU
+        instantiated again with its parameters, in initialisation mode (a
+        restart; this one stays as it is, for the caller to close).
+
+        Raises:
+            as the constructor (an FMU that can no longer be loaded).
+        """
+        interpolate_input, tmp_path, interface, honour_stop_time, prefix = self._options
+        return FMISystem(self.description, interpolate_input, tmp_path, interface=interface,
+                         honour_stop_time=honour_stop_time, instance_prefix=prefix)
 
     # ---------------------------------------------------------------- start
     def exit_initialization_mode(self, ros_time: TimeLike) -> None:

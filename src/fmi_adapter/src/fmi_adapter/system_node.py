@@ -20,7 +20,10 @@ The node's other parameters are those of the one-FMU node (``~update_period``,
 master, hold time at its start until every ``~inputs`` topic has a publisher
 (at most that many seconds of wall time), so that no command is missed.
 Start-up errors are one FATAL line naming the parameter, topic, field,
-component or variable. The logic is fmi_adapter.system_runner's: this module
+component or variable. When ROS time is set back by more than
+``CLOCK_RESET_NS`` (not as clock master: then the node owns time), every FMU
+of the system restarts at the new time with its parameters, with a warning,
+as the one-FMU node's FMU does. The logic is fmi_adapter.system_runner's: this module
 reads parameters and wires topics, timers and the clock.
 """
 from __future__ import annotations
@@ -111,8 +114,7 @@ class FMISystemNode:
             if kind is None:
                 continue
             pub = rospy.Publisher(f"~{component}/{_rosify(variable)}", kinds[kind], queue_size=10)
-            self.free_outputs.append((r.system.output_reader((component, variable)), pub,
-                                      kinds[kind]))
+            self.free_outputs.append(((component, variable), pub, kinds[kind]))
         self.free_inputs = [(end, kinds[kind]) for end in r.free_inputs
                             if (kind := r.system.variable_kind(end)) is not None]
 
@@ -121,9 +123,10 @@ class FMISystemNode:
         self.publishers[key].publish(msg)
 
     def _publish_free(self) -> None:
-        for read, pub, msg_type in self.free_outputs:
+        readers = self.runner.free_readers  # the runner's: a restart binds them anew
+        for end, pub, msg_type in self.free_outputs:
             if pub.get_num_connections():
-                pub.publish(msg_type(read()[0]))
+                pub.publish(msg_type(readers[end]()[0]))
 
     def _on_input(self, msg: Any, index: int) -> None:
         try:

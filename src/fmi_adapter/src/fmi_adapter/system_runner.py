@@ -13,8 +13,13 @@ times in nanoseconds of ROS time.
 
 A system that cannot keep up steps as far as one update's budget of wall
 time allows (:class:`fmi_adapter.keep_up.CatchUp`) and says so; the node's
-thread never vanishes into one long call. The node (fmi_adapter.node) only
-reads the parameters, wires topics and timers and calls this.
+thread never vanishes into one long call. A ROS time more than
+``CLOCK_RESET_NS`` behind the system (a clock set back) restarts it there
+(CatchUp's rule, as for one FMU): every FMU instantiated again and
+initialised with its parameters at the new time, the connections, mappings
+and topics as before, the outputs' schedule from the new start. The node
+(fmi_adapter.node) only reads the parameters, wires topics and timers and
+calls this.
 """
 from __future__ import annotations
 
@@ -31,6 +36,10 @@ from .messages import InputMapping, MessageMappingError, OutputMapping
 from .system import FMISystem
 
 Publish = Callable[[Any, Any], None]  # publish(key, message): the node's publisher of `key`
+
+
+def _unbound() -> Any:
+    raise AssertionError("an output reader used before SystemRunner._bind")
 
 
 @dataclass
@@ -63,24 +72,37 @@ class SystemRunner:
                  clock: Callable[[], float] = time.monotonic):
         self.system = system
         self.inputs = inputs
-        self._setters: list[Any] = []
-        for i in inputs:
-            self._setters.append(system.input_setter(*i.variables) if i.real_only() else None)
         base = system.get_step_size().to_nsec()
         for m in outputs:
             if m.rate is not None and round(1e9 / m.rate) < base:
                 raise MessageMappingError(
                     f"{m.key}: rate {m.rate:g} Hz is faster than the system steps (every "
                     f"{base * 1e-9:g} s, at most {1e9 / base:g} Hz)")
-        self.outputs = [_Scheduled(m, system.output_reader(*m.variables),
-                                   round(1e9 / m.rate) if m.rate else None) for m in outputs]
+        self.outputs = [_Scheduled(m, _unbound, round(1e9 / m.rate) if m.rate else None)
+                        for m in outputs]
         mapped_in = {v for m in inputs for v in m.variables}
         mapped_out = {v for m in outputs for v in m.variables}
         #: the inputs and outputs that neither a connection nor a mapping takes: topics of their own
         self.free_inputs = [v for v in system.free_inputs if v not in mapped_in]
         self.free_outputs = [v for v in system.free_outputs if v not in mapped_out]
-        self.catch_up = CatchUp(system, budget, report=report, clock=clock)
+        self._bind()
+        names = ", ".join(c.name for c in system.description.components)
+        self.catch_up = CatchUp(system, budget, report=report, clock=clock,
+                                restart=self._restart,
+                                restarted=f"every FMU of the system ({names}) restarted there "
+                                          "from its parameters")
         self.start_ns = 0
+
+    def _bind(self) -> None:
+        """The setters and readers of the mappings, and the readers of the
+        free outputs (:attr:`free_readers`), on the current system."""
+        system = self.system
+        self._setters: list[Any] = [system.input_setter(*i.variables) if i.real_only()
+                                    else None for i in self.inputs]
+        for out in self.outputs:
+            out.read = system.output_reader(*out.mapping.variables)
+        #: a reader of each free output, (component, variable) -> read(): (value,)
+        self.free_readers = {end: system.output_reader(end) for end in self.free_outputs}
 
     # ---------------------------------------------------------------- start
     def start(self, start_ns: int, publish: Publish) -> None:
@@ -89,10 +111,28 @@ class SystemRunner:
         Raises:
             FMUCallError: a component refused its parameters (named).
         """
+        self._initialise(start_ns)
+        for out in self.outputs:
+            self._publish(out, publish)
+
+    def _initialise(self, start_ns: int) -> None:
         self.system.exit_initialization_mode(rospy.Time(nsecs=start_ns))
         self.start_ns = start_ns
         for out in self.outputs:
-            self._publish(out, publish)
+            out.count = 0  # the schedule runs from the start
+
+    def _restart(self, now_ns: int) -> FMISystem:
+        """A clock set back (CatchUp's call): a fresh system started at
+        `now_ns`, bound to the mappings; the old one freed. Its outputs at
+        the new start are published by the advance that restarted it (they
+        are due there). Samples taken before belong to the old time and go
+        with the old system."""
+        old = self.system
+        self.system = old.fresh()  # the callbacks' samples go to it from here on
+        old.close()
+        self._bind()
+        self._initialise(now_ns)
+        return self.system
 
     def _publish(self, out: _Scheduled, publish: Publish) -> None:
         publish(out.mapping.key, out.mapping.fill(out.read(), self.system.time_ns()))
@@ -142,8 +182,7 @@ class SystemRunner:
         Returns:
             True when `now_ns` was reached.
         """
-        system = self.system
-        base = system.get_step_size().to_nsec()
+        base = self.system.get_step_size().to_nsec()
         reached = True
         while True:
             due = self._next_due()
@@ -151,6 +190,7 @@ class SystemRunner:
             if not self._step_to(target, keep_going):
                 reached = False
                 break
+            system = self.system  # a fresh one when the step restarted it (a clock set back)
             t = system.time_ns()
             published = False
             for out in self.outputs:
