@@ -12,12 +12,15 @@ import sys
 import numpy as np
 import pytest
 import yaml
+from geometry_msgs.msg import TwistStamped
 
 from as_core.profiles import scenario
 from as_sim.mil import run_mil
 from conftest import ROOT, built_fmu
+from fmi_adapter.messages import read_inputs, read_outputs
 from fmi_adapter.system import FMISystem
 from fmi_adapter.system_description import read_system
+from fmi_adapter.system_runner import SystemRunner
 
 CONFIG = ROOT / "src/as_sim/config"
 MIL = built_fmu("as_sim", "DevKitMiL.fmu")
@@ -134,10 +137,6 @@ def test_a_clock_set_back_restarts_every_fmu_there_with_its_parameters():
     # back by more than CLOCK_RESET_NS restarts the filter and the plant at the
     # new time with their parameters (here m = 150 kg, not the FMU's 250),
     # connected as before: from there the run is a fresh system's, bit for bit
-    from fmi_adapter.messages import read_inputs, read_outputs
-    from fmi_adapter.system_runner import SystemRunner
-    from geometry_msgs.msg import TwistStamped
-
     desc = yaml.safe_load((CONFIG / "devkit_system.yaml").read_text())
     desc["components"]["plant"]["parameters"] = {"m": 150.0, "seed": 3}
     ns = 1_000_000_000

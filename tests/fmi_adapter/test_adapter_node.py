@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import re
 import signal
-import time
 from itertools import pairwise
 
 import pytest
@@ -13,7 +12,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from conftest import built_fmu
-from rosharness import Collector, Node, publish_until, wait_for
+from rosharness import Collector, Node, publish_until, tick_clock, wait_for
 
 DELAY2 = built_fmu("fmi_adapter", "fmus/fmi2/TransportDelay.fmu")
 DELAY3 = built_fmu("fmi_adapter", "fmus/fmi3/TransportDelay.fmu")
@@ -66,11 +65,7 @@ def test_simulated_time_drives_the_fmu_and_the_delay_runs_in_it(ros_master):
             def tick(until: float, value: float) -> None:
                 """The clock in 10 ms steps to `until`, x = `value` at each."""
                 nonlocal sim
-                while sim < rospy.Time.from_sec(until):
-                    sim += rospy.Duration.from_sec(0.01)
-                    x.publish(Float64(value))
-                    clock.publish(Clock(sim))
-                    time.sleep(0.002)  # pacing the publisher, not an ordering
+                sim = tick_clock(clock, sim, until, lambda: x.publish(Float64(value)))
             x = rospy.Publisher("/sim_node/x", Float64, queue_size=10)
             # The node subscribes its inputs once it has started at the first clock.
             publish_until(clock, lambda: Clock(sim), lambda: x.get_num_connections() > 0,
@@ -104,11 +99,7 @@ def test_a_clock_reset_restarts_the_fmu_there(ros_master):
 
             def tick(until: float, value: float) -> None:
                 nonlocal sim
-                while sim < rospy.Time.from_sec(until):
-                    sim += rospy.Duration.from_sec(0.01)
-                    x.publish(Float64(value))
-                    clock.publish(Clock(sim))
-                    time.sleep(0.002)  # pacing the publisher, not an ordering
+                sim = tick_clock(clock, sim, until, lambda: x.publish(Float64(value)))
             tick(100.2, 0.0)
             tick(101.5, 4.0)
             wait_for(lambda: y.messages and y.messages[-1][1].data == 4.0, 5.0, what="y = 4")

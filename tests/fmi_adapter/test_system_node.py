@@ -3,7 +3,6 @@ several FMUs in one node, messages mapped field by field, free topics, the
 clock master, and the start-up errors (one FATAL line, exit status 1)."""
 from __future__ import annotations
 
-import time
 from itertools import pairwise
 
 import pytest
@@ -13,7 +12,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Int32
 
 from conftest import built_fmu
-from rosharness import Collector, Node, publish_until, wait_for
+from rosharness import Collector, Node, publish_until, tick_clock, wait_for
 
 DELAY2 = built_fmu("fmi_adapter", "fmus/fmi2/TransportDelay.fmu")
 DELAY3 = built_fmu("fmi_adapter", "fmus/fmi3/TransportDelay.fmu")
@@ -123,11 +122,7 @@ def test_a_clock_set_back_restarts_every_fmu_there(ros_master):
 
             def tick(until: float, value: float) -> None:
                 nonlocal sim
-                while sim < rospy.Time.from_sec(until):
-                    sim += rospy.Duration.from_sec(0.01)
-                    pub.publish(command(value))
-                    clock.publish(Clock(sim))
-                    time.sleep(0.002)  # pacing the publisher, not an ordering
+                sim = tick_clock(clock, sim, until, lambda: pub.publish(command(value)))
             tick(100.2, 0.0)
             tick(101.5, 4.0)
             wait_for(lambda: out.messages and out.messages[-1][1].twist.linear.x == 4.0, 5.0,
