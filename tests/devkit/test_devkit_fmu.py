@@ -24,6 +24,7 @@ import json
 import statistics
 import subprocess
 
+import numpy as np
 import pytest
 from test_devkit_launch import launch
 
@@ -42,36 +43,23 @@ def turn_bags(tmp_path_factory):
             for plant in ("fmu", "sim")}
 
 
-@pytest.fixture(scope="module")
-def analysis(turn_bags, tmp_path_factory):
-    out = tmp_path_factory.mktemp("analysis")
-    bags = turn_bags["fmu"] + turn_bags["sim"]
-    done = subprocess.run(["rosrun", "devkit_analysis", "analyze_bags", *bags, "--out",
+def analyse(bags: dict[str, list[str]], out) -> dict[str, list[dict]]:
+    """analyze_bags' runs of the bags of each pipeline, by pipeline."""
+    done = subprocess.run(["rosrun", "devkit_analysis", "analyze_bags",
+                           *(bag for paths in bags.values() for bag in paths), "--out",
                            str(out)], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     runs = json.loads((out / "summary.json").read_text())["runs"]
-    return {plant: [r for r in runs if r["bag"] in turn_bags[plant]] for plant in turn_bags}
+    return {plant: [r for r in runs if r["bag"] in bags[plant]] for plant in bags}
 
 
-def test_the_bag_is_named_and_holds_the_same_topics_at_their_rates(turn_bags):
-    bag = read_bag(turn_bags["fmu"][0])
-    assert "devkit_250kg_filter-on_fmu_" in bag.path
-    for topic in ("/velDes", "/velDesFil", "/engine_data", "/sim_truth"):
-        t = bag.topics[topic].t
-        assert (len(t) - 1) / (t[-1] - t[0]) == pytest.approx(100.0, rel=0.1), topic
-        assert t[-1] - t[0] >= 13.0 - 0.5
-
-
-def test_with_the_filter_the_250_kg_turn_on_the_spot_completes(turn_bags):
-    for path in turn_bags["fmu"]:
-        assert read_bag(path).topics["/sim_truth"]["theta"][-1] <= -0.9 * 2.5
-
-
-def test_analyze_bags_gives_the_same_table_as_the_engine_sim_pipeline(analysis):
+def assert_same_table(analysis: dict[str, list[dict]], runs: int) -> None:
+    """The same segments in every run of both pipelines, all complete, and
+    the medians of the peak currents of each segment within 2 %."""
     def table(plant: str) -> list[list[tuple]]:
         return [[(s["index"], s["kind"], s["after"], s["complete"]) for s in run["segments"]]
                 for run in analysis[plant]]
-    assert len(analysis["fmu"]) == len(analysis["sim"]) == RUNS
+    assert len(analysis["fmu"]) == len(analysis["sim"]) == runs
     assert table("fmu") == table("sim")
     assert all(s["complete"] for run in analysis["fmu"] for s in run["segments"])
     for k, segment in enumerate(analysis["sim"][0]["segments"]):
@@ -81,6 +69,39 @@ def test_analyze_bags_gives_the_same_table_as_the_engine_sim_pipeline(analysis):
             assert fmu == pytest.approx(sim, rel=0.02), (segment["kind"], key, fmu, sim)
 
 
+def assert_topics_at_their_rates(path: str) -> None:
+    """Every recorded topic at 100 Hz of header stamps over the whole profile
+    (rosbag's own reader: the analysis reads no /measured_velocity)."""
+    import rosbag
+    stamps: dict[str, list[float]] = {}
+    with rosbag.Bag(path) as bag:
+        for topic, msg, _ in bag.read_messages():
+            stamps.setdefault(topic, []).append(msg.header.stamp.to_sec())
+    for topic in ("/velDes", "/velDesFil", "/engine_data", "/measured_velocity", "/sim_truth"):
+        t = stamps[topic]
+        assert (len(t) - 1) / (t[-1] - t[0]) == pytest.approx(100.0, rel=0.1), topic
+        assert t[-1] - t[0] >= 13.0 - 0.5
+
+
+@pytest.fixture(scope="module")
+def analysis(turn_bags, tmp_path_factory):
+    return analyse(turn_bags, tmp_path_factory.mktemp("analysis"))
+
+
+def test_the_bag_is_named_and_holds_the_same_topics_at_their_rates(turn_bags):
+    assert "devkit_250kg_filter-on_fmu_" in turn_bags["fmu"][0]
+    assert_topics_at_their_rates(turn_bags["fmu"][0])
+
+
+def test_with_the_filter_the_250_kg_turn_on_the_spot_completes(turn_bags):
+    for path in turn_bags["fmu"]:
+        assert read_bag(path).topics["/sim_truth"]["theta"][-1] <= -0.9 * 2.5
+
+
+def test_analyze_bags_gives_the_same_table_as_the_engine_sim_pipeline(analysis):
+    assert_same_table(analysis, RUNS)
+
+
 def test_without_the_filter_the_casters_lock(tmp_path):
     bag = read_bag(launch(tmp_path, plant="fmu", path_filter="false", mass=250,
                           profile="S_TURN"))
@@ -88,3 +109,32 @@ def test_without_the_filter_the_casters_lock(tmp_path):
     truth = bag.topics["/sim_truth"]
     assert abs(truth["theta"][-1]) < 0.01 and abs(truth["w"]).max() < 0.01
     assert "/velDesFil" not in bag.topics
+
+
+# ------------------------------------------ path_filter:=feedback (estimator 1)
+
+@pytest.fixture(scope="module")
+def feedback_bags(tmp_path_factory):
+    """One run of each pipeline with the feedback filter: in the FMU node the
+    filter gets the plant's measured motion through the system's connection
+    at every plant step, under engine_sim_node over /measured_velocity at
+    100 Hz."""
+    return {plant: [launch(tmp_path_factory.mktemp(f"feedback_{plant}"), plant=plant,
+                           path_filter="feedback", mass=250, profile="S_TURN",
+                           real_time_factor=SPEED)]
+            for plant in ("fmu", "sim")}
+
+
+def test_with_the_feedback_filter_the_turn_completes_and_the_bag_has_its_topics(feedback_bags):
+    path = feedback_bags["fmu"][0]
+    assert "devkit_250kg_filter-feedback_fmu_" in path
+    assert_topics_at_their_rates(path)
+    bag = read_bag(path)
+    assert bag.topics["/sim_truth"]["theta"][-1] <= -0.95 * 2.5   # as under engine_sim_node
+    engine = bag.topics["/engine_data"]
+    assert np.abs(engine["torque_left"]).max() < 8.0 and np.abs(engine["torque_right"]).max() < 8.0
+
+
+def test_with_the_feedback_filter_analyze_bags_gives_the_same_table(feedback_bags,
+                                                                   tmp_path_factory):
+    assert_same_table(analyse(feedback_bags, tmp_path_factory.mktemp("feedback_analysis")), 1)
