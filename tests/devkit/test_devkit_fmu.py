@@ -8,13 +8,15 @@ time of the plant's noise (the clock master holds time until the command
 publisher has seen its subscriber), so that only the ROS latencies differ,
 and the median of two runs each is compared.
 
-The peak currents are those of the 100 Hz engine data. At the start of the
-turn the right drive reaches its torque limit for a few milliseconds; the
-two-node pipeline's commands reach the plant about 2 ms after the report
-grid, where that saturation falls between two reports, and its table shows
-17.8 A for the 18.2 A of the FMU node (and of the MiL loop, and of both
-pipelines sampled at 1 kHz: a replay of the command path in Python holds
-the saturation for every latency). That one entry is held to 2.5 %.
+The peak currents are those of the 100 Hz engine data, which report the
+engine driver's low-pass of the current (plant parameter tau_I, 5 ms), as a
+real driver's anti-aliasing filter does. At the start of the turn the right
+drive reaches its torque limit for a few milliseconds; a report of the
+instantaneous current (tau_I = 0) sampled that plateau or missed it as the
+two-node pipeline's commands reached the plant about 2 ms later relative to
+the report grid (17.8 A against the FMU node's 18.2 A, 2.2 %). Filtered, a
+report no longer depends on where a short plateau falls between two
+samples, and every peak agrees within 2 %.
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ import json
 import statistics
 import subprocess
 
+import numpy as np
 import pytest
 from test_devkit_launch import launch
 
@@ -31,8 +34,6 @@ pytestmark = [pytest.mark.slow, pytest.mark.ros]
 RUNS = 2
 SPEED = 2  # the launch's default is 3: a little slower leaves room for a busy machine
 PEAKS = ("peak_current_left_A", "peak_current_right_A")
-# (segment kind, peak) -> relative tolerance where it is not the 2 % of issue 11
-SAMPLED_SATURATION = {("turn_cw", "peak_current_right_A"): 0.025}
 
 
 @pytest.fixture(scope="module")
@@ -42,24 +43,54 @@ def turn_bags(tmp_path_factory):
             for plant in ("fmu", "sim")}
 
 
-@pytest.fixture(scope="module")
-def analysis(turn_bags, tmp_path_factory):
-    out = tmp_path_factory.mktemp("analysis")
-    bags = turn_bags["fmu"] + turn_bags["sim"]
-    done = subprocess.run(["rosrun", "devkit_analysis", "analyze_bags", *bags, "--out",
+def analyse(bags: dict[str, list[str]], out) -> dict[str, list[dict]]:
+    """analyze_bags' runs of the bags of each pipeline, by pipeline."""
+    done = subprocess.run(["rosrun", "devkit_analysis", "analyze_bags",
+                           *(bag for paths in bags.values() for bag in paths), "--out",
                            str(out)], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     runs = json.loads((out / "summary.json").read_text())["runs"]
-    return {plant: [r for r in runs if r["bag"] in turn_bags[plant]] for plant in turn_bags}
+    return {plant: [r for r in runs if r["bag"] in bags[plant]] for plant in bags}
+
+
+def assert_same_table(analysis: dict[str, list[dict]], runs: int) -> None:
+    """The same segments in every run of both pipelines, all complete, and
+    the medians of the peak currents of each segment within 2 %."""
+    def table(plant: str) -> list[list[tuple]]:
+        return [[(s["index"], s["kind"], s["after"], s["complete"]) for s in run["segments"]]
+                for run in analysis[plant]]
+    assert len(analysis["fmu"]) == len(analysis["sim"]) == runs
+    assert table("fmu") == table("sim")
+    assert all(s["complete"] for run in analysis["fmu"] for s in run["segments"])
+    for k, segment in enumerate(analysis["sim"][0]["segments"]):
+        for key in PEAKS:
+            fmu = statistics.median(run["segments"][k][key] for run in analysis["fmu"])
+            sim = statistics.median(run["segments"][k][key] for run in analysis["sim"])
+            assert fmu == pytest.approx(sim, rel=0.02), (segment["kind"], key, fmu, sim)
+
+
+def assert_topics_at_their_rates(path: str) -> None:
+    """Every recorded topic at 100 Hz of header stamps over the whole profile
+    (rosbag's own reader: the analysis reads no /measured_velocity)."""
+    import rosbag
+    stamps: dict[str, list[float]] = {}
+    with rosbag.Bag(path) as bag:
+        for topic, msg, _ in bag.read_messages():
+            stamps.setdefault(topic, []).append(msg.header.stamp.to_sec())
+    for topic in ("/velDes", "/velDesFil", "/engine_data", "/measured_velocity", "/sim_truth"):
+        t = stamps[topic]
+        assert (len(t) - 1) / (t[-1] - t[0]) == pytest.approx(100.0, rel=0.1), topic
+        assert t[-1] - t[0] >= 13.0 - 0.5
+
+
+@pytest.fixture(scope="module")
+def analysis(turn_bags, tmp_path_factory):
+    return analyse(turn_bags, tmp_path_factory.mktemp("analysis"))
 
 
 def test_the_bag_is_named_and_holds_the_same_topics_at_their_rates(turn_bags):
-    bag = read_bag(turn_bags["fmu"][0])
-    assert "devkit_250kg_filter-on_fmu_" in bag.path
-    for topic in ("/velDes", "/velDesFil", "/engine_data", "/sim_truth"):
-        t = bag.topics[topic].t
-        assert (len(t) - 1) / (t[-1] - t[0]) == pytest.approx(100.0, rel=0.1), topic
-        assert t[-1] - t[0] >= 13.0 - 0.5
+    assert "devkit_250kg_filter-on_fmu_" in turn_bags["fmu"][0]
+    assert_topics_at_their_rates(turn_bags["fmu"][0])
 
 
 def test_with_the_filter_the_250_kg_turn_on_the_spot_completes(turn_bags):
@@ -68,18 +99,7 @@ def test_with_the_filter_the_250_kg_turn_on_the_spot_completes(turn_bags):
 
 
 def test_analyze_bags_gives_the_same_table_as_the_engine_sim_pipeline(analysis):
-    def table(plant: str) -> list[list[tuple]]:
-        return [[(s["index"], s["kind"], s["after"], s["complete"]) for s in run["segments"]]
-                for run in analysis[plant]]
-    assert len(analysis["fmu"]) == len(analysis["sim"]) == RUNS
-    assert table("fmu") == table("sim")
-    assert all(s["complete"] for run in analysis["fmu"] for s in run["segments"])
-    for k, segment in enumerate(analysis["sim"][0]["segments"]):
-        for key in PEAKS:
-            fmu = statistics.median(run["segments"][k][key] for run in analysis["fmu"])
-            sim = statistics.median(run["segments"][k][key] for run in analysis["sim"])
-            rel = SAMPLED_SATURATION.get((segment["kind"], key), 0.02)
-            assert fmu == pytest.approx(sim, rel=rel), (segment["kind"], key, fmu, sim)
+    assert_same_table(analysis, RUNS)
 
 
 def test_without_the_filter_the_casters_lock(tmp_path):
@@ -89,3 +109,32 @@ def test_without_the_filter_the_casters_lock(tmp_path):
     truth = bag.topics["/sim_truth"]
     assert abs(truth["theta"][-1]) < 0.01 and abs(truth["w"]).max() < 0.01
     assert "/velDesFil" not in bag.topics
+
+
+# ------------------------------------------ path_filter:=feedback (estimator 1)
+
+@pytest.fixture(scope="module")
+def feedback_bags(tmp_path_factory):
+    """One run of each pipeline with the feedback filter: in the FMU node the
+    filter gets the plant's measured motion through the system's connection
+    at every plant step, under engine_sim_node over /measured_velocity at
+    100 Hz."""
+    return {plant: [launch(tmp_path_factory.mktemp(f"feedback_{plant}"), plant=plant,
+                           path_filter="feedback", mass=250, profile="S_TURN",
+                           real_time_factor=SPEED)]
+            for plant in ("fmu", "sim")}
+
+
+def test_with_the_feedback_filter_the_turn_completes_and_the_bag_has_its_topics(feedback_bags):
+    path = feedback_bags["fmu"][0]
+    assert "devkit_250kg_filter-feedback_fmu_" in path
+    assert_topics_at_their_rates(path)
+    bag = read_bag(path)
+    assert bag.topics["/sim_truth"]["theta"][-1] <= -0.95 * 2.5   # as under engine_sim_node
+    engine = bag.topics["/engine_data"]
+    assert np.abs(engine["torque_left"]).max() < 8.0 and np.abs(engine["torque_right"]).max() < 8.0
+
+
+def test_with_the_feedback_filter_analyze_bags_gives_the_same_table(feedback_bags,
+                                                                   tmp_path_factory):
+    assert_same_table(analyse(feedback_bags, tmp_path_factory.mktemp("feedback_analysis")), 1)
