@@ -85,13 +85,28 @@ def reference_run():
     return analyse_run(read_bag(REFERENCE_ON), Vehicle())
 
 
-@pytest.mark.parametrize("size, whole", [(300_000, 0), (700_000, 2), (1_000_000, 4)])
-def test_a_reference_bag_cut_in_its_chunks(tmp_path, reference_run, size, whole):
+def cut_inside_the_chunk_at(path: str, after: float | None) -> int:
+    """A size that cuts `path` inside its chunk that holds the time `after`
+    seconds past the bag's start (None: its first chunk), keeping every
+    chunk before it whole."""
+    from rosbags.rosbag1 import Reader
+    with Reader(path) as reader:
+        chunks = list(reader.chunk_infos)  # the reader empties its own on close
+    start = min(c.start_time for c in chunks)
+    cut_at = chunks[0] if after is None else next(
+        c for c in chunks if c.end_time - start > after * 1e9)
+    return cut_at.pos + 100
+
+
+# the segments of the reference run: forward from 2.0 s, the turn from 8.0 s,
+# forward from 14.0 s, backward from 20.0 s, forward from 26.0 s (each 6 s);
+# a cut at 17 s keeps 2 whole, one at 29 s keeps 4, one in the first chunk none
+@pytest.mark.parametrize("after, whole", [(None, 0), (17.0, 2), (29.0, 4)])
+def test_a_reference_bag_cut_in_its_chunks(tmp_path, reference_run, after, whole):
     """Cut with truncate: the hint to reindex; reindexed, the segments before
     the cut have the numbers of the whole bag, the one at the cut is incomplete,
-    the ones after are not there. The bag's lz4 chunks (rosbag record's 768 kB)
-    end at 14.69 s and 27.975 s, so a cut at 700 kB keeps 2 whole segments
-    of the 5, one at 1 MB keeps 4, one at 300 kB (inside the first chunk) none."""
+    the ones after are not there."""
+    size = cut_inside_the_chunk_at(REFERENCE_ON, after)
     cut = tmp_path / "devkit_200kg_filter-on_cut.bag"
     shutil.copy(REFERENCE_ON, cut)
     subprocess.run(["truncate", "-s", str(size), str(cut)], check=True)
