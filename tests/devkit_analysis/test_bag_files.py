@@ -342,3 +342,106 @@ def test_ctrl_c_mid_run_is_one_line(tmp_path):
             os.killpg(process.pid, signal.SIGKILL)
     assert process.returncode == 130, err
     assert err == f"analyze_bags: interrupted; the tables in --out {out} are not (all) written\n"
+
+
+def analysed_once(tmp_path):
+    """An unfiltered bag analysed into tmp_path/o: (the bag, --out)."""
+    off = tmp_path / "devkit_200kg_filter-off_q.bag"
+    write_bag(off, filtered=False)
+    out = tmp_path / "o"
+    assert main([str(off), "--out", str(out)]) == 0
+    return off, out
+
+
+def test_a_users_csv_named_like_a_bags_topics_stays(tmp_path, capsys):
+    off, out = analysed_once(tmp_path)
+    mine = out / "topics" / f"{off.stem}_my_notes.csv"
+    mine.write_text("a user's file")
+    assert main([str(off), "--out", str(out)]) == 0
+    assert main([str(off), "--out", str(out)]) == 0
+    assert mine.read_text() == "a user's file"
+    capsys.readouterr()
+
+
+def test_a_hand_made_list_removes_nothing_outside_topics(tmp_path, capsys):
+    off, out = analysed_once(tmp_path)
+    victims = [tmp_path / "victim.csv", out / "victim.csv", out / "plots" / "victim.csv"]
+    for victim in victims:
+        victim.write_text("not analyze_bags'")
+    (out / "topics" / "link.csv").symlink_to(tmp_path / "victim.csv")
+    (out / "topics" / "sub").mkdir()
+    listed = [f"../{tmp_path.name}/victim.csv", str(tmp_path / "victim.csv"), "victim.csv",
+              "topics/../victim.csv", "topics/../plots/victim.csv", "topics/sub",
+              "topics/link.csv"]
+    (out / ".analyze_bags_topics").write_bytes(
+        "\n".join(listed).encode() + b"\ntopics/\xff\xfe.csv\n\x00\n")
+    assert main([str(off), "--out", str(out)]) == 0
+    assert all(v.read_text() == "not analyze_bags'" for v in victims)
+    assert (out / "topics" / "sub").is_dir()
+    assert not (out / "topics" / "link.csv").is_symlink()   # in topics/ and listed: ours
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "exit status 0" in err, err
+
+
+def test_a_bag_whose_name_is_not_utf8_is_analysed_and_its_csvs_removed(tmp_path, capsys):
+    odd = pathlib.Path(os.fsdecode(bytes(tmp_path) + b"/devkit_200kg_filter-off_\xff.bag"))
+    write_bag(odd, filtered=False)
+    other = tmp_path / "devkit_200kg_filter-off_q.bag"
+    write_bag(other, filtered=False)
+    out = tmp_path / "o"
+    assert main([str(odd), "--out", str(out)]) == 0
+    assert list((out / "topics").glob("devkit_200kg_filter-off_\ufffd_*.csv"))
+    assert "| devkit_200kg_filter-off_\ufffd | 0 |" in (out / "summary.md").read_text()
+    assert main([str(other), "--out", str(out)]) == 0
+    assert not list((out / "topics").glob("devkit_200kg_filter-off_\ufffd_*.csv"))
+    capsys.readouterr()
+
+
+def test_an_interrupted_call_leaves_no_csv_unlisted(tmp_path, capsys, monkeypatch):
+    from devkit_analysis import cli
+    off = tmp_path / "devkit_200kg_filter-off_q.bag"
+    other = tmp_path / "devkit_250kg_filter-off_q.bag"
+    write_bag(off, filtered=False)
+    write_bag(other, filtered=False)
+    out = tmp_path / "o"
+    analyse_all = cli.analyse_all
+
+    def interrupted(jobs, n_jobs):
+        analyse_all(jobs, n_jobs)   # the CSVs written, then Ctrl-C
+        raise KeyboardInterrupt
+    monkeypatch.setattr(cli, "analyse_all", interrupted)
+    assert main([str(off), "--out", str(out)]) == 130
+    assert list((out / "topics").glob(f"{off.stem}_*.csv"))
+    monkeypatch.setattr(cli, "analyse_all", analyse_all)
+    assert main([str(other), "--out", str(out)]) == 0
+    assert not list((out / "topics").glob(f"{off.stem}_*.csv"))
+    capsys.readouterr()
+
+
+def test_a_second_call_into_one_out_while_the_first_runs_is_refused(tmp_path, capsys):
+    from devkit_analysis import cli
+    off, out = analysed_once(tmp_path)
+    held = cli.lock_output(out)   # as the first call holds it
+    try:
+        capsys.readouterr()
+        assert main([str(off), "--out", str(out)]) == 2
+        assert capsys.readouterr().err == (f"analyze_bags: --out {out}: another analyze_bags is "
+                                           "writing into it; wait for its end, or give another "
+                                           "--out\n")
+    finally:
+        os.close(held)
+    assert main([str(off), "--out", str(out)]) == 0
+    capsys.readouterr()
+
+
+def test_a_listed_csv_that_cannot_be_removed_is_named(tmp_path, capsys, monkeypatch):
+    off, out = analysed_once(tmp_path)
+    capsys.readouterr()
+
+    def refused(self, missing_ok=False):
+        raise PermissionError(13, "Permission denied")
+    monkeypatch.setattr(pathlib.Path, "unlink", refused)   # a read-only --out
+    assert main([str(off), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"analyze_bags: cannot write into --out {out}: {out}/topics/") and \
+        err.endswith(".csv of the last analysis cannot be removed: Permission denied\n"), err

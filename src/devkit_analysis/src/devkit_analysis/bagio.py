@@ -33,6 +33,7 @@ from .errors import BagError
 
 COMMAND, FILTERED, ENGINE, TRUTH = "/velDes", "/velDesFil", "/engine_data", "/sim_truth"
 ENGINE_ALIASES = ("/engine_data", "/engine-data")
+TOPICS = (COMMAND, FILTERED, ENGINE, TRUTH)  # the topics read_bag gives (the engine's by this name)
 GAP_FACTOR = 5.0  # a gap is a period this many times the median one
 MAGIC = b"#ROSBAG V2.0\n"
 
@@ -68,11 +69,13 @@ class BagData:
 
     @property
     def name(self) -> str:
-        """The bag's file name without .bag (or .bag.active)."""
+        """The bag's file name without .bag (or .bag.active), as text: bytes
+        of a name that are not UTF-8 become U+FFFD (the tables, the topic CSVs'
+        names and the terminal take it as it is)."""
         name = pathlib.Path(self.path).name
         for suffix in (".active", ".bag"):
             name = name.removesuffix(suffix)
-        return name
+        return os.fsencode(name).decode("utf-8", errors="replace")
 
 
 def _msg_dir() -> pathlib.Path:
@@ -315,7 +318,7 @@ def read_bag(path: str, time_source: str = "header",
         raise BagError(f"time source {time_source!r}: use 'header' or 'record'")
     bag = BagData(os.fspath(path))
     check_bag_file(bag.path)
-    wanted = {COMMAND, FILTERED, TRUTH, *ENGINE_ALIASES}
+    wanted = {*TOPICS, *ENGINE_ALIASES}
     reader = Reader(pathlib.Path(bag.path))
     try:
         reader.open()

@@ -18,6 +18,7 @@ time span, and is left out of the ratios and the plots.
 from __future__ import annotations
 
 import argparse
+import fcntl
 import glob
 import multiprocessing
 import os
@@ -38,13 +39,14 @@ from .analysis import (
     as_dict,
     ratios,
 )
-from .bagio import BagData, read_bag
+from .bagio import TOPICS, BagData, read_bag
 from .errors import AnalysisError, UsageError, VehicleError
 from .report import (
     TABLE_KEYS,
     markdown,
     plot_currents,
     plot_state,
+    topic_csv_name,
     write_json,
     write_table,
     write_topics,
@@ -165,6 +167,32 @@ def output_folder(path: str) -> pathlib.Path:
     return out
 
 WRITTEN = ".analyze_bags_topics"  # in --out: the topic CSVs of the last call, one per line
+# file names are bytes to the system: the list keeps any name a bag may have
+LIST_ENCODING = {"encoding": "utf-8", "errors": "surrogateescape"}
+
+
+def lock_output(out: pathlib.Path) -> int:
+    """Hold `out` for this call: a second analyze_bags into the same folder
+    would remove the first one's topic CSVs and list only its own. Released
+    when the process ends.
+
+    Args:
+        out: the --out folder.
+
+    Returns:
+        The descriptor that holds the lock.
+
+    Raises:
+        UsageError: another analyze_bags writes into `out`.
+    """
+    fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise UsageError(f"--out {out}: another analyze_bags is writing into it; wait for "
+                         "its end, or give another --out") from None
+    return fd
 
 
 def remove_earlier_topics(out: pathlib.Path) -> None:
@@ -175,27 +203,38 @@ def remove_earlier_topics(out: pathlib.Path) -> None:
 
     Args:
         out: the --out folder.
+
+    Raises:
+        AnalysisError: a listed CSV cannot be removed.
     """
     try:
-        listed = (out / WRITTEN).read_text(encoding="utf-8").splitlines()
+        listed = (out / WRITTEN).read_text(**LIST_ENCODING).splitlines()
     except OSError:
         return
     for name in listed:
         parts = pathlib.PurePath(name).parts
         # a file of topics/ as we wrote it: a hand-edited list reaches no further
         if len(parts) == 2 and parts[0] == "topics" and (out / name).is_file():
-            (out / name).unlink()
+            try:
+                (out / name).unlink()
+            except OSError as error:
+                raise AnalysisError(f"cannot write into --out {out}: {out / name} of the "
+                                    f"last analysis cannot be removed: {error.strerror}") from None
 
 
-def record_topics(out: pathlib.Path, stems: list[str]) -> None:
-    """List in `out`/WRITTEN the topic CSVs of the bags of `stems`.
+def record_topics(out: pathlib.Path, names: list[str]) -> None:
+    """List in `out`/WRITTEN the topic CSVs `names` (file names in topics/).
+
+    Args:
+        out: the --out folder.
+        names: the CSVs of this call: before the analysis all it may write
+            (an interrupted call leaves no CSV unlisted), after it those it wrote.
 
     Raises:
         OSError: the list cannot be written.
     """
-    names = sorted({f"topics/{p.name}" for stem in stems
-                    for p in (out / "topics").glob(f"{glob.escape(stem)}_*.csv")})
-    (out / WRITTEN).write_text("".join(f"{n}\n" for n in names), encoding="utf-8")
+    (out / WRITTEN).write_text("".join(f"topics/{n}\n" for n in sorted(set(names))),
+                               **LIST_ENCODING)
 
 
 def vehicle_of(args: argparse.Namespace) -> Vehicle:
@@ -436,14 +475,41 @@ def run(args: argparse.Namespace) -> int:
     vehicle = vehicle_of(args)
     bags = expand(args.bags)
     out = output_folder(args.out)
+    held = lock_output(out)
+    try:
+        return analyse_into(out, bags, vehicle, args)
+    finally:
+        os.close(held)
+
+
+def analyse_into(out: pathlib.Path, bags: list[str], vehicle: Vehicle,
+                 args: argparse.Namespace) -> int:
+    """run's work, with `out` held (lock_output); the exit status.
+
+    Args:
+        out: the --out folder, made.
+        bags: the bags, expanded.
+        vehicle: the vehicle of the command line.
+        args: the parsed command line (--time, --max-gap, --jobs).
+
+    Raises:
+        AnalysisError: an output that cannot be written.
+    """
     remove_earlier_topics(out)
     stems, same_names = topic_stems(bags)
+    try:
+        record_topics(out, [topic_csv_name(s, t) for s in stems for t in TOPICS])
+    except OSError as error:
+        raise AnalysisError(f"cannot write into --out {out}: {out / WRITTEN}: "
+                            f"{error.strerror}") from None
     results = analyse_all([(p, args.time, vehicle, args.max_gap, out, s)
                            for p, s in zip(bags, stems, strict=True)], args.jobs)
     if sys.stderr.isatty():
         sys.stderr.write("\r")
     failed = [r for r in results if isinstance(r, str)]
     runs = [r for r in results if not isinstance(r, str)]
+    written = [topic_csv_name(s, t) for r, s in zip(results, stems, strict=True)
+               if not isinstance(r, str) for t in r.bag.topics]
     pairs, ratio_rows, pair_notes = pair_ratios(runs)
     unpaired = unpaired_runs(pairs)
     pair_notes += unpaired
@@ -468,7 +534,7 @@ def run(args: argparse.Namespace) -> int:
         write_table(compared, COMPARISON_KEYS, out / "comparison")
         plots = draw_plots(pairs, vehicle, out / "plots")
         write_json(out / "summary.json", runs, failed, ratio_rows, plots, status)
-        record_topics(out, stems)
+        record_topics(out, written)
     except OSError as error:
         raise AnalysisError(f"cannot write into --out {out}: {error.strerror}") from None
     print(markdown(rows, TABLE_KEYS))

@@ -59,6 +59,16 @@ def write_table(rows: list[dict], keys: Iterable[str], stem: pathlib.Path) -> No
     pathlib.Path(f"{stem}.md").write_text(markdown(rows, keys), encoding="utf-8")
 
 
+def topic_csv_name(stem: str, topic: str) -> str:
+    """The file name of a topic's CSV (write_topics): the stem, then the topic.
+
+    Args:
+        stem: the bag's name, or the name given in its place.
+        topic: the topic, /velDes.
+    """
+    return f"{stem}{topic.replace('/', '_')}.csv"
+
+
 def write_topics(bag: BagData, out: pathlib.Path, stem: str | None = None) -> None:
     """Every topic of the bag as its own CSV: t and the fields.
 
@@ -72,7 +82,7 @@ def write_topics(bag: BagData, out: pathlib.Path, stem: str | None = None) -> No
     """
     out.mkdir(parents=True, exist_ok=True)
     for name, topic in bag.topics.items():
-        path = out / f"{stem or bag.name}{name.replace('/', '_')}.csv"
+        path = out / topic_csv_name(stem or bag.name, name)
         cols = [topic.t] + list(topic.fields.values())
         np.savetxt(path, np.column_stack(cols), delimiter=",", comments="",
                    header=",".join(["t"] + list(topic.fields)), fmt="%.9g")
