@@ -2,6 +2,10 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import threading
+from typing import Any
 
 import pytest
 
@@ -127,3 +131,75 @@ def test_an_integer_no_ros_parameter_can_hold_is_named_before_init_node():
                        "holds integers in [-2147483648, 2147483647] (XML-RPC)")
     assert oversized_int_params(["_n:=-2147483649"]) is not None
     assert oversized_int_params(["_n:=2147483647", "_flag:=true"]) is None
+
+
+@pytest.mark.parametrize("uri, why", [
+    ("foo", ""), ("", ""), ("127.0.0.1:11311", ""), ("http://[::1", " (Invalid IPv6 URL)"),
+    ("http://127.0.0.1:abc", " (Port could not be cast to integer value as 'abc')"),
+    ("http://127.0.0.1:99999", " (Port out of range 0-65535)"), ("http://:11311", ""),
+    ("http://127.0.0.1:0", " (port 0)")])
+def test_a_master_uri_rospy_cannot_use_is_named(uri, why):
+    from fmi_adapter.params import master_uri_problem
+    assert master_uri_problem(uri) == (f"ROS_MASTER_URI {uri!r} is no master's address{why}: "
+                                       "it must be http://HOST:PORT (as http://localhost:11311)")
+
+
+@pytest.mark.parametrize("uri", ["http://localhost:11311", "http://127.0.0.2:5/",
+                                 "https://[::1]:11311", "http://127.0.0.1"])
+def test_a_master_uri_rospy_can_use_passes(uri):
+    from fmi_adapter.params import master_uri_problem
+    assert master_uri_problem(uri) is None
+
+
+def run_engine_sim(uri: str, tmp_path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_HOME=str(tmp_path))
+    return subprocess.run(["rosrun", "as_sim", "engine_sim_node", "_mass:=200"], env=env,
+                          capture_output=True, text=True, timeout=60)
+
+
+@pytest.mark.parametrize("uri", ["foo", "http://[::1", "http://127.0.0.1:abc"])
+def test_a_node_given_an_unparsable_master_uri_says_so_in_one_line(uri, tmp_path):
+    # rospy died in a traceback (AttributeError, http.client.InvalidURL) or
+    # hung (a bad IPv6 host)
+    done = run_engine_sim(uri, tmp_path)
+    assert done.returncode == 1, done.stderr[-800:]
+    assert done.stderr.startswith(f"[FATAL] engine_sim: ROS_MASTER_URI {uri!r} is no master's "
+                                  "address") and done.stderr.count("\n") == 1, done.stderr
+
+
+class MasterThatGoes:
+    """An XML-RPC server that answers a node's start as a master would and
+    stops answering once the node has registered its /rosout publisher."""
+
+    def __init__(self) -> None:
+        from xmlrpc.server import SimpleXMLRPCServer
+        self.server = SimpleXMLRPCServer(("127.0.0.1", 0), logRequests=False, allow_none=True)
+        self.uri = f"http://127.0.0.1:{self.server.server_address[1]}"
+        answers: dict[str, Any] = {"setParam": lambda caller, key, value: [1, "", 0],
+                                   "getParam": lambda caller, key: [-1, "not set", 0],
+                                   "hasParam": lambda caller, key: [1, "", False],
+                                   "searchParam": lambda caller, key: [1, "", key],
+                                   "getParamNames": lambda caller: [1, "", []],
+                                   "registerPublisher": self.registered}
+        for name, answer in answers.items():
+            self.server.register_function(answer, name)
+        threading.Thread(target=self.server.serve_forever, daemon=True).start()
+
+    def registered(self, caller: str, topic: str, kind: str, uri: str) -> list:
+        threading.Thread(target=self.close).start()   # after this answer
+        return [1, "", []]
+
+    def close(self) -> None:
+        self.server.shutdown()
+        self.server.server_close()
+
+
+def test_a_node_whose_master_goes_while_it_starts_says_so_in_one_line(tmp_path):
+    # init_node died in a ROSInitException traceback ("Failed to initialize time")
+    master = MasterThatGoes()
+    done = run_engine_sim(master.uri, tmp_path)
+    assert done.returncode == 1, done.stderr[-800:]
+    assert "Traceback" not in done.stderr, done.stderr
+    assert done.stderr.strip().splitlines()[-1] == (
+        f"[FATAL] engine_sim: the ROS master at {master.uri} stopped answering while the node "
+        "started: start roscore again, or point ROS_MASTER_URI at the one that runs")

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import urllib.parse
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -248,6 +249,26 @@ def oversized_int_params(argv: Sequence[str]) -> str | None:
     return None
 
 
+def master_uri_problem(uri: str) -> str | None:
+    """What makes `uri` (ROS_MASTER_URI, or __master:=) no master's address,
+    or None: rospy would die on it in a traceback, or hang.
+
+    Args:
+        uri: the master's URI as the node got it.
+    """
+    allowed = "it must be http://HOST:PORT (as http://localhost:11311)"
+    try:
+        parts = urllib.parse.urlsplit(uri)
+        port = parts.port
+    except ValueError as error:  # a bad IPv6 host, a port not a number or > 65535
+        return f"ROS_MASTER_URI {uri!r} is no master's address ({error}): {allowed}"
+    if parts.scheme not in ("http", "https") or not parts.hostname:
+        return f"ROS_MASTER_URI {uri!r} is no master's address: {allowed}"
+    if port == 0:
+        return f"ROS_MASTER_URI {uri!r} is no master's address (port 0): {allowed}"
+    return None
+
+
 def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
              errors: tuple[type[BaseException], ...] = (), close: Callable[[Any], Any] | None = None,
              anonymous: bool = False) -> int:
@@ -260,22 +281,36 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
     """
     import sys
 
+    import rosgraph
     import rospy
     too_large = oversized_int_params(sys.argv[1:])
     if too_large:
         # rospy.init_node would die in XML-RPC with an OverflowError traceback
         print(f"[FATAL] {name}: {too_large}", file=sys.stderr)
         return 1
+    uri = rosgraph.get_master_uri()
+    bad_uri = master_uri_problem(uri)
+    if bad_uri:
+        print(f"[FATAL] {name}: {bad_uri}", file=sys.stderr)
+        return 1
+    gone = (f"the ROS master at {uri} stopped answering while the node started: start "
+            "roscore again, or point ROS_MASTER_URI at the one that runs")
     try:
         rospy.init_node(name, anonymous=anonymous, disable_signals=True)
     except OSError as error:
         # init_node sets the _name:=value parameters on the master at once
         # (otherwise it waits for one): none there is a refused connection
-        import rosgraph
-        print(f"[FATAL] {name}: no ROS master answers at {rosgraph.get_master_uri()} "
+        print(f"[FATAL] {name}: no ROS master answers at {uri} "
               f"({error.strerror or error}), and the node sets its _name:=value parameters "
               "there: start roscore, or point ROS_MASTER_URI at the one that runs",
               file=sys.stderr)
+        return 1
+    except rospy.ROSInitException:
+        # a master gone after the node registered: init_node cannot read
+        # /use_sim_time ("Failed to initialize time")
+        if rosgraph.is_master_online(uri):
+            raise
+        print(f"[FATAL] {name}: {gone}", file=sys.stderr)
         return 1
     install_shutdown_signals()
     refused: tuple[type[BaseException], ...] = (ParameterError, *errors)
@@ -286,6 +321,12 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
         return 1
     except rospy.ROSInterruptException:
         return 0
+    except OSError:
+        # the master gone while the node reads its parameters
+        if rosgraph.is_master_online(uri):
+            raise
+        rospy.logfatal("%s: %s", rospy.get_name(), gone)
+        return 1
     try:
         run(node)
     except rospy.ROSException:
