@@ -151,3 +151,46 @@ def test_unpack_folders_of_a_killed_process_are_removed_by_the_next(tmp_path):
         names = {p.name for p in tmp_path.iterdir()}
     assert left[0].name not in names
     assert own.exists() and old_style.exists()
+
+
+def relabelled(version: str | None, tmp_path) -> str:
+    """TransportDelay.fmu with its fmiVersion set to `version` (None: removed)."""
+    import re
+    attribute = "" if version is None else f'fmiVersion="{version}"'
+    return repack(DELAY2, tmp_path / "relabelled.fmu",
+                  edit=lambda text: re.sub(r'fmiVersion="[^"]*"', attribute, text, count=1))
+
+
+NO_STANDARD = ("which no FMI standard uses; FMI 2.0 and 3.0 are supported "
+               '(fmiVersion="2.0", "3.0"; FMI 2.0.x FMUs say "2.0")')
+
+
+@pytest.mark.parametrize("version, message", [
+    (None, ': modelDescription.xml has no fmiVersion attribute; FMI 2.0 and 3.0 are supported '
+           '(fmiVersion="2.0", "3.0")'),
+    ("", f": modelDescription.xml declares fmiVersion '', {NO_STANDARD}"),
+    ("2.0.4", f": modelDescription.xml declares fmiVersion '2.0.4', {NO_STANDARD}"),
+    ("2", f": modelDescription.xml declares fmiVersion '2', {NO_STANDARD}"),
+    (" 1.0", f": modelDescription.xml declares fmiVersion ' 1.0', {NO_STANDARD}"),
+    ("3.0-beta", " is an FMI 3.0-beta FMU, a pre-release of FMI 3.0 (its description differs "
+                 "from the standard's); FMI 2.0 and 3.0 are supported"),
+    ("4.0", " is an FMI 4.0 FMU; FMI 2.0 and 3.0 are supported")])
+def test_an_fmi_version_no_standard_runs_here_is_named(version, message, tmp_path):
+    # fmpy's words were "'NoneType' object has no attribute 'startswith'",
+    # "Unsupported FMI version: 2.0.4", "'ScalarVariable'" (3.0-beta)
+    path = relabelled(version, tmp_path)
+    with pytest.raises(FMUFileError) as caught:
+        FMIAdapter(path)
+    assert str(caught.value) == path + message
+
+
+@pytest.mark.parametrize("prefix, encoding", [(b"\xef\xbb\xbf", "utf-8"), (b"", "utf-16"),
+                                              (b"", "iso-8859-1")])
+def test_a_description_with_a_bom_or_another_encoding_loads(prefix, encoding, tmp_path):
+    import re
+    with zipfile.ZipFile(DELAY2) as archive:
+        text = archive.read("modelDescription.xml").decode()
+    text = re.sub(r"<\?xml[^>]*\?>", f'<?xml version="1.0" encoding="{encoding}"?>', text)
+    path = repack(DELAY2, tmp_path / "encoded.fmu", drop_prefix="modelDescription.xml",
+                  extra={"modelDescription.xml": prefix + text.encode(encoding)})
+    assert FMIAdapter(path).model_description.fmiVersion == "2.0"

@@ -4,6 +4,7 @@ the interface to run and the folder it is unpacked into.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import tempfile
 import warnings
@@ -62,23 +63,45 @@ def read_model_description(path: str) -> ModelDescription:
         raise FMUFileError(f"{path}: modelDescription.xml cannot be read: {error}") from error
 
 
-def declared_version(path: str) -> str | None:
+NO_VERSION = object()  # declared_version: a root element without fmiVersion
+
+
+def declared_version(path: str) -> str | object | None:
     """The fmiVersion attribute of the root element of `path`'s
-    modelDescription.xml; None if it cannot be read (the full parse says why)."""
+    modelDescription.xml (NO_VERSION where the element has none); None if it
+    cannot be read (the full parse says why)."""
     import xml.etree.ElementTree as ElementTree
     try:
         with zipfile.ZipFile(path) as archive, archive.open("modelDescription.xml") as xml:
             for _, element in ElementTree.iterparse(xml, events=("start",)):
-                return element.get("fmiVersion")
+                return element.get("fmiVersion", NO_VERSION)
     except (OSError, KeyError, zipfile.BadZipFile, ElementTree.ParseError):
         pass
     return None
 
 
-def _check_version(path: str, version: str | None) -> None:
-    major = (version or "").split(".")[0]
-    if version and major not in ("2", "3"):
-        raise FMUFileError(f"{path} is an FMI {version} FMU; FMI 2.0 and 3.0 are supported")
+SUPPORTED = "FMI 2.0 and 3.0 are supported"
+
+
+def _check_version(path: str, version: str | object | None) -> None:
+    """Refuse an fmiVersion other than FMI 2.0's "2.0" and FMI 3's "3.N"
+    (fmpy reads any other as an FMU it cannot run, or fails in its parse
+    with a message that does not say why). None: not read, left to fmpy."""
+    if version is NO_VERSION:
+        raise FMUFileError(f"{path}: modelDescription.xml has no fmiVersion attribute; "
+                           f"{SUPPORTED} (fmiVersion=\"2.0\", \"3.0\")")
+    if not isinstance(version, str):
+        return
+    if version == "2.0" or re.fullmatch(r"3\.\d+(\.\d+)?", version):
+        return
+    if re.fullmatch(r"\d+(\.\d+)*", version) and version.split(".")[0] not in ("2", "3"):
+        raise FMUFileError(f"{path} is an FMI {version} FMU; {SUPPORTED}")
+    if re.fullmatch(r"3\.\d+(\.\d+)?-.+", version):
+        raise FMUFileError(f"{path} is an FMI {version} FMU, a pre-release of FMI 3.0 "
+                           f"(its description differs from the standard's); {SUPPORTED}")
+    raise FMUFileError(f"{path}: modelDescription.xml declares fmiVersion {version!r}, "
+                       f"which no FMI standard uses; {SUPPORTED} (fmiVersion=\"2.0\", "
+                       "\"3.0\"; FMI 2.0.x FMUs say \"2.0\")")
 
 
 UNPACK_PREFIX = "fmi_adapter_"
