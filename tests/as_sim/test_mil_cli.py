@@ -73,8 +73,14 @@ USAGE = 2
 @pytest.mark.parametrize("argv, words", [
     (["--seed", "-1"], "argument --seed: -1 is invalid: it must be an integer >= 0"),
     (["--seed", "abc"], "argument --seed: 'abc' is not an integer >= 0"),
-    (["--mass", "0"], r"argument --mass: '0' is invalid: it must be a number in (0, 2000] kg"),
-    (["--mass", "nan"], "argument --mass: 'nan' is invalid"),
+    (["--mass", "0"], r"argument --mass: 0 is invalid: it must be a number in (0, 2000] kg"),
+    (["--mass", "nan"], "argument --mass: nan is invalid: it must be a number in (0, 2000] kg"),
+    (["--mass", "abc"], "argument --mass: 'abc' is not a number in (0, 2000] kg"),
+    (["--mass", "1e400"], "argument --mass: 1e400 is invalid: it must be a number in (0, 2000]"),
+    (["--direction", "0"], "argument --direction: 0 is invalid: it must be -1 (CW) or 1 (CCW)"),
+    (["--direction", "1.0"], "argument --direction: '1.0' is not -1 (CW) or 1 (CCW)"),
+    (["--duration", "1e308"], ("--duration 1e+308 s at the step h = 0.001 s is more than 1e308 "
+                               "steps: a run records every step")),
     (["--duration", "-1"], "argument --duration: -1 is invalid: it must be a number of seconds"),
     (["--duration", "1e9"], "--duration 1e+09 s at the step h = 0.001 s is 1000000000000 steps"),
     (["--set", "x_G=1.5"], ("argument --set: plant parameters x_G = 1.5, y_G = 0 m: the centre "

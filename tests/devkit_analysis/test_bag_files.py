@@ -186,12 +186,17 @@ def status_of(argv: list[str]) -> int:
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--gear", "0"], "--gear 0.0: it must be a finite number > 0"),
-    (["--gear", "-20"], "--gear -20.0: it must be a finite number > 0"),
-    (["--wheel-radius", "nan"], "--wheel-radius nan: it must be a finite number > 0"),
-    (["--gauge", "inf"], "--gauge inf: it must be a finite number > 0"),
-    (["--torque-per-ampere", "0"], "--torque-per-ampere 0.0: it must be a finite number > 0"),
-    (["--gear", "abc"], "argument --gear: invalid float value: 'abc' (see analyze_bags --help)"),
+    (["--gear", "0"], "argument --gear: 0 is invalid: it must be a finite number > 0"),
+    (["--gear", "-20"], "argument --gear: -20 is invalid: it must be a finite number > 0"),
+    (["--wheel-radius", "nan"], "argument --wheel-radius: nan is invalid: it must be a finite "
+                                "number > 0"),
+    (["--gauge", "inf"], "argument --gauge: inf is invalid: it must be a finite number > 0"),
+    (["--torque-limit", "1e400"], "argument --torque-limit: 1e400 is invalid: it must be a "
+                                  "finite number > 0"),
+    (["--torque-per-ampere", "-0"], "argument --torque-per-ampere: -0 is invalid: it must be a "
+                                    "finite number > 0"),
+    (["--gear", "abc"], "argument --gear: 'abc' is not a finite number > 0"),
+    (["--gear", "0x10"], "argument --gear: '0x10' is not a finite number > 0"),
     (["--jobs", "0"], "argument --jobs: 0 is invalid: it must be a whole number >= 1 (see "
                      "analyze_bags --help)"),
     (["--jobs", "two"], "argument --jobs: 'two' is not a whole number >= 1 (see analyze_bags "
@@ -207,6 +212,8 @@ def status_of(argv: list[str]) -> int:
 ])
 def test_bad_options_are_one_line_and_exit_2(tmp_path, good, capsys, argv, message):
     status = status_of([good, "--out", str(tmp_path / "o"), *argv])
+    if "(see analyze_bags --help)" not in message:
+        message += " (see analyze_bags --help)"
     assert status == 2 and capsys.readouterr().err == f"analyze_bags: {message}\n"
     assert not (tmp_path / "o").exists()       # refused before anything is written
 

@@ -34,3 +34,4 @@ def number(check: Callable[[Any], bool], allowed: str, kind: type = float) -> Ca
 
 
 positive = number(lambda v: math.isfinite(v) and v > 0.0, "a finite number > 0")
+seed = number(lambda s: s >= 0, "an integer >= 0", int)  # a random seed

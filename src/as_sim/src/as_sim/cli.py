@@ -14,7 +14,7 @@ import sys
 from collections.abc import Callable
 from typing import Any, NoReturn
 
-from as_core.argtypes import number
+from as_core.argtypes import number, seed
 from as_core.profiles import SCENARIOS, ProfileError, scenario
 
 from .errors import AsSimError
@@ -33,14 +33,17 @@ class Parser(argparse.ArgumentParser):
 
 
 def mass(text: str) -> float:
-    """`--mass`: a mass the plant accepts (argparse type)."""
+    """`--mass`: a mass the plant accepts (argparse type, in as_core.argtypes' words)."""
     from fmi_adapter.params import ParameterError, check_value
     spec = plant_spec("m")
-    try:
-        return check_value(spec, float(text))
-    except (ValueError, ParameterError):
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: it must be {spec.allowed()}") \
-            from None
+
+    def accepted(value: float) -> bool:
+        try:
+            check_value(spec, value)
+        except ParameterError:
+            return False
+        return True
+    return number(accepted, spec.allowed())(text)
 
 
 def output(kind: str) -> Callable[[str], str]:
@@ -76,7 +79,8 @@ def parser() -> argparse.ArgumentParser:
         epilog=f"plant parameters for --set (SI units; the plant step is h): {names}")
     p.add_argument("--scenario", default="S_TURN", type=str.upper, choices=tuple(SCENARIOS),
                    help=f"one of {', '.join(SCENARIOS)}")
-    p.add_argument("--direction", type=int, choices=(-1, 1), help="S_TURN: -1 CW, +1 CCW")
+    p.add_argument("--direction", type=number(lambda d: d in (-1, 1), "-1 (CW) or 1 (CCW)", int),
+                   help="S_TURN: -1 CW, +1 CCW")
     p.add_argument("--mass", type=mass, default=250.0,
                    help=f"total mass, kg ({plant_spec('m').allowed()})")
     p.add_argument("--filter", choices=FILTERS, default="off",
@@ -89,7 +93,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--filter-set", action="append", default=[], metavar="NAME=VALUE",
                    help="a Path Filter parameter on top of the filter's settings (repeatable; "
                         "path_filter_node's parameters, e.g. torque_share=0.3)")
-    p.add_argument("--seed", type=number(lambda s: s >= 0, "an integer >= 0", int),
+    p.add_argument("--seed", type=seed,
                    default=1, help="seed of the micro-slip noise")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a plant parameter (repeatable)")

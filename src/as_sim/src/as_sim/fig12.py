@@ -19,9 +19,10 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
+from as_core.argtypes import seed
 from as_core.profiles import scenario
 
-from .cli import Parser, mass, number, output, plant_params, run_command
+from .cli import Parser, mass, output, plant_params, run_command
 from .compliance import Oscillation, current_oscillation, decay, yaw_mode
 from .mil import FILTERS, MilRun, run_mil, write_json, written_atomically
 from .params import PlantParams
@@ -149,7 +150,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--filter", choices=[f for f in FILTERS if f != "off"], default="reference",
                    help="the Path Filter of the filtered runs")
     p.add_argument("--fmu", help="the Path Filter FMU for --filter fmu (default: the built one)")
-    p.add_argument("--seed", type=number(lambda s: s >= 0, "an integer >= 0", int), default=1)
+    p.add_argument("--seed", type=seed, default=1)
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="a plant parameter of the compliant model (repeatable)")
     p.add_argument("--rigid-set", action="append", default=[], metavar="NAME=VALUE",

@@ -332,12 +332,13 @@ def check_duration(duration: float, h: float) -> int:
         raise MilError(f"--duration {duration!r} is not a number of seconds") from None
     if not (math.isfinite(duration) and duration > 0.0):
         raise MilError(f"--duration {duration:g} s is invalid: it must be a number > 0 s")
-    n = round(duration / h)
-    if n < 1 or n > MAX_STEPS:
-        raise MilError(f"--duration {duration:g} s at the step h = {h:g} s is {n} steps: a run "
+    steps = duration / h  # inf for a duration near the largest float
+    if not (math.isfinite(steps) and 1 <= round(steps) <= MAX_STEPS):
+        shown = round(steps) if math.isfinite(steps) else "more than 1e308"
+        raise MilError(f"--duration {duration:g} s at the step h = {h:g} s is {shown} steps: a run "
                        f"records every step and must have 1 to {MAX_STEPS} "
                        f"(at most {MAX_STEPS * h:g} s at this h)")
-    return n
+    return round(steps)
 
 
 class _Progress:

@@ -29,6 +29,7 @@ transfer time, then the lowest effort.
 """
 from __future__ import annotations
 
+import argparse
 import concurrent.futures as cf
 import contextlib
 import csv
@@ -104,8 +105,14 @@ def tunable(filter: str) -> list[str]:
             if p.kind is float and p.name != "phi_hat_init" and p.name not in unused]
 
 
-def numbers(text: str, what: str, kind: type = float) -> list[Any]:
-    """A comma-separated list of numbers (`kind`), none twice.
+def numbers(text: str, what: str, kind: Callable[[str], Any] = float) -> list[Any]:
+    """A comma-separated list of numbers, none twice.
+
+    Args:
+        text: the list.
+        what: the option, for the messages.
+        kind: float, int, or an argparse type of as_core.argtypes (whose words
+            the messages then are).
 
     Raises:
         StudyError: an empty list or item, a non-number, a value listed twice (naming `what`).
@@ -120,6 +127,8 @@ def numbers(text: str, what: str, kind: type = float) -> list[Any]:
                              "commas")
         try:
             value = kind(item)
+        except argparse.ArgumentTypeError as error:
+            raise StudyError(f"{what}: {error}") from None
         except ValueError:
             noun = "an integer" if kind is int else "a number"
             raise StudyError(f"{what}: {item!r} is not {noun}") from None

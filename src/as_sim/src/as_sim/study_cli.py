@@ -20,6 +20,7 @@ import argparse
 import os
 import sys
 
+from as_core.argtypes import seed
 from as_core.profiles import SCENARIOS
 
 from .cli import Parser, mass, number, run_command
@@ -83,13 +84,8 @@ def _main(argv: list[str] | None) -> int:
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         p.error(f"argument --out: {args.out} is a file; give a folder")
     try:
-        masses = numbers(args.mass, "--mass")
-        for m in masses:
-            mass(f"{m:g}")
-        seeds = numbers(args.seed, "--seed", int)
-        bad = [s for s in seeds if s < 0]
-        if bad:
-            raise StudyError(f"--seed: {bad[0]} is invalid: a seed is an integer >= 0")
+        masses = numbers(args.mass, "argument --mass", mass)
+        seeds = numbers(args.seed, "argument --seed", seed)
         if args.dask is not None:
             check_dask_address(args.dask)
             if "--workers" in (argv if argv is not None else sys.argv[1:]):
@@ -101,8 +97,6 @@ def _main(argv: list[str] | None) -> int:
                          workers=args.workers, dask=args.dask,
                          progress=args.progress or sys.stderr.isatty())
         spec.check()
-    except argparse.ArgumentTypeError as error:
-        p.error(f"argument --mass: {error}")
     except StudyError as error:
         p.error(str(error))
     outcome = run_study(spec)

@@ -97,12 +97,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--max-gap", type=positive, default=MAX_GAP,
                    help=f"s: a needed topic silent for longer inside a segment makes it "
                         f"incomplete (default {MAX_GAP:g})")
-    p.add_argument("--gear", type=float, default=d.gear, help="motor to wheel gear ratio")
-    p.add_argument("--wheel-radius", type=float, default=d.wheel_radius, help="m")
-    p.add_argument("--gauge", type=float, default=d.gauge, help="m")
-    p.add_argument("--torque-limit", type=float, default=d.torque_limit,
+    p.add_argument("--gear", type=positive, default=d.gear, help="motor to wheel gear ratio")
+    p.add_argument("--wheel-radius", type=positive, default=d.wheel_radius, help="m")
+    p.add_argument("--gauge", type=positive, default=d.gauge, help="m")
+    p.add_argument("--torque-limit", type=positive, default=d.torque_limit,
                    help="N m at the wheel")
-    p.add_argument("--torque-per-ampere", type=float, default=d.torque_per_ampere,
+    p.add_argument("--torque-per-ampere", type=positive, default=d.torque_per_ampere,
                    help="N m at the wheel per motor ampere (the current limit of Fig. 12)")
     return p
 
