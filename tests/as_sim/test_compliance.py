@@ -277,13 +277,18 @@ def test_fig12_command_writes_the_plot_and_the_numbers(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, words", [
     (["--set", "k_drive=-1"], "argument --set: plant parameter k_drive = -1 is invalid"),
-    (["--rigid-set", "nosuch=1"], "argument --set: unknown plant parameter 'nosuch'"),
+    (["--rigid-set", "nosuch=1"], "argument --rigid-set: unknown plant parameter 'nosuch'"),
+    (["--rigid-set", "m=250"], "argument --rigid-set: m=250: the mass is --mass, not a "
+                               "--rigid-set item"),
+    (["--set", "m=250"], "argument --set: m=250: the mass is --mass, not a --set item"),
     (["--mass", "0"], "argument --mass: 0 is invalid: it must be a number in (0, 2000] kg"),
     (["--mass", "1e400"], "argument --mass: 1e400 is invalid: it must be a number in (0, 2000]"),
     (["--seed", "-1"], "argument --seed: -1 is invalid: it must be an integer >= 0"),
     (["--seed", "0x10"], "argument --seed: '0x10' is not an integer >= 0"),
     (["--filter", "off"], "argument --filter: invalid choice: 'off'"),
-    (["--set", "compliance=0"], "fig12 sets compliance itself"),
+    (["--set", "compliance=0"], "argument --set: 'compliance=0': fig12 sets compliance itself"),
+    (["--rigid-set", "compliance=1"], "argument --rigid-set: 'compliance=1': fig12 sets "
+                                      "compliance itself"),
     (["--plot", "/no/such/dir/f.png"], "argument --plot: the folder /no/such/dir does not exist"),
 ])
 def test_fig12_usage_errors_are_one_line(argv, words, capsys):

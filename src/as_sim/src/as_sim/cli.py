@@ -108,17 +108,17 @@ def parser() -> argparse.ArgumentParser:
 
 
 def plant_params(p: argparse.ArgumentParser, mass: float, items: list[str],
-                 **fixed: Any) -> PlantParams:
-    """The plant parameters of `--mass` and the `--set NAME=VALUE` items (then
-    `fixed`), or a usage error naming --set (`p.error` exits)."""
-    values = name_values(p, "--set", items)
+                 option: str = "--set", **fixed: Any) -> PlantParams:
+    """The plant parameters of `--mass` and the `option` NAME=VALUE items
+    (then `fixed`), or a usage error naming `option` (`p.error` exits)."""
+    values = name_values(p, option, items)
     if "m" in values:  # two ways to one number: one of them would be dropped unsaid
-        p.error(f"argument --set: m={values['m']}: the mass is --mass, not a --set item")
+        p.error(f"argument {option}: m={values['m']}: the mass is --mass, not a {option} item")
     overrides: dict[str, Any] = {"m": mass, **values, **fixed}
     try:
         return PlantParams().with_overrides(**overrides)
     except AsSimError as error:
-        p.error(f"argument --set: {error}")
+        p.error(f"argument {option}: {error}")
 
 
 def name_values(p: argparse.ArgumentParser, option: str, items: list[str]) -> dict[str, str]:

@@ -168,11 +168,12 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     p = parser()
     args = p.parse_args(argv)
-    for item in args.set + args.rigid_set:
-        if item.partition("=")[0].strip() == "compliance":
-            p.error(f"argument --set: {item!r}: fig12 sets compliance itself (0 for the rigid "
-                    "model, 1 for the compliant one)")
-    rigid = plant_params(p, args.mass, args.rigid_set, compliance=0)
+    for option, items in (("--set", args.set), ("--rigid-set", args.rigid_set)):
+        for item in items:
+            if item.partition("=")[0].strip() == "compliance":
+                p.error(f"argument {option}: {item!r}: fig12 sets compliance itself (0 for the "
+                        "rigid model, 1 for the compliant one)")
+    rigid = plant_params(p, args.mass, args.rigid_set, "--rigid-set", compliance=0)
     compliant = plant_params(p, args.mass, args.rigid_set + args.set, compliance=1)
     changed = {f: getattr(compliant, f) for f in PlantParams.names()
                if getattr(compliant, f) != getattr(rigid, f)}
