@@ -268,10 +268,34 @@ def launch_node_names(path: str) -> list[str]:
     return names
 
 
+def launched_elsewhere(master: Any) -> set[str]:
+    """The global names of the nodes that the launches on `master` (those
+    whose roslaunch still answers, listed in /roslaunch/uris) have started,
+    registered or not yet."""
+    import xmlrpc.client
+    try:
+        launches = master.getParam("/roslaunch/uris")
+    except Exception:  # rosgraph.MasterError: no launch there
+        return set()
+    names: set[str] = set()
+    for launch_uri in launches.values() if isinstance(launches, dict) else ():
+        try:
+            with _socket_timeout(2.0):
+                answer: Any = xmlrpc.client.ServerProxy(launch_uri).get_node_names()
+            code, _, processes = answer
+        except Exception:  # a launch gone without a trace but its parameter
+            continue
+        if code == 1:
+            # roslaunch names a process NAME-N, NAME its node's name without the leading /
+            names.update("/" + process.rsplit("-", 1)[0] for process in processes)
+    return names
+
+
 def running_nodes(uri: str, names: list[str]) -> list[str]:
     """Which of `names` are registered on the master at `uri` by a node that
-    still answers (a registration left by a killed node does not count);
-    each as 'NAME (pid N)'. Empty when no master runs there."""
+    still answers (a registration left by a killed node does not count),
+    each as 'NAME (pid N)', or started by a launch on it that still runs.
+    Empty when no master runs there."""
     import xmlrpc.client
 
     import rosgraph
@@ -279,10 +303,13 @@ def running_nodes(uri: str, names: list[str]) -> list[str]:
         return []
     master = rosgraph.Master("/run_launch", master_uri=uri)
     found = []
+    started = launched_elsewhere(master)
     for name in names:
         try:
             node_uri = master.lookupNode(name)
         except Exception:  # rosgraph.MasterError: not registered
+            if name in started:
+                found.append(f"{name} (starting)")
             continue
         try:
             proxy = xmlrpc.client.ServerProxy(node_uri)
@@ -293,6 +320,40 @@ def running_nodes(uri: str, names: list[str]) -> list[str]:
             continue
         found.append(f"{name} (pid {pid})" if code == 1 else name)
     return found
+
+
+class StartLock:
+    """Held by the one run_launch that starts a launch on a master port: two
+    that start at once would both start a master on it, and the one whose
+    master lost would end the other's launch with its own (killing the
+    master it started). An abstract Unix socket: the kernel lets go of it
+    when the process ends, however it ends."""
+
+    def __init__(self, uri: str):
+        import socket
+        port = urllib.parse.urlsplit(uri).port or 11311
+        self.address = f"\0run_launch master port {port}"
+        self.socket = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+
+    def acquire(self, timeout: float) -> bool:
+        """Take it, waiting up to `timeout` s for another run_launch's start;
+        whether it was taken."""
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                self.socket.bind(self.address)
+                return True
+            except OSError:  # EADDRINUSE: another run_launch starts
+                if time.monotonic() >= deadline:
+                    return False
+                time.sleep(0.1)
+
+    def release(self) -> None:
+        """Let the next run_launch start."""
+        self.socket.close()
+
+
+START_WAIT = 120.0  # s a launch waits for another one's start on its master port
 
 
 class _socket_timeout:
@@ -309,6 +370,26 @@ class _socket_timeout:
     def __exit__(self, *exc: object) -> None:
         import socket
         socket.setdefaulttimeout(self.before)
+
+
+def not_started(error: Exception, uri: str) -> str:
+    """What roslaunch's error at start says, in a line: devkit.launch's checks
+    have printed their line already; the rest of the message says what
+    roslaunch could not run.
+
+    Args:
+        error: roslaunch's RLException (or ValueError).
+        uri: the master the launch talks to.
+    """
+    text = str(error).strip() or repr(error)
+    if "run_id on parameter server does not match" in text:
+        # two launches started a master on one port at once: the other one's
+        # master won, and its run_id is on the parameter server
+        return (f"another launch started a master on {uri} at the same time (its run_id is "
+                "on the parameter server); wait for it to end, or give this one a master of "
+                "its own (-p PORT)")
+    text = re.sub(r"command \[\[.*?\]\] returned", "the command returned", text, flags=re.S)
+    return text.split("\n\nParam xml is", 1)[0].strip()  # the tag, again
 
 
 def parse(argv: list[str]) -> argparse.Namespace:
@@ -404,10 +485,19 @@ def launch(args: argparse.Namespace, got_signal: list[int]) -> int:
     roslaunch.pmon.rl_signal = note_signal
     roslaunch.nodeprocess.subprocess = NodesDieWithUs()
 
+    # one launch at a time starts on a master port (StartLock); after the
+    # other's start, its nodes are on the master or in its roslaunch
+    start_lock = StartLock(uri)
+    if not start_lock.acquire(START_WAIT):
+        print(f"run_launch: {args.launch} was not started: another launch has been starting "
+              f"on {uri} for {START_WAIT:g} s; stop it, or give this one a master of its own "
+              "(-p PORT)", file=sys.stderr)
+        return 1
     # two launches on one master would share node names: the later one's
     # nodes would replace the earlier one's, and both runs be spoiled
     clash = running_nodes(uri, launch_node_names(args.launch))
     if clash:
+        start_lock.release()
         print(f"run_launch: {args.launch} was not started: {', '.join(clash)} already "
               f"running on {uri} (another launch?); stop it, or give this one a master of "
               "its own (-p PORT)", file=sys.stderr)
@@ -433,16 +523,12 @@ def launch(args: argparse.Namespace, got_signal: list[int]) -> int:
                 parent.start()
             finally:
                 starting.clear()
+                start_lock.release()
         except (roslaunch.core.RLException, ValueError) as error:
             if got_signal:  # interrupted while it loaded: the checks' end is no fault
                 return 128 + got_signal[0]
-            # devkit.launch's checks have printed their line already; the
-            # rest of roslaunch's message says what it could not run
-            text = str(error).strip() or repr(error)
-            text = re.sub(r"command \[\[.*?\]\] returned", "the command returned", text,
-                          flags=re.S)
-            text = text.split("\n\nParam xml is", 1)[0].strip()  # the tag, again
-            print(f"run_launch: {args.launch} was not started: {text}", file=sys.stderr)
+            print(f"run_launch: {args.launch} was not started: {not_started(error, uri)}",
+                  file=sys.stderr)
             return 1
         while parent.runner.spin_once() and not got_signal:
             if watch.stop_at is not None and time.monotonic() >= watch.stop_at:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import glob
 import os
+import signal
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -66,3 +68,33 @@ def test_the_bag_has_the_topics_at_their_rates(turn_bags, topic):
     rate = (len(t) - 1) / (t[-1] - t[0])
     assert rate == pytest.approx(100.0, rel=0.1), f"{topic}: {rate:.1f} Hz"
     assert t[-1] - t[0] >= 13.0 - 0.5
+
+
+def test_two_launches_started_at_once_on_one_port_leave_one_run_whole(tmp_path):
+    # both saw no master and started one: the launch whose master lost ended
+    # with a run_id message and took the winning master, the other launch's,
+    # down with it, leaving that one waiting for a master for ever
+    port = free_port()
+    runs = []
+    for i in range(2):
+        home = tmp_path / f"launch{i}"
+        env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1",
+                   ROS_HOSTNAME="127.0.0.1", ROS_HOME=str(home / "ros_home"))
+        argv = [sys.executable, str(ROOT / "scripts/run_launch.py"), "--done-by",
+                "manual_input", "-p", str(port), str(ROOT / "launch/devkit.launch"),
+                "profile:=S_TURN", f"bag_dir:={home / 'bags'}"]
+        runs.append((subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.PIPE, text=True), home))
+    ended = []
+    for process, home in runs:
+        try:
+            _, err = process.communicate(timeout=240)
+        except subprocess.TimeoutExpired:
+            process.send_signal(signal.SIGINT)
+            _, err = process.communicate(timeout=60)
+        ended.append((process.returncode, err, glob.glob(str(home / "bags/*.bag"))))
+    ended.sort(key=lambda e: e[0])
+    (ok, _, bags), (refused, err, none) = ended
+    assert ok == 0 and len(bags) == 1, ended
+    assert refused == 1 and not none, ended
+    assert "already running on" in err and "/engine_sim" in err, err

@@ -254,3 +254,24 @@ def test_run_launch_words_a_bad_number_as_the_other_tools_do(option, words, caps
     with pytest.raises(SystemExit):
         run_launch.parse([*option, str(ROOT / "launch/devkit.launch")])
     assert words in capsys.readouterr().err
+
+
+def test_a_launch_whose_master_another_launch_started_at_once_says_so():
+    # two run_launch on one port at the same instant: both start a master,
+    # the other's wins, and roslaunch's words were only about run_ids
+    error = RuntimeError(
+        "run_id on parameter server does not match declared run_id: "
+        "b11a1cea-f9e5-11f1-a50c-02fc00000001 vs b11e2c7c-f9e5-11f1-8c34-02fc00000001")
+    assert run_launch.not_started(error, "http://127.0.0.1:43683") == (
+        "another launch started a master on http://127.0.0.1:43683 at the same time (its run_id "
+        "is on the parameter server); wait for it to end, or give this one a master of its own "
+        "(-p PORT)")
+
+
+def test_a_command_that_failed_while_the_file_loaded_is_named_without_its_tag():
+    error = RuntimeError("Invalid <param> tag: Cannot load command parameter [run]: command "
+                         "[['setsid', 'x',\n 'y']] returned with code [1]. \n\nParam xml is "
+                         "<param command=\"...\"/>")
+    assert run_launch.not_started(error, "http://127.0.0.1:1") == (
+        "Invalid <param> tag: Cannot load command parameter [run]: the command returned with "
+        "code [1].")
