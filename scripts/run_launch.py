@@ -102,12 +102,16 @@ class Ending:
     exit_code: int | None
     required: bool
     after: float  # wall seconds since the launch started
+    respawn: bool = False  # roslaunch starts the node again
 
     def failed(self, done_by: str | None = None) -> bool:
         """Whether this end makes the run a failure: any end but a status-0
-        end of the node that ends the run (`done_by`; any required one if None)."""
+        end of the node that ends the run (`done_by`; any required one if
+        None) or of a node that roslaunch respawns."""
         if self.exit_code != 0:
             return True
+        if self.respawn:
+            return False
         if done_by is None:
             return not self.required
         # roslaunch names its processes NAME-N
@@ -131,14 +135,17 @@ class RunWatch:
     stop_at: float | None = None
     lock: threading.Lock = field(default_factory=threading.Lock)
 
-    def ended(self, name: str, exit_code: int | None, required: bool, grace: float) -> None:
+    def ended(self, name: str, exit_code: int | None, required: bool, grace: float,
+              respawn: bool = False) -> None:
         """Note a node that ended on its own (any thread); a failed one that
-        is not required schedules the launch's stop `grace` s later."""
+        is neither required nor respawned schedules the launch's stop `grace` s
+        later (a respawned one runs again: its failure is in the exit status)."""
         now = time.monotonic()
         with self.lock:
-            ending = Ending(name, exit_code, required, now - self.started)
+            ending = Ending(name, exit_code, required, now - self.started, respawn)
             self.endings.append(ending)
-            if ending.failed(self.done_by) and not ending.required and self.stop_at is None:
+            if ending.failed(self.done_by) and not (ending.required or ending.respawn) \
+                    and self.stop_at is None:
                 self.stop_at = now + grace
 
     def failures(self) -> list[Ending]:
@@ -512,7 +519,7 @@ def launch(args: argparse.Namespace, got_signal: list[int]) -> int:
             # called before roslaunch forgets the process: its spec is still there
             process = parent.runner.pm.get_process(process_name) if parent.runner else None
             watch.ended(process_name, exit_code, bool(process and process.required),
-                        args.grace)
+                        args.grace, bool(process and process.respawn))
 
     parent = roslaunch.parent.ROSLaunchParent(
         uuid, [(os.path.abspath(args.launch), args.args)], port=args.port,

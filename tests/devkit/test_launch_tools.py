@@ -111,6 +111,19 @@ def test_a_node_that_is_not_required_stops_the_launch_after_the_grace():
     assert watch(("engine_sim-4", 1, True)).stop_at is None   # roslaunch stops it at once
 
 
+def test_a_respawned_node_neither_stops_the_launch_nor_fails_it_when_it_ends_well():
+    # roslaunch starts it again: its end was taken for a node lost, and the
+    # launch stopped after the grace
+    w = run_launch.RunWatch(done_by="manual_input")
+    w.ended("heartbeat-6", 0, False, grace=3.0, respawn=True)
+    w.ended("heartbeat-6", 0, False, grace=3.0, respawn=True)
+    assert w.stop_at is None and run_launch.exit_status(w, None) == 0
+    w.ended("heartbeat-6", 1, False, grace=3.0, respawn=True)   # a crash: respawned too
+    assert w.stop_at is None and run_launch.exit_status(w, None) == 1
+    assert [e.describe() for e in w.failures()] == [
+        f"node heartbeat-6 exited with status 1 after {w.endings[-1].after:.1f} s"]
+
+
 def test_without_done_by_any_required_node_ending_well_is_success():
     assert run_launch.exit_status(watch(("record-5", 0, True), done_by=None), None) == 0
     assert run_launch.exit_status(watch(("PathFilter-3", 0, False), done_by=None), None) == 1
