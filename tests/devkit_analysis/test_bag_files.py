@@ -452,3 +452,15 @@ def test_a_listed_csv_that_cannot_be_removed_is_named(tmp_path, capsys, monkeypa
     err = capsys.readouterr().err
     assert err.startswith(f"analyze_bags: cannot write into --out {out}: {out}/topics/") and \
         err.endswith(".csv of the last analysis cannot be removed: Permission denied\n"), err
+
+
+def test_an_out_on_a_file_system_without_locks_is_written_all_the_same(tmp_path, capsys,
+                                                                        monkeypatch):
+    from devkit_analysis import cli
+
+    def no_locks(fd, operation):
+        raise OSError(37, "No locks available")
+    monkeypatch.setattr(cli.fcntl, "flock", no_locks)
+    off, out = analysed_once(tmp_path)
+    assert (out / "summary.md").is_file()
+    capsys.readouterr()

@@ -185,13 +185,18 @@ def lock_output(out: pathlib.Path) -> int:
     Raises:
         UsageError: another analyze_bags writes into `out`.
     """
-    fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError as error:
+        raise UsageError(f"--out {out}: cannot be read: {error.strerror}") from None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
         os.close(fd)
         raise UsageError(f"--out {out}: another analyze_bags is writing into it; wait for "
                          "its end, or give another --out") from None
+    except OSError:  # a file system without locks (some network ones): go on unguarded
+        pass
     return fd
 
 
