@@ -416,6 +416,10 @@ def parse(argv: list[str]) -> argparse.Namespace:
         p.error(f"launch arguments are name:=value, got {' '.join(bad)}")
     if args.done_by is not None and not re.fullmatch(r"[A-Za-z_][\w/]*", args.done_by):
         p.error(f"--done-by {args.done_by!r} is not a node name")
+    from fmi_adapter.params import master_uri_problem
+    bad_uri = master_uri_problem(os.environ.get("ROS_MASTER_URI", "http://localhost:11311"))
+    if bad_uri:  # rosgraph would die on it in a traceback
+        p.error(bad_uri)
     if not os.path.isfile(args.launch):
         p.error(f"launch file {args.launch} does not exist")
     try:

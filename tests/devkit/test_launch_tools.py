@@ -192,6 +192,18 @@ def test_a_bad_option_is_a_usage_error(option, capsys):
     assert option[0] in err and option[1] in err, err
 
 
+@pytest.mark.parametrize("uri", ["foo", "http://[::1", "http://127.0.0.1:abc"])
+def test_a_master_uri_rosgraph_cannot_use_is_a_usage_error(uri, capsys, monkeypatch):
+    # rosgraph died on it in a ValueError traceback
+    monkeypatch.setenv("ROS_MASTER_URI", uri)
+    with pytest.raises(SystemExit) as done:
+        run_launch.parse(["-p", "11311", str(ROOT / "launch/devkit.launch")])
+    assert done.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith(f"run_launch.py: error: ROS_MASTER_URI {uri!r} is no master's "
+                          "address"), err
+
+
 def test_a_mistyped_launch_argument_is_refused_with_the_close_name(capsys):
     with pytest.raises(SystemExit) as done:
         run_launch.parse([str(ROOT / "launch/devkit.launch"), "mas:=250", "seed:=3"])
