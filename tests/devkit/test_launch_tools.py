@@ -111,6 +111,19 @@ def test_a_node_that_is_not_required_stops_the_launch_after_the_grace():
     assert watch(("engine_sim-4", 1, True)).stop_at is None   # roslaunch stops it at once
 
 
+def test_a_respawned_node_neither_stops_the_launch_nor_fails_it_when_it_ends_well():
+    # roslaunch starts it again: its end was taken for a node lost, and the
+    # launch stopped after the grace
+    w = run_launch.RunWatch(done_by="manual_input")
+    w.ended("heartbeat-6", 0, False, grace=3.0, respawn=True)
+    w.ended("heartbeat-6", 0, False, grace=3.0, respawn=True)
+    assert w.stop_at is None and run_launch.exit_status(w, None) == 0
+    w.ended("heartbeat-6", 1, False, grace=3.0, respawn=True)   # a crash: respawned too
+    assert w.stop_at is None and run_launch.exit_status(w, None) == 1
+    assert [e.describe() for e in w.failures()] == [
+        f"node heartbeat-6 exited with status 1 after {w.endings[-1].after:.1f} s"]
+
+
 def test_without_done_by_any_required_node_ending_well_is_success():
     assert run_launch.exit_status(watch(("record-5", 0, True), done_by=None), None) == 0
     assert run_launch.exit_status(watch(("PathFilter-3", 0, False), done_by=None), None) == 1
@@ -177,6 +190,18 @@ def test_a_bad_option_is_a_usage_error(option, capsys):
     assert done.value.code == 2
     err = capsys.readouterr().err
     assert option[0] in err and option[1] in err, err
+
+
+@pytest.mark.parametrize("uri", ["foo", "http://[::1", "http://127.0.0.1:abc"])
+def test_a_master_uri_rosgraph_cannot_use_is_a_usage_error(uri, capsys, monkeypatch):
+    # rosgraph died on it in a ValueError traceback
+    monkeypatch.setenv("ROS_MASTER_URI", uri)
+    with pytest.raises(SystemExit) as done:
+        run_launch.parse(["-p", "11311", str(ROOT / "launch/devkit.launch")])
+    assert done.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith(f"run_launch.py: error: ROS_MASTER_URI {uri!r} is no master's "
+                          "address"), err
 
 
 def test_a_mistyped_launch_argument_is_refused_with_the_close_name(capsys):
@@ -254,3 +279,24 @@ def test_run_launch_words_a_bad_number_as_the_other_tools_do(option, words, caps
     with pytest.raises(SystemExit):
         run_launch.parse([*option, str(ROOT / "launch/devkit.launch")])
     assert words in capsys.readouterr().err
+
+
+def test_a_launch_whose_master_another_launch_started_at_once_says_so():
+    # two run_launch on one port at the same instant: both start a master,
+    # the other's wins, and roslaunch's words were only about run_ids
+    error = RuntimeError(
+        "run_id on parameter server does not match declared run_id: "
+        "b11a1cea-f9e5-11f1-a50c-02fc00000001 vs b11e2c7c-f9e5-11f1-8c34-02fc00000001")
+    assert run_launch.not_started(error, "http://127.0.0.1:43683") == (
+        "another launch started a master on http://127.0.0.1:43683 at the same time (its run_id "
+        "is on the parameter server); wait for it to end, or give this one a master of its own "
+        "(-p PORT)")
+
+
+def test_a_command_that_failed_while_the_file_loaded_is_named_without_its_tag():
+    error = RuntimeError("Invalid <param> tag: Cannot load command parameter [run]: command "
+                         "[['setsid', 'x',\n 'y']] returned with code [1]. \n\nParam xml is "
+                         "<param command=\"...\"/>")
+    assert run_launch.not_started(error, "http://127.0.0.1:1") == (
+        "Invalid <param> tag: Cannot load command parameter [run]: the command returned with "
+        "code [1].")
