@@ -269,6 +269,20 @@ def test_an_ssd_that_fails_the_schema_is_refused_naming_the_file(files):
         read_ssd(str(files / "junk.ssd"))
 
 
+@pytest.mark.parametrize("element, allowed", [
+    ('<ssv:Real value="abc"/>', "a number"), ('<ssv:Integer value="1.5"/>', "a whole number"),
+    ('<ssv:Boolean value="maybe"/>', "true, false, 1 or 0")])
+def test_an_ssd_parameter_value_its_type_cannot_hold_is_refused_naming_it(files, element,
+                                                                          allowed):
+    # the schema lets such SSV values through inside an SSD: a ValueError traceback before
+    bad = files / "bad.ssd"
+    bad.write_text(SSD.replace('<ssv:Real value="0.25"/>', element))
+    with pytest.raises(SystemDescriptionError,
+                       match=rf"bad\.ssd: component 'a' parameter 'd': ssv:\w+ value .* is "
+                             rf"invalid: it must be {allowed}"):
+        read_ssd(str(bad))
+
+
 def test_a_system_connector_of_the_wrong_kind_is_refused(files):
     wrong = files / "wrong.ssd"
     wrong.write_text(SSD.replace('name="u" kind="input"', 'name="u" kind="output"'))

@@ -358,15 +358,32 @@ def _annotated_step(element: Any, ns: dict[str, str], where: str) -> float | Non
     return None
 
 
-def _parameter_value(parameter: Any) -> Any:
-    """The value of an ssv:Parameter read by fmpy, as Python would write it."""
+def _parameter_value(parameter: Any, where: str) -> Any:
+    """The value of an ssv:Parameter read by fmpy, as Python would write it.
+
+    The SSP schema checks the SSV elements inside an SSD laxly, so a value
+    its type cannot hold reaches this point and is refused here.
+
+    Raises:
+        SystemDescriptionError: the value is not of the parameter's type.
+    """
     kind, value = parameter.type, parameter.value
-    if kind == "Real":
-        return float(value)
-    if kind in ("Integer", "Enumeration"):
-        return int(value)
+    try:
+        if kind == "Real":
+            return float(value)
+        if kind in ("Integer", "Enumeration"):
+            return int(value)
+    except (TypeError, ValueError):
+        allowed = "a number" if kind == "Real" else "a whole number"
+        raise SystemDescriptionError(f"{where} parameter {parameter.name!r}: ssv:{kind} value "
+                                     f"{value!r} is invalid: it must be {allowed}") from None
     if kind == "Boolean":
-        return str(value).strip().lower() in ("true", "1")
+        text = str(value).strip().lower()
+        if text not in ("true", "false", "1", "0"):
+            raise SystemDescriptionError(f"{where} parameter {parameter.name!r}: ssv:Boolean "
+                                         f"value {value!r} is invalid: it must be true, false, "
+                                         "1 or 0")
+        return text in ("true", "1")
     return value
 
 
@@ -423,7 +440,7 @@ def read_ssd(path: str, resolve: Resolver | None = None) -> SystemDescription:
                 for parameter in parameter_set.parameters:
                     name = parameter.name[len(prefix):] if prefix and \
                         parameter.name.startswith(prefix) else parameter.name
-                    parameters[name] = _parameter_value(parameter)
+                    parameters[name] = _parameter_value(parameter, where)
         try:
             fmu_path = resolve(element.source, base_dir)
         except SystemDescriptionError as error:
