@@ -11,7 +11,13 @@ from std_msgs.msg import Float64
 from as_sim.msg import CasterTruth
 from conftest import built_fmu
 from fmi_adapter import FMIAdapter
-from fmi_adapter.messages import MessageMappingError, field_spec, read_inputs, read_outputs
+from fmi_adapter.messages import (
+    MessageMappingError,
+    check_distinct_topics,
+    field_spec,
+    read_inputs,
+    read_outputs,
+)
 from fmi_adapter.system import FMISystem
 from fmi_adapter.system_description import from_mapping
 from fmi_adapter.system_runner import SystemRunner
@@ -131,6 +137,15 @@ def test_arrays_and_nested_fields_and_integer_kinds():
      r"input a.x is set by ~inputs/cmd/fields/data already"),
     ({"cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}, "use_header_stamp": True}},
      r"std_msgs/Float64 has no header"),
+    # topic names rospy takes and the master refuses (the node ran on, unsubscribed)
+    ({"cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}, "topic": "vel des"}},
+     r"~inputs/cmd/topic: 'vel des' is not a legal ROS topic name"),
+    ({"1cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}}},
+     r"~inputs/1cmd: '1cmd' is not a legal ROS topic name"),
+    ({"cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}, "topic": "/a//b"}},
+     r"'/a//b' is not a legal ROS topic name"),
+    ({"cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}, "topic": "a/"}},
+     r"'a/' is not a legal ROS topic name"),
 ])
 def test_an_input_mapping_that_cannot_work_is_refused_at_start(system, config, words):
     with pytest.raises(MessageMappingError, match=words):
@@ -149,10 +164,36 @@ def test_an_input_mapping_that_cannot_work_is_refused_at_start(system, config, w
      r"a.x is not an output \(its causality is input\)"),
     ({"o": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}, "rate": 0}},
      r"~outputs/o/rate = 0 is invalid: it must be a number in \(0, 10000\] Hz"),
+    # a frame_id was dropped without a word
+    ({"o": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}, "frame_id": "base"}},
+     r"~outputs/o/frame_id = 'base': std_msgs/Float64 has no header to carry it"),
+    ({"o": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}, "topic": "1o"}},
+     r"~outputs/o/topic: '1o' is not a legal ROS topic name"),
 ])
 def test_an_output_mapping_that_cannot_work_is_refused_at_start(system, config, words):
     with pytest.raises(MessageMappingError, match=words):
         read_outputs(config, system)
+
+
+@pytest.mark.parametrize("inputs,outputs,words", [
+    ({}, {"o": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}},
+          "o2": {"type": "std_msgs/Float64", "fields": {"data": "p.omega"}, "topic": "o"}},
+     r"~outputs/o2: topic /ns/o is ~outputs/o's already"),
+    ({}, {"o": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}},
+          "o2": {"type": "std_msgs/Int32", "fields": {"data": "a.steps"}, "topic": "/ns/o"}},
+     r"~outputs/o2: topic /ns/o is ~outputs/o's already"),
+    ({"cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}}},
+     {"cmd": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}}},
+     r"~outputs/cmd: topic /ns/cmd is ~inputs/cmd's already"),
+])
+def test_two_mappings_on_one_topic_are_refused(system, inputs, outputs, words):
+    def resolve(name: str) -> str:
+        return name if name.startswith("/") else "/ns/" + name
+    with pytest.raises(MessageMappingError, match=words):
+        check_distinct_topics(read_inputs(inputs, system), read_outputs(outputs, system),
+                              resolve)
+    check_distinct_topics(read_inputs(TWIST_IN, system), read_outputs(TWIST_OUT, system),
+                          resolve)
 
 
 def test_an_output_faster_than_the_system_steps_is_refused(system):

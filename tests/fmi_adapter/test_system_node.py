@@ -68,6 +68,8 @@ def test_two_fmus_in_one_node_with_messages_in_and_out(ros_master):
     ({"system": CHAIN}, ["_fmu_path:=" + DELAY2], "are both set: give one"),
     ({"system": CHAIN}, ["_step_size:=0.01"], "is for one FMU"),
     ({"inputs": INPUTS}, ["_fmu_path:=" + DELAY2], "maps messages to the FMUs of ~system"),
+    ({"system": CHAIN, "inputs": INPUTS, "outputs": {"cmd": OUTPUTS["out"]}}, [],
+     r"/bad_node/outputs/cmd: topic /cmd is /bad_node/inputs/cmd's already"),
 ])
 def test_a_bad_start_is_one_fatal_line_and_exit_status_1(ros_master, params, args, words):
     import re

@@ -46,7 +46,8 @@ from .errors import FMIAdapterError
 from .fmu_instance import BOOLEAN, INTEGER, REAL
 
 __all__ = ["MessageMappingError", "InputMapping", "OutputMapping", "message_class",
-           "read_inputs", "read_outputs", "field_spec"]
+           "read_inputs", "read_outputs", "field_spec",
+           "check_distinct_topics"]
 
 INPUT_KEYS = ("type", "fields", "topic", "use_header_stamp")
 OUTPUT_KEYS = ("type", "fields", "topic", "rate", "frame_id")
@@ -230,6 +231,13 @@ def _common(key: Any, entry: Any, keys: tuple, where: str, system: Any, role: st
     topic = entry.get("topic", key)
     if not isinstance(topic, str) or not topic.strip():
         raise MessageMappingError(f"{where}/topic: {topic!r} is not a topic name")
+    from rosgraph.names import is_legal_name
+    if not is_legal_name(topic.strip()) or topic.strip().rstrip("/") != topic.strip():
+        # else rospy registers it with the master only to be refused, and the node runs on
+        source = f"{where}/topic" if "topic" in entry else where
+        raise MessageMappingError(f"{source}: {topic!r} is not a legal ROS topic name (letters, "
+                                  "digits, '_' and '/' between names, each starting with a "
+                                  "letter; '~' for the node's own)")
     specs, variables, kinds = [], [], []
     from .system import qualified
     from .system_description import SystemDescriptionError
@@ -386,5 +394,34 @@ def read_outputs(config: Any, system: Any, where: str = "~outputs") -> list[Outp
         frame_id = entry.get("frame_id", "")
         if not isinstance(frame_id, str):
             raise MessageMappingError(f"{here}/frame_id = {frame_id!r}: a string")
-        mappings.append(OutputMapping(m, float(rate) if rate is not None else None, frame_id))
+        mapping = OutputMapping(m, float(rate) if rate is not None else None, frame_id)
+        if frame_id and not mapping.has_header:
+            raise MessageMappingError(f"{here}/frame_id = {frame_id!r}: {m.type_name} has no "
+                                      "header to carry it")
+        mappings.append(mapping)
     return mappings
+
+
+def check_distinct_topics(inputs: list[InputMapping], outputs: list[OutputMapping],
+                          resolve: Callable[[str], str],
+                          where: tuple[str, str] = ("~inputs", "~outputs")) -> None:
+    """Refuse two mappings on one topic (two publishers of the node, a
+    subscriber of its own output, or two types on one name).
+
+    Args:
+        inputs, outputs: the mappings of :func:`read_inputs`, :func:`read_outputs`.
+        resolve: the node's name resolution (``rospy.resolve_name``).
+        where: the parameters' names, for the message.
+
+    Raises:
+        MessageMappingError: naming the topic and both entries.
+    """
+    seen: dict[str, str] = {}
+    tables: tuple[tuple[str, list[Any]], ...] = ((where[0], inputs), (where[1], outputs))
+    for param, mappings in tables:
+        for m in mappings:
+            topic = resolve(m.topic)
+            if topic in seen:
+                raise MessageMappingError(f"{param}/{m.key}: topic {topic} is {seen[topic]}'s "
+                                          "already; a topic takes one mapping")
+            seen[topic] = f"{param}/{m.key}"

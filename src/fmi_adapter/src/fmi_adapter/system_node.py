@@ -35,7 +35,7 @@ import rospy
 
 from .errors import AdapterStateError, FMIAdapterError, FMUCallError
 from .fmu_instance import BOOLEAN, INTEGER, REAL
-from .messages import read_inputs, read_outputs
+from .messages import check_distinct_topics, read_inputs, read_outputs
 from .node import stop_timer, timer_tick
 from .params import Param
 from .ros_time import ClockMaster, shutting_down, wait_for_ros_time
@@ -83,6 +83,8 @@ class FMISystemNode:
                                  rospy.resolve_name("~inputs"))
             outputs = read_outputs(rospy.get_param("~outputs", None), system,
                                    rospy.resolve_name("~outputs"))
+            check_distinct_topics(inputs, outputs, rospy.resolve_name,
+                                  (rospy.resolve_name("~inputs"), rospy.resolve_name("~outputs")))
             self.runner = SystemRunner(system, inputs, outputs, self.update_period,
                                        report=lambda m: rospy.logwarn("%s: %s", self.name, m))
             self._wire(p["free_topics"])
