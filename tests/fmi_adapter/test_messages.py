@@ -73,6 +73,28 @@ def test_fields_in_and_out_with_stamps_from_the_fmu_time_at_the_rate(system):
         assert system.output_reader("p.omega")()[0] > alone.get_output_value("omega") + 0.05
 
 
+@pytest.mark.parametrize("offset_s, words", [(3600.0, "3600.000 s after"),
+                                               (-100.0, "100.000 s before")])
+def test_a_header_stamp_of_another_clock_is_fed_at_its_arrival_with_a_warning(system, offset_s,
+                                                                             words):
+    # use_header_stamp: a year ahead it waited there, 100 s behind a newer
+    # sample hid it; either command was lost without a word
+    header_in = {"cmd": {**TWIST_IN["cmd"], "use_header_stamp": True}}
+    runner = SystemRunner(system, read_inputs(header_in, system), [], budget=10.0)
+    runner.start(200 * NS, lambda key, msg: None)
+    read = system.output_reader("b.y")
+    assert runner.on_input(0, twist(0.5, 0.0, 200 * NS + 5_000_000), 200 * NS) is None
+    runner.advance(200 * NS + 10_000_000, lambda key, msg: None)
+    assert read() == (0.5,)
+    now = 200 * NS + 10_000_000
+    warning = runner.on_input(0, twist(0.9, 0.0, now + int(offset_s * NS)), now)
+    assert f"cmd: stamped {words} ROS time" in warning and "fed at its arrival" in warning
+    runner.advance(now + 2_000_000, lambda key, msg: None)
+    assert read() == (0.9,)
+    # a stamp within a second of ROS time is latency: taken as it is
+    assert runner.on_input(0, twist(0.1, 0.0, now + 500_000_000), now + 2_000_000) is None
+
+
 def test_unmapped_unconnected_ones_are_left_for_topics_of_their_own(system):
     runner = SystemRunner(system, read_inputs(TWIST_IN, system), read_outputs(TWIST_OUT, system),
                           budget=1.0)

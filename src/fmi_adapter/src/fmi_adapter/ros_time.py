@@ -27,6 +27,10 @@ WAIT_REPORT_AFTER = 2.0  # s of wall time before a node says it waits for /clock
 # `rosbag play --loop` started again), not a race between two callbacks:
 # the model restarts there.
 CLOCK_RESET_NS = 1_000_000_000
+# A header stamp more than this ahead of ROS time is no latency but another
+# clock's (a publisher on wall time while the node runs on /clock, a machine
+# whose clock is off): fed at such a stamp a message would wait there.
+FUTURE_STAMP_NS = 1_000_000_000
 
 
 def shutting_down() -> bool:

@@ -33,6 +33,7 @@ import rospy
 from .errors import VariableUsageError
 from .keep_up import CHUNK_STEPS, CatchUp
 from .messages import InputMapping, MessageMappingError, OutputMapping
+from .ros_time import FUTURE_STAMP_NS
 from .system import FMISystem
 
 Publish = Callable[[Any, Any], None]  # publish(key, message): the node's publisher of `key`
@@ -148,6 +149,18 @@ class SystemRunner:
         """
         m = self.inputs[index]
         stamp = msg.header.stamp.to_nsec() if m.use_header_stamp else 0
+        warning = None
+        if stamp and not -FUTURE_STAMP_NS <= stamp - now_ns <= FUTURE_STAMP_NS:
+            # another clock's: a past stamp would land in a stretch run already
+            # (and a newer sample hides it), a future one would wait there;
+            # either was lost without a word
+            ahead = stamp - now_ns
+            warning = (f"{m.topic}: stamped {abs(ahead) / 1e9:.3f} s "
+                       f"{'after' if ahead > 0 else 'before'} ROS time (use_header_stamp "
+                       f"allows {FUTURE_STAMP_NS / 1e9:g} s either way): fed at its arrival "
+                       "instead (is it stamped with another clock? with /use_sim_time its "
+                       "publisher must stamp in /clock's time)")
+            stamp = 0
         at = rospy.Time(nsecs=stamp or now_ns)
         values = m.values(msg)
         try:
@@ -159,7 +172,7 @@ class SystemRunner:
                     self.system.set_input_value(variable, at, value)
         except VariableUsageError as error:
             return f"{m.topic}: {error}; the last good value holds"
-        return None
+        return warning
 
     # ------------------------------------------------------------- stepping
     def _next_due(self) -> int | None:

@@ -38,7 +38,7 @@ from typing import Any
 
 from fmi_adapter import FMIAdapter, FMIAdapterError
 from fmi_adapter.params import Param, ParameterError, check_value
-from fmi_adapter.ros_time import CLOCK_RESET_NS
+from fmi_adapter.ros_time import CLOCK_RESET_NS, FUTURE_STAMP_NS
 
 from .parameters import (
     ESTIMATORS,
@@ -62,12 +62,11 @@ MIN_STEP_SIZE = 1e-6   # s: a communication step ROS time (1 ns) represents well
 V_BOUND = 10.0         # m/s, |twist.linear.x|
 W_BOUND = 10.0         # rad/s, |twist.angular.z|
 # ~use_header_stamp: a stamp more than ~timeout behind ROS time or more than
-# this ahead is no latency but another clock (a publisher on wall time while
-# the node runs on /clock, a machine whose clock is off): the message is fed
-# at its arrival instead, with a warning. Fed at such a stamp, a past one
-# would land in a stretch the filter has run already and a future one would
-# wait there: the node published zero as long as it ran and said nothing.
-FUTURE_STAMP_NS = NS
+# FUTURE_STAMP_NS (fmi_adapter.ros_time) ahead is no latency but another clock:
+# the message is fed at its arrival instead, with a warning. Fed at such a
+# stamp, a past one would land in a stretch the filter has run already and a
+# future one would wait there: the node published zero as long as it ran and
+# said nothing.
 
 # The node's own parameters (those of the FMU follow, from path_filter.parameters).
 NODE_PARAMS: tuple[Param, ...] = (
