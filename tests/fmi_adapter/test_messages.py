@@ -4,13 +4,15 @@ master: fields in and out, stamps from the FMU time, the output schedule,
 and the start-up errors that name the topic, field and variable."""
 from __future__ import annotations
 
+import shutil
+
 import pytest
 from geometry_msgs.msg import TwistStamped
 from std_msgs.msg import Float64
 
 from as_sim.msg import CasterTruth
 from conftest import built_fmu
-from fmi_adapter import FMIAdapter
+from fmi_adapter import FMIAdapter, FMIAdapterError
 from fmi_adapter.messages import (
     MessageMappingError,
     check_distinct_topics,
@@ -93,6 +95,34 @@ def test_a_header_stamp_of_another_clock_is_fed_at_its_arrival_with_a_warning(sy
     assert read() == (0.9,)
     # a stamp within a second of ROS time is latency: taken as it is
     assert runner.on_input(0, twist(0.1, 0.0, now + 500_000_000), now + 2_000_000) is None
+
+
+def test_a_restart_without_its_fmu_file_says_so_and_restarts_once_it_is_back(tmp_path):
+    # a clock set back after the FMU file was deleted (a rebuild) logged only
+    # "FMU file not found", and the node published nothing from then on
+    fmu = tmp_path / "A.fmu"
+    shutil.copy(DELAY2, fmu)
+    d = from_mapping({"components": {"a": {"fmu": str(fmu)}}}, origin="test")
+    sent: list = []
+    out = {"o": {"type": "std_msgs/Float64", "fields": {"data": "a.y"}, "rate": 100.0}}
+    with FMISystem(d, interpolate_input=False) as s:
+        runner = SystemRunner(s, [], read_outputs(out, s), budget=10.0)
+        runner.start(100 * NS, lambda key, msg: sent.append(msg.data))
+        runner.advance(101 * NS, lambda key, msg: sent.append(msg.data))
+        fmu.unlink()
+        with pytest.raises(FMIAdapterError, match=r"ROS time jumped back from 101.000 s to "
+                                                  r"50.000 s and the system cannot restart: "
+                                                  r".*FMU file not found: .*A\.fmu; it "
+                                                  r"publishes nothing and tries again"):
+            runner.advance(50 * NS, lambda key, msg: sent.append(msg.data))
+        assert not runner.system.closed
+        shutil.copy(DELAY2, fmu)
+        n = len(sent)
+        runner.advance(50 * NS + 20_000_000, lambda key, msg: sent.append(msg.data))
+        assert runner.system.time_ns() == 50 * NS + 20_000_000 and len(sent) == n + 1  # there
+        runner.advance(50 * NS + 40_000_000, lambda key, msg: sent.append(msg.data))
+        assert len(sent) == n + 3  # and on at 100 Hz
+        runner.close()
 
 
 def test_unmapped_unconnected_ones_are_left_for_topics_of_their_own(system):

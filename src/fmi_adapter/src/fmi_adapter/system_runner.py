@@ -30,7 +30,7 @@ from typing import Any
 
 import rospy
 
-from .errors import VariableUsageError
+from .errors import FMIAdapterError, VariableUsageError
 from .keep_up import CHUNK_STEPS, CatchUp
 from .messages import InputMapping, MessageMappingError, OutputMapping
 from .ros_time import FUTURE_STAMP_NS
@@ -129,7 +129,16 @@ class SystemRunner:
         are due there). Samples taken before belong to the old time and go
         with the old system."""
         old = self.system
-        self.system = old.fresh()  # the callbacks' samples go to it from here on
+        try:
+            fresh = old.fresh()
+        except FMIAdapterError as error:
+            # an FMU file deleted or rebuilt meanwhile: the old system stays,
+            # and the next tick tries again (a file put back restarts it)
+            raise FMIAdapterError(
+                f"ROS time jumped back from {old.time_ns() / 1e9:.3f} s to {now_ns / 1e9:.3f} s "
+                f"and the system cannot restart: {error}; it publishes nothing and tries again "
+                "at each update") from error
+        self.system = fresh  # the callbacks' samples go to it from here on
         old.close()
         self._bind()
         self._initialise(now_ns)
