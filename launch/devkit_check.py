@@ -11,7 +11,8 @@ Checked here: the arguments only the launch interprets (``path_filter``,
 that rosbag never fails after the profile has started), and ``mass`` and
 ``profile`` through the very functions the nodes use (``as_sim`` plant
 parameters, ``as_core`` scenarios), so that no rule is written twice; so are
-the vehicle model's switches ``compliance`` and ``load_transfer`` (0 or 1).
+the vehicle model's switches ``compliance`` and ``load_transfer`` (0 or 1),
+and ``plant_step`` (a number of seconds > 0, with ``plant:=fmu`` only).
 ``input:=keyboard`` needs xterm, which the launch runs manual_input in.
 ``seed`` and ``real_time_factor`` are the engine simulator's own parameters:
 its parameter checks refuse them, and the launch ends because the node is
@@ -23,6 +24,7 @@ On success it prints a one-line summary of the run, the value of the
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shutil
 import sys
@@ -102,6 +104,32 @@ def check_profile(value: str) -> str:
     return value
 
 
+def check_plant_step(value: str, plant: str) -> float | None:
+    """The plant FMU's communication step in s, None when not given.
+
+    Whether it is a whole multiple of the system's master step and of the
+    plant's internal step ``h`` the node's system checks say (a FATAL line
+    naming ``step_size``); this check keeps the words and values that reached
+    roslaunch's ``type="double"`` or the node unnamed.
+
+    Raises:
+        LaunchArgError: not a number of seconds > 0, or given for ``plant:=sim``.
+    """
+    if not value.strip():
+        return None
+    try:
+        step = float(value)
+    except ValueError:
+        step = math.nan
+    if not math.isfinite(step) or step <= 0.0:
+        raise LaunchArgError("plant_step", value, "it must be a number of seconds > 0, a whole "
+                             "multiple of 1 ms (or empty: 1 ms)")
+    if plant != "fmu":
+        raise LaunchArgError("plant_step", value, "it is the plant FMU's step, for plant:=fmu "
+                             "(engine_sim_node steps the plant by its h)")
+    return step
+
+
 def prepare_bag_dir(path: str) -> str:
     """`path` as an existing, writable folder (created when missing).
 
@@ -135,6 +163,7 @@ def check(args: argparse.Namespace) -> str:
     speed = check_choice("sim_speed", args.sim_speed)
     plant = check_choice("plant", args.plant)
     mass = check_mass(args.mass)
+    check_plant_step(args.plant_step, plant)
     model = [name.replace("_", " ") for name in ("compliance", "load_transfer")
              if check_model_switch(name, getattr(args, name))]
     if mode == "keyboard" and shutil.which("xterm") is None:
@@ -156,6 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("path_filter", "record", "mass", "input", "profile", "sim_speed", "bag_dir"):
         parser.add_argument("--" + name, required=True)
     parser.add_argument("--plant", default="sim")
+    parser.add_argument("--plant_step", default="")
     for name in ("compliance", "load_transfer"):   # the vehicle model's switches: rigid
         parser.add_argument("--" + name, default="0")
     try:

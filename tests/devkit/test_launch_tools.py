@@ -60,6 +60,12 @@ def test_without_recording_the_bag_dir_is_left_alone(tmp_path):
     ("--plant=FMU", ["plant:=FMU", "sim, fmu"]),
     ("--compliance=yes", ["compliance:=yes", "plant parameter compliance = 'yes'"]),
     ("--load_transfer=2", ["load_transfer:=2", "an integer in [0, 1]"]),
+    # roslaunch's "could not convert string to float", or the node's FATAL
+    # about system/components/plant/step_size after the master had started
+    ("--plant_step=abc", ["plant_step:=abc", "a number of seconds > 0"]),
+    ("--plant_step=0", ["plant_step:=0", "a number of seconds > 0"]),
+    ("--plant_step=-0.01", ["plant_step:=-0.01", "a number of seconds > 0"]),
+    ("--plant_step=nan", ["plant_step:=nan", "a number of seconds > 0"]),
 ])
 def test_a_bad_argument_is_one_line_naming_it(arg, words, tmp_path, capsys):
     name = arg.split("=")[0]
@@ -69,6 +75,14 @@ def test_a_bad_argument_is_one_line_naming_it(arg, words, tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith("[FATAL] devkit.launch: ")
     for word in words:
         assert word in err[0]
+
+
+def test_a_plant_step_is_for_the_fmu_plant_only(tmp_path, capsys):
+    # with plant:=sim it was dropped without a word
+    assert check.main(VALID + ["--plant_step=0.01", f"--bag_dir={tmp_path}"]) == 1
+    assert "plant_step:=0.01 is invalid: it is the plant FMU's step, for plant:=fmu" in \
+        capsys.readouterr().err
+    assert check.main(VALID + ["--plant=fmu", "--plant_step=0.01", f"--bag_dir={tmp_path}"]) == 0
 
 
 def test_a_bag_dir_that_is_a_file_is_refused(tmp_path):
