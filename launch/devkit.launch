@@ -43,7 +43,8 @@
       --path_filter='$(arg path_filter)' --record='$(arg record)' --mass='$(arg mass)'
       --input='$(arg input)' --profile='$(arg profile)' --sim_speed='$(arg sim_speed)'
       --plant='$(arg plant)' --bag_dir='$(arg bag_dir)' --compliance='$(arg compliance)'
-      --load_transfer='$(arg load_transfer)' --plant_step='$(arg plant_step)'"/>
+      --load_transfer='$(arg load_transfer)' --plant_step='$(arg plant_step)'
+      --plant_params='$(arg plant_params)'"/>
 
   <arg name="fast" value="$(eval sim_speed == 'fast')"/>
   <!-- path_filter as checked above: true / false (roslaunch may give them as

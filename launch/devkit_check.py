@@ -12,7 +12,8 @@ that rosbag never fails after the profile has started), and ``mass`` and
 ``profile`` through the very functions the nodes use (``as_sim`` plant
 parameters, ``as_core`` scenarios), so that no rule is written twice; so are
 the vehicle model's switches ``compliance`` and ``load_transfer`` (0 or 1),
-and ``plant_step`` (a number of seconds > 0, with ``plant:=fmu`` only).
+``plant_step`` (a number of seconds > 0, with ``plant:=fmu`` only) and
+``plant_params`` (a YAML mapping of names to scalars).
 ``input:=keyboard`` needs xterm, which the launch runs manual_input in.
 ``seed`` and ``real_time_factor`` are the engine simulator's own parameters:
 its parameter checks refuse them, and the launch ends because the node is
@@ -130,6 +131,40 @@ def check_plant_step(value: str, plant: str) -> float | None:
     return step
 
 
+def check_plant_params(path: str) -> dict | None:
+    """The plant parameters of the rosparam YAML `path`, None when not given.
+
+    Their names and values each plant judges itself (engine_sim_node's
+    parameter checks, the FMU at its initialisation); this check refuses what
+    would reach neither: roslaunch loads a list into the FMU's parameter
+    namespace and the launch's own ``m`` replaces it, so the run went on with
+    the defaults.
+
+    Raises:
+        LaunchArgError: no such file, not YAML, or not a mapping of names to
+            scalars.
+    """
+    if not path.strip():
+        return None
+    import yaml
+    try:
+        with open(os.path.expanduser(path), encoding="utf-8") as f:
+            data = yaml.safe_load(f)
+    except OSError as error:
+        raise LaunchArgError("plant_params", path, f"it cannot be read ({error.strerror})") \
+            from None
+    except yaml.YAMLError as error:
+        raise LaunchArgError("plant_params", path, f"it is not valid YAML ({error})") from None
+    allowed = "it must be a mapping of plant parameter names to numbers (sigma_rel: 0.0)"
+    if not isinstance(data, dict):
+        raise LaunchArgError("plant_params", path, f"{allowed}, not {type(data).__name__}")
+    for name, value in data.items():
+        if isinstance(value, (dict, list)):
+            raise LaunchArgError("plant_params", path, f"{allowed}; {name!r} is a "
+                                 f"{type(value).__name__}")
+    return data
+
+
 def prepare_bag_dir(path: str) -> str:
     """`path` as an existing, writable folder (created when missing).
 
@@ -164,6 +199,7 @@ def check(args: argparse.Namespace) -> str:
     plant = check_choice("plant", args.plant)
     mass = check_mass(args.mass)
     check_plant_step(args.plant_step, plant)
+    check_plant_params(args.plant_params)
     model = [name.replace("_", " ") for name in ("compliance", "load_transfer")
              if check_model_switch(name, getattr(args, name))]
     if mode == "keyboard" and shutil.which("xterm") is None:
@@ -186,6 +222,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.add_argument("--" + name, required=True)
     parser.add_argument("--plant", default="sim")
     parser.add_argument("--plant_step", default="")
+    parser.add_argument("--plant_params", default="")
     for name in ("compliance", "load_transfer"):   # the vehicle model's switches: rigid
         parser.add_argument("--" + name, default="0")
     try:

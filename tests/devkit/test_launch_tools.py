@@ -85,6 +85,25 @@ def test_a_plant_step_is_for_the_fmu_plant_only(tmp_path, capsys):
     assert check.main(VALID + ["--plant=fmu", "--plant_step=0.01", f"--bag_dir={tmp_path}"]) == 0
 
 
+@pytest.mark.parametrize("text,words", [
+    ("[1, 2]\n", "a mapping of plant parameter names to numbers (sigma_rel: 0.0), not list"),
+    ("tau_I: [1]\n", "'tau_I' is a list"),
+    ("a: [b\n", "not valid YAML"),
+    (None, "cannot be read (No such file or directory)"),
+])
+def test_plant_params_that_reach_no_plant_are_refused(text, words, tmp_path, capsys):
+    # a list was loaded into the FMU plant's parameters, replaced by the
+    # launch's own m, and the run went on with the defaults without a word
+    path = tmp_path / "plant.yaml"
+    if text is not None:
+        path.write_text(text)
+    assert check.main(VALID + [f"--plant_params={path}", f"--bag_dir={tmp_path}"]) == 1
+    err = capsys.readouterr().err
+    assert f"plant_params:={path} is invalid: " in err and words in err
+    path.write_text("tau_I: 0.01\nsigma_rel: 0\n")
+    assert check.main(VALID + [f"--plant_params={path}", f"--bag_dir={tmp_path}"]) == 0
+
+
 def test_a_bag_dir_that_is_a_file_is_refused(tmp_path):
     afile = tmp_path / "f"
     afile.write_text("")
