@@ -283,6 +283,27 @@ def test_an_ssd_parameter_value_its_type_cannot_hold_is_refused_naming_it(files,
         read_ssd(str(bad))
 
 
+@pytest.mark.parametrize("old, new, words", [
+    ('<ssd:Connector name="y" kind="output"><ssc:Real/>',
+     '<ssd:Connector name="y" kind="input"><ssc:Real/>',
+     r"component 'a' connector 'y' is declared input but a\.y is an output"),
+    ('<ssd:Connector name="y" kind="output"><ssc:Real/>',
+     '<ssd:Connector name="y" kind="output"><ssc:Integer/>',
+     r"component 'a' connector 'y' is declared Integer but a\.y is Real"),
+    ('<ssd:Connector name="y" kind="output"><ssc:Real/>',
+     '<ssd:Connector name="yy" kind="output"><ssc:Real/>',
+     r"component 'a' connector 'yy': .*TransportDelay\.fmu has no variable 'yy'; did you mean y"),
+])
+def test_a_component_connector_the_fmu_contradicts_is_refused(files, old, new, words):
+    # the SSD's declarations of a component's connectors were never compared
+    # with its FMU: a system that said y is an Integer input ran as if right
+    bad = files / "bad.ssd"
+    assert old in SSD
+    bad.write_text(SSD.replace(old, new))
+    with pytest.raises(SystemDescriptionError, match=words):
+        FMISystem(read_ssd(str(bad)))
+
+
 def test_a_system_connector_of_the_wrong_kind_is_refused(files):
     wrong = files / "wrong.ssd"
     wrong.write_text(SSD.replace('name="u" kind="input"', 'name="u" kind="output"'))

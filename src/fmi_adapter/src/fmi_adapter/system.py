@@ -136,6 +136,7 @@ class FMISystem:
             self._check_connections()
             self._check_connectors()
             for c in description.components:
+                self._check_declared(c)
                 self._apply_parameters(c)
             self._transfers = self._transfer_order()
         except BaseException:
@@ -253,6 +254,29 @@ class FMISystem:
                 raise SystemDescriptionError(
                     f"{where} is declared {connector.kind} but "
                     f"{connector.component}.{connector.variable} is an {causality}")
+
+    def _check_declared(self, c: Component) -> None:
+        """An SSD's connectors of component `c` against its FMU: the
+        variable, its causality and its type (a declaration that lies about
+        them ran as if it were right)."""
+        member = self._members[c.name]
+        md = member.adapter.model_description
+        causalities = {v.name: v.causality for v in md.modelVariables}
+        for name, kind, type_name in c.declared:
+            where = f"{self.description.origin}: component {c.name!r} connector {name!r}"
+            if name not in causalities:
+                close = difflib.get_close_matches(name, list(causalities), n=3, cutoff=0.5)
+                hint = f"; did you mean {', '.join(close)}?" if close else ""
+                raise SystemDescriptionError(f"{where}: {member.adapter.fmu_path} has no "
+                                             f"variable {name!r}{hint}")
+            causality = causalities[name]
+            if kind in ("input", "output", "parameter") and kind != causality:
+                raise SystemDescriptionError(f"{where} is declared {kind} but {c.name}.{name} "
+                                             f"is an {causality}")
+            actual = KIND_WORD[member.adapter.get_variable_kind(name)]
+            if type_name in ("Real", "Integer", "Boolean") and type_name != actual:
+                raise SystemDescriptionError(f"{where} is declared {type_name} but "
+                                             f"{c.name}.{name} is {actual}")
 
     def _apply_parameters(self, c: Component) -> None:
         member = self._members[c.name]

@@ -75,6 +75,9 @@ class Component:
         path: the FMU file it resolves to.
         parameters: start values by variable name.
         step_size: its communication step, s (None: the system's, else the FMU's own).
+        declared: an SSD's connectors of the component, (name, kind, type)
+            each (type: Real, Integer, Boolean, ... or None), checked
+            against its FMU; not part of what the system is.
     """
 
     name: str
@@ -82,6 +85,7 @@ class Component:
     path: str
     parameters: dict[str, Any] = field(default_factory=dict)
     step_size: float | None = None
+    declared: tuple[tuple[str, str, str | None], ...] = field(default=(), compare=False)
 
 
 @dataclass(frozen=True)
@@ -445,9 +449,14 @@ def read_ssd(path: str, resolve: Resolver | None = None) -> SystemDescription:
             fmu_path = resolve(element.source, base_dir)
         except SystemDescriptionError as error:
             raise SystemDescriptionError(f"{where}: {error}") from None
+        own = component_elements[element.name]
+        own_connectors = tuple(
+            (c.get("name"), c.get("kind"),
+             next((etree.QName(t).localname for t in c if isinstance(t.tag, str)
+                   and t.tag.startswith(f"{{{ns['ssc']}}}")), None))
+            for c in own.findall("ssd:Connectors/ssd:Connector", namespaces=ns))
         components.append(Component(element.name, element.source, fmu_path, parameters,
-                                    _annotated_step(component_elements[element.name], ns,
-                                                    where)))
+                                    _annotated_step(own, ns, where), own_connectors))
     kinds = {c.name: c.kind for c in system.connectors}
     connections, connectors = [], []
     for c in system.connections:
