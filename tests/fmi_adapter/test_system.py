@@ -304,6 +304,25 @@ def test_a_component_connector_the_fmu_contradicts_is_refused(files, old, new, w
         FMISystem(read_ssd(str(bad)))
 
 
+@pytest.mark.parametrize("experiment, words", [
+    ('startTime="20" stopTime="13"', r"startTime = '20' is invalid: it must be a number before "
+                                     r"stopTime = '13'"),
+    ('startTime="13" stopTime="13"', r"startTime = '13' is invalid"),
+    ('startTime="NaN"', r"startTime = 'NaN' is invalid: it must be a number"),
+])
+def test_a_default_experiment_that_starts_at_or_after_its_stop_is_refused(files, experiment,
+                                                                          words):
+    bad = files / "bad.ssd"
+    bad.write_text(SSD.replace("</ssd:System>\n", f"</ssd:System>\n  <ssd:DefaultExperiment "
+                                                   f"{experiment}/>\n"))
+    with pytest.raises(SystemDescriptionError, match=rf"bad\.ssd: DefaultExperiment {words}"):
+        read_ssd(str(bad))
+    ok = files / "ok.ssd"
+    ok.write_text(SSD.replace("</ssd:System>\n", '</ssd:System>\n  <ssd:DefaultExperiment '
+                                                  'startTime="0" stopTime="13"/>\n'))
+    assert read_ssd(str(ok)).stop_time == 13.0
+
+
 def test_a_system_connector_of_the_wrong_kind_is_refused(files):
     wrong = files / "wrong.ssd"
     wrong.write_text(SSD.replace('name="u" kind="input"', 'name="u" kind="output"'))

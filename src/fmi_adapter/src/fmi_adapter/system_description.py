@@ -483,10 +483,23 @@ def read_ssd(path: str, resolve: Resolver | None = None) -> SystemDescription:
                                          "no component")
     experiment = root.find("ssd:DefaultExperiment", namespaces=ns)
     stop_time = experiment.get("stopTime") if experiment is not None else None
+    start_time = experiment.get("startTime") if experiment is not None else None
+    stop = _step(stop_time, f"{path}: DefaultExperiment stopTime")
+    if start_time is not None:
+        # a startTime at or after stopTime describes a run of no length,
+        # which was read as the stop time alone without a word
+        try:
+            start = float(start_time)
+        except ValueError:
+            start = math.nan
+        if not math.isfinite(start) or (stop is not None and start >= stop):
+            raise SystemDescriptionError(
+                f"{path}: DefaultExperiment startTime = {start_time!r} is invalid: it must be "
+                "a number" + (f" before stopTime = {stop_time!r}" if stop is not None else ""))
     return check(SystemDescription(system.name or root.get("name") or "system",
                                    tuple(components), tuple(connections), tuple(connectors),
                                    _annotated_step(system_element, ns, f"{path}: system"),
-                                   path, _step(stop_time, f"{path}: DefaultExperiment stopTime")))
+                                   path, stop))
 
 
 def read_system(source: Any, origin: str = "~system", resolve: Resolver | None = None
