@@ -203,3 +203,15 @@ def test_a_node_whose_master_goes_while_it_starts_says_so_in_one_line(tmp_path):
     assert done.stderr.strip().splitlines()[-1] == (
         f"[FATAL] engine_sim: the ROS master at {master.uri} stopped answering while the node "
         "started: start roscore again, or point ROS_MASTER_URI at the one that runs")
+
+
+def test_a_refused_publisher_of_another_type_is_worded_from_rospys_log():
+    from fmi_adapter.params import type_mismatch_warning
+    said = type_mismatch_warning(
+        "unable to create subscriber transport: remote error reported: topic types do not "
+        "match: [geometry_msgs/TwistStamped] vs. [geometry_msgs/Twist].  Will try again in 0.5s",
+        "/velDes")
+    assert said == ("a publisher of geometry_msgs/Twist on /velDes, which this node subscribes "
+                    "as geometry_msgs/TwistStamped: its messages are not received (a publisher "
+                    "of the wrong type)")
+    assert type_mismatch_warning("topic[/x] adding connection to [http://h:1/]", "/x") is None

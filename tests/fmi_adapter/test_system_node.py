@@ -155,3 +155,20 @@ def test_a_clock_set_back_restarts_every_fmu_there(ros_master):
     finally:
         clock.unregister()  # nothing of this test's clock may reach the next one
         rospy.set_param("/use_sim_time", False)
+
+
+def test_a_publisher_of_the_wrong_type_on_an_input_is_named(ros_master):
+    # rospy refuses it only in its log file and retries: the node received
+    # nothing and said nothing
+    from geometry_msgs.msg import Twist
+    configure("typed", system=CHAIN, inputs=INPUTS, outputs=OUTPUTS)
+    with Node(ros_master, rosrun("__name:=typed", "cmd:=/typed_cmd")) as node, \
+            Collector("/out", TwistStamped).wait_connected():
+        wrong = rospy.Publisher("/typed_cmd", Twist, queue_size=10)
+        try:
+            wait_for(lambda: "a publisher of geometry_msgs/Twist on /typed_cmd, which this node "
+                             "subscribes as geometry_msgs/TwistStamped: its messages are not "
+                             "received" in node.output(), 30.0, what="the warning")
+        finally:
+            wrong.unregister()
+        assert node.output().count("a publisher of geometry_msgs/Twist") == 1

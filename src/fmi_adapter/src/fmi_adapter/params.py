@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import urllib.parse
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -313,6 +314,7 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
         print(f"[FATAL] {name}: {gone}", file=sys.stderr)
         return 1
     install_shutdown_signals()
+    install_type_mismatch_warnings()
     refused: tuple[type[BaseException], ...] = (ParameterError, *errors)
     try:
         node = build()
@@ -341,6 +343,44 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
         if close is not None:
             close(node)
     return 0
+
+# rospy's words (rospy.internal, on the connecting thread, named by the topic)
+# when a publisher's type differs from the subscriber's: it says so only to
+# the log file and retries, so the node received nothing without a word
+_TYPE_MISMATCH = re.compile(r"topic types do not match: \[([^\]]+)\] vs\. \[([^\]]+)\]")
+
+
+def type_mismatch_warning(message: str, topic: str) -> str | None:
+    """What to say for a record of rospy's connection log, if it is a
+    publisher of another type on subscribed `topic`; else None."""
+    match = _TYPE_MISMATCH.search(message)
+    if match is None:
+        return None
+    ours, theirs = match.groups()
+    return (f"a publisher of {theirs} on {topic}, which this node subscribes as {ours}: its "
+            "messages are not received (a publisher of the wrong type)")
+
+
+def install_type_mismatch_warnings() -> None:
+    """Warn once per topic and type (rospy.logwarn) when a publisher of
+    another type is refused by one of the node's subscribers."""
+    import logging
+
+    import rospy
+    said: set[str] = set()
+
+    class Handler(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            try:
+                warning = type_mismatch_warning(record.getMessage(), record.threadName or "?")
+            except Exception:  # a record of another form: not ours to judge
+                return
+            if warning is not None and warning not in said:
+                said.add(warning)
+                rospy.logwarn("%s: %s", rospy.get_name(), warning)
+
+    logging.getLogger("rospy.internal").addHandler(Handler(logging.ERROR))
+
 
 def install_shutdown_signals() -> None:
     """SIGINT and SIGTERM call ``rospy.signal_shutdown`` from a new thread.
