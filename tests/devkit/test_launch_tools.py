@@ -60,6 +60,12 @@ def test_without_recording_the_bag_dir_is_left_alone(tmp_path):
     ("--plant=FMU", ["plant:=FMU", "sim, fmu"]),
     ("--compliance=yes", ["compliance:=yes", "plant parameter compliance = 'yes'"]),
     ("--load_transfer=2", ["load_transfer:=2", "an integer in [0, 1]"]),
+    # roslaunch's "could not convert string to float", or the node's FATAL
+    # about system/components/plant/step_size after the master had started
+    ("--plant_step=abc", ["plant_step:=abc", "a number of seconds > 0"]),
+    ("--plant_step=0", ["plant_step:=0", "a number of seconds > 0"]),
+    ("--plant_step=-0.01", ["plant_step:=-0.01", "a number of seconds > 0"]),
+    ("--plant_step=nan", ["plant_step:=nan", "a number of seconds > 0"]),
 ])
 def test_a_bad_argument_is_one_line_naming_it(arg, words, tmp_path, capsys):
     name = arg.split("=")[0]
@@ -69,6 +75,33 @@ def test_a_bad_argument_is_one_line_naming_it(arg, words, tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith("[FATAL] devkit.launch: ")
     for word in words:
         assert word in err[0]
+
+
+def test_a_plant_step_is_for_the_fmu_plant_only(tmp_path, capsys):
+    # with plant:=sim it was dropped without a word
+    assert check.main(VALID + ["--plant_step=0.01", f"--bag_dir={tmp_path}"]) == 1
+    assert "plant_step:=0.01 is invalid: it is the plant FMU's step, for plant:=fmu" in \
+        capsys.readouterr().err
+    assert check.main(VALID + ["--plant=fmu", "--plant_step=0.01", f"--bag_dir={tmp_path}"]) == 0
+
+
+@pytest.mark.parametrize("text,words", [
+    ("[1, 2]\n", "a mapping of plant parameter names to numbers (sigma_rel: 0.0), not list"),
+    ("tau_I: [1]\n", "'tau_I' is a list"),
+    ("a: [b\n", "not valid YAML"),
+    (None, "cannot be read (No such file or directory)"),
+])
+def test_plant_params_that_reach_no_plant_are_refused(text, words, tmp_path, capsys):
+    # a list was loaded into the FMU plant's parameters, replaced by the
+    # launch's own m, and the run went on with the defaults without a word
+    path = tmp_path / "plant.yaml"
+    if text is not None:
+        path.write_text(text)
+    assert check.main(VALID + [f"--plant_params={path}", f"--bag_dir={tmp_path}"]) == 1
+    err = capsys.readouterr().err
+    assert f"plant_params:={path} is invalid: " in err and words in err
+    path.write_text("tau_I: 0.01\nsigma_rel: 0\n")
+    assert check.main(VALID + [f"--plant_params={path}", f"--bag_dir={tmp_path}"]) == 0
 
 
 def test_a_bag_dir_that_is_a_file_is_refused(tmp_path):

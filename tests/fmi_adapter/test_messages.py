@@ -4,14 +4,22 @@ master: fields in and out, stamps from the FMU time, the output schedule,
 and the start-up errors that name the topic, field and variable."""
 from __future__ import annotations
 
+import shutil
+
 import pytest
 from geometry_msgs.msg import TwistStamped
 from std_msgs.msg import Float64
 
 from as_sim.msg import CasterTruth
 from conftest import built_fmu
-from fmi_adapter import FMIAdapter
-from fmi_adapter.messages import MessageMappingError, field_spec, read_inputs, read_outputs
+from fmi_adapter import FMIAdapter, FMIAdapterError
+from fmi_adapter.messages import (
+    MessageMappingError,
+    check_distinct_topics,
+    field_spec,
+    read_inputs,
+    read_outputs,
+)
 from fmi_adapter.system import FMISystem
 from fmi_adapter.system_description import from_mapping
 from fmi_adapter.system_runner import SystemRunner
@@ -65,6 +73,56 @@ def test_fields_in_and_out_with_stamps_from_the_fmu_time_at_the_rate(system):
         alone.exit_initialization_mode(0.0)
         alone.do_steps_until(0.1)
         assert system.output_reader("p.omega")()[0] > alone.get_output_value("omega") + 0.05
+
+
+@pytest.mark.parametrize("offset_s, words", [(3600.0, "3600.000 s after"),
+                                               (-100.0, "100.000 s before")])
+def test_a_header_stamp_of_another_clock_is_fed_at_its_arrival_with_a_warning(system, offset_s,
+                                                                             words):
+    # use_header_stamp: a year ahead it waited there, 100 s behind a newer
+    # sample hid it; either command was lost without a word
+    header_in = {"cmd": {**TWIST_IN["cmd"], "use_header_stamp": True}}
+    runner = SystemRunner(system, read_inputs(header_in, system), [], budget=10.0)
+    runner.start(200 * NS, lambda key, msg: None)
+    read = system.output_reader("b.y")
+    assert runner.on_input(0, twist(0.5, 0.0, 200 * NS + 5_000_000), 200 * NS) is None
+    runner.advance(200 * NS + 10_000_000, lambda key, msg: None)
+    assert read() == (0.5,)
+    now = 200 * NS + 10_000_000
+    warning = runner.on_input(0, twist(0.9, 0.0, now + int(offset_s * NS)), now)
+    assert f"cmd: stamped {words} ROS time" in warning and "fed at its arrival" in warning
+    runner.advance(now + 2_000_000, lambda key, msg: None)
+    assert read() == (0.9,)
+    # a stamp within a second of ROS time is latency: taken as it is
+    assert runner.on_input(0, twist(0.1, 0.0, now + 500_000_000), now + 2_000_000) is None
+
+
+def test_a_restart_without_its_fmu_file_says_so_and_restarts_once_it_is_back(tmp_path):
+    # a clock set back after the FMU file was deleted (a rebuild) logged only
+    # "FMU file not found", and the node published nothing from then on
+    fmu = tmp_path / "A.fmu"
+    shutil.copy(DELAY2, fmu)
+    d = from_mapping({"components": {"a": {"fmu": str(fmu)}}}, origin="test")
+    sent: list = []
+    out = {"o": {"type": "std_msgs/Float64", "fields": {"data": "a.y"}, "rate": 100.0}}
+    with FMISystem(d, interpolate_input=False) as s:
+        runner = SystemRunner(s, [], read_outputs(out, s), budget=10.0)
+        runner.start(100 * NS, lambda key, msg: sent.append(msg.data))
+        runner.advance(101 * NS, lambda key, msg: sent.append(msg.data))
+        fmu.unlink()
+        with pytest.raises(FMIAdapterError, match=r"ROS time jumped back from 101.000 s to "
+                                                  r"50.000 s and the system cannot restart: "
+                                                  r".*FMU file not found: .*A\.fmu; it "
+                                                  r"publishes nothing and tries again"):
+            runner.advance(50 * NS, lambda key, msg: sent.append(msg.data))
+        assert not runner.system.closed
+        shutil.copy(DELAY2, fmu)
+        n = len(sent)
+        runner.advance(50 * NS + 20_000_000, lambda key, msg: sent.append(msg.data))
+        assert runner.system.time_ns() == 50 * NS + 20_000_000 and len(sent) == n + 1  # there
+        runner.advance(50 * NS + 40_000_000, lambda key, msg: sent.append(msg.data))
+        assert len(sent) == n + 3  # and on at 100 Hz
+        runner.close()
 
 
 def test_unmapped_unconnected_ones_are_left_for_topics_of_their_own(system):
@@ -131,6 +189,15 @@ def test_arrays_and_nested_fields_and_integer_kinds():
      r"input a.x is set by ~inputs/cmd/fields/data already"),
     ({"cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}, "use_header_stamp": True}},
      r"std_msgs/Float64 has no header"),
+    # topic names rospy takes and the master refuses (the node ran on, unsubscribed)
+    ({"cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}, "topic": "vel des"}},
+     r"~inputs/cmd/topic: 'vel des' is not a legal ROS topic name"),
+    ({"1cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}}},
+     r"~inputs/1cmd: '1cmd' is not a legal ROS topic name"),
+    ({"cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}, "topic": "/a//b"}},
+     r"'/a//b' is not a legal ROS topic name"),
+    ({"cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}, "topic": "a/"}},
+     r"'a/' is not a legal ROS topic name"),
 ])
 def test_an_input_mapping_that_cannot_work_is_refused_at_start(system, config, words):
     with pytest.raises(MessageMappingError, match=words):
@@ -149,10 +216,36 @@ def test_an_input_mapping_that_cannot_work_is_refused_at_start(system, config, w
      r"a.x is not an output \(its causality is input\)"),
     ({"o": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}, "rate": 0}},
      r"~outputs/o/rate = 0 is invalid: it must be a number in \(0, 10000\] Hz"),
+    # a frame_id was dropped without a word
+    ({"o": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}, "frame_id": "base"}},
+     r"~outputs/o/frame_id = 'base': std_msgs/Float64 has no header to carry it"),
+    ({"o": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}, "topic": "1o"}},
+     r"~outputs/o/topic: '1o' is not a legal ROS topic name"),
 ])
 def test_an_output_mapping_that_cannot_work_is_refused_at_start(system, config, words):
     with pytest.raises(MessageMappingError, match=words):
         read_outputs(config, system)
+
+
+@pytest.mark.parametrize("inputs,outputs,words", [
+    ({}, {"o": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}},
+          "o2": {"type": "std_msgs/Float64", "fields": {"data": "p.omega"}, "topic": "o"}},
+     r"~outputs/o2: topic /ns/o is ~outputs/o's already"),
+    ({}, {"o": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}},
+          "o2": {"type": "std_msgs/Int32", "fields": {"data": "a.steps"}, "topic": "/ns/o"}},
+     r"~outputs/o2: topic /ns/o is ~outputs/o's already"),
+    ({"cmd": {"type": "std_msgs/Float64", "fields": {"data": "a.x"}}},
+     {"cmd": {"type": "std_msgs/Float64", "fields": {"data": "b.y"}}},
+     r"~outputs/cmd: topic /ns/cmd is ~inputs/cmd's already"),
+])
+def test_two_mappings_on_one_topic_are_refused(system, inputs, outputs, words):
+    def resolve(name: str) -> str:
+        return name if name.startswith("/") else "/ns/" + name
+    with pytest.raises(MessageMappingError, match=words):
+        check_distinct_topics(read_inputs(inputs, system), read_outputs(outputs, system),
+                              resolve)
+    check_distinct_topics(read_inputs(TWIST_IN, system), read_outputs(TWIST_OUT, system),
+                          resolve)
 
 
 def test_an_output_faster_than_the_system_steps_is_refused(system):

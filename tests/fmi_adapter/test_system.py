@@ -269,6 +269,60 @@ def test_an_ssd_that_fails_the_schema_is_refused_naming_the_file(files):
         read_ssd(str(files / "junk.ssd"))
 
 
+@pytest.mark.parametrize("element, allowed", [
+    ('<ssv:Real value="abc"/>', "a number"), ('<ssv:Integer value="1.5"/>', "a whole number"),
+    ('<ssv:Boolean value="maybe"/>', "true, false, 1 or 0")])
+def test_an_ssd_parameter_value_its_type_cannot_hold_is_refused_naming_it(files, element,
+                                                                          allowed):
+    # the schema lets such SSV values through inside an SSD: a ValueError traceback before
+    bad = files / "bad.ssd"
+    bad.write_text(SSD.replace('<ssv:Real value="0.25"/>', element))
+    with pytest.raises(SystemDescriptionError,
+                       match=rf"bad\.ssd: component 'a' parameter 'd': ssv:\w+ value .* is "
+                             rf"invalid: it must be {allowed}"):
+        read_ssd(str(bad))
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ('<ssd:Connector name="y" kind="output"><ssc:Real/>',
+     '<ssd:Connector name="y" kind="input"><ssc:Real/>',
+     r"component 'a' connector 'y' is declared input but a\.y is an output"),
+    ('<ssd:Connector name="y" kind="output"><ssc:Real/>',
+     '<ssd:Connector name="y" kind="output"><ssc:Integer/>',
+     r"component 'a' connector 'y' is declared Integer but a\.y is Real"),
+    ('<ssd:Connector name="y" kind="output"><ssc:Real/>',
+     '<ssd:Connector name="yy" kind="output"><ssc:Real/>',
+     r"component 'a' connector 'yy': .*TransportDelay\.fmu has no variable 'yy'; did you mean y"),
+])
+def test_a_component_connector_the_fmu_contradicts_is_refused(files, old, new, words):
+    # the SSD's declarations of a component's connectors were never compared
+    # with its FMU: a system that said y is an Integer input ran as if right
+    bad = files / "bad.ssd"
+    assert old in SSD
+    bad.write_text(SSD.replace(old, new))
+    with pytest.raises(SystemDescriptionError, match=words):
+        FMISystem(read_ssd(str(bad)))
+
+
+@pytest.mark.parametrize("experiment, words", [
+    ('startTime="20" stopTime="13"', r"startTime = '20' is invalid: it must be a number before "
+                                     r"stopTime = '13'"),
+    ('startTime="13" stopTime="13"', r"startTime = '13' is invalid"),
+    ('startTime="NaN"', r"startTime = 'NaN' is invalid: it must be a number"),
+])
+def test_a_default_experiment_that_starts_at_or_after_its_stop_is_refused(files, experiment,
+                                                                          words):
+    bad = files / "bad.ssd"
+    bad.write_text(SSD.replace("</ssd:System>\n", f"</ssd:System>\n  <ssd:DefaultExperiment "
+                                                   f"{experiment}/>\n"))
+    with pytest.raises(SystemDescriptionError, match=rf"bad\.ssd: DefaultExperiment {words}"):
+        read_ssd(str(bad))
+    ok = files / "ok.ssd"
+    ok.write_text(SSD.replace("</ssd:System>\n", '</ssd:System>\n  <ssd:DefaultExperiment '
+                                                  'startTime="0" stopTime="13"/>\n'))
+    assert read_ssd(str(ok)).stop_time == 13.0
+
+
 def test_a_system_connector_of_the_wrong_kind_is_refused(files):
     wrong = files / "wrong.ssd"
     wrong.write_text(SSD.replace('name="u" kind="input"', 'name="u" kind="output"'))

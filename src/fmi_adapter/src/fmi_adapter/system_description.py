@@ -75,6 +75,9 @@ class Component:
         path: the FMU file it resolves to.
         parameters: start values by variable name.
         step_size: its communication step, s (None: the system's, else the FMU's own).
+        declared: an SSD's connectors of the component, (name, kind, type)
+            each (type: Real, Integer, Boolean, ... or None), checked
+            against its FMU; not part of what the system is.
     """
 
     name: str
@@ -82,6 +85,7 @@ class Component:
     path: str
     parameters: dict[str, Any] = field(default_factory=dict)
     step_size: float | None = None
+    declared: tuple[tuple[str, str, str | None], ...] = field(default=(), compare=False)
 
 
 @dataclass(frozen=True)
@@ -358,15 +362,32 @@ def _annotated_step(element: Any, ns: dict[str, str], where: str) -> float | Non
     return None
 
 
-def _parameter_value(parameter: Any) -> Any:
-    """The value of an ssv:Parameter read by fmpy, as Python would write it."""
+def _parameter_value(parameter: Any, where: str) -> Any:
+    """The value of an ssv:Parameter read by fmpy, as Python would write it.
+
+    The SSP schema checks the SSV elements inside an SSD laxly, so a value
+    its type cannot hold reaches this point and is refused here.
+
+    Raises:
+        SystemDescriptionError: the value is not of the parameter's type.
+    """
     kind, value = parameter.type, parameter.value
-    if kind == "Real":
-        return float(value)
-    if kind in ("Integer", "Enumeration"):
-        return int(value)
+    try:
+        if kind == "Real":
+            return float(value)
+        if kind in ("Integer", "Enumeration"):
+            return int(value)
+    except (TypeError, ValueError):
+        allowed = "a number" if kind == "Real" else "a whole number"
+        raise SystemDescriptionError(f"{where} parameter {parameter.name!r}: ssv:{kind} value "
+                                     f"{value!r} is invalid: it must be {allowed}") from None
     if kind == "Boolean":
-        return str(value).strip().lower() in ("true", "1")
+        text = str(value).strip().lower()
+        if text not in ("true", "false", "1", "0"):
+            raise SystemDescriptionError(f"{where} parameter {parameter.name!r}: ssv:Boolean "
+                                         f"value {value!r} is invalid: it must be true, false, "
+                                         "1 or 0")
+        return text in ("true", "1")
     return value
 
 
@@ -423,14 +444,19 @@ def read_ssd(path: str, resolve: Resolver | None = None) -> SystemDescription:
                 for parameter in parameter_set.parameters:
                     name = parameter.name[len(prefix):] if prefix and \
                         parameter.name.startswith(prefix) else parameter.name
-                    parameters[name] = _parameter_value(parameter)
+                    parameters[name] = _parameter_value(parameter, where)
         try:
             fmu_path = resolve(element.source, base_dir)
         except SystemDescriptionError as error:
             raise SystemDescriptionError(f"{where}: {error}") from None
+        own = component_elements[element.name]
+        own_connectors = tuple(
+            (c.get("name"), c.get("kind"),
+             next((etree.QName(t).localname for t in c if isinstance(t.tag, str)
+                   and t.tag.startswith(f"{{{ns['ssc']}}}")), None))
+            for c in own.findall("ssd:Connectors/ssd:Connector", namespaces=ns))
         components.append(Component(element.name, element.source, fmu_path, parameters,
-                                    _annotated_step(component_elements[element.name], ns,
-                                                    where)))
+                                    _annotated_step(own, ns, where), own_connectors))
     kinds = {c.name: c.kind for c in system.connectors}
     connections, connectors = [], []
     for c in system.connections:
@@ -457,10 +483,23 @@ def read_ssd(path: str, resolve: Resolver | None = None) -> SystemDescription:
                                          "no component")
     experiment = root.find("ssd:DefaultExperiment", namespaces=ns)
     stop_time = experiment.get("stopTime") if experiment is not None else None
+    start_time = experiment.get("startTime") if experiment is not None else None
+    stop = _step(stop_time, f"{path}: DefaultExperiment stopTime")
+    if start_time is not None:
+        # a startTime at or after stopTime describes a run of no length,
+        # which was read as the stop time alone without a word
+        try:
+            start = float(start_time)
+        except ValueError:
+            start = math.nan
+        if not math.isfinite(start) or (stop is not None and start >= stop):
+            raise SystemDescriptionError(
+                f"{path}: DefaultExperiment startTime = {start_time!r} is invalid: it must be "
+                "a number" + (f" before stopTime = {stop_time!r}" if stop is not None else ""))
     return check(SystemDescription(system.name or root.get("name") or "system",
                                    tuple(components), tuple(connections), tuple(connectors),
                                    _annotated_step(system_element, ns, f"{path}: system"),
-                                   path, _step(stop_time, f"{path}: DefaultExperiment stopTime")))
+                                   path, stop))
 
 
 def read_system(source: Any, origin: str = "~system", resolve: Resolver | None = None

@@ -30,9 +30,10 @@ from typing import Any
 
 import rospy
 
-from .errors import VariableUsageError
+from .errors import FMIAdapterError, VariableUsageError
 from .keep_up import CHUNK_STEPS, CatchUp
 from .messages import InputMapping, MessageMappingError, OutputMapping
+from .ros_time import FUTURE_STAMP_NS
 from .system import FMISystem
 
 Publish = Callable[[Any, Any], None]  # publish(key, message): the node's publisher of `key`
@@ -128,7 +129,16 @@ class SystemRunner:
         are due there). Samples taken before belong to the old time and go
         with the old system."""
         old = self.system
-        self.system = old.fresh()  # the callbacks' samples go to it from here on
+        try:
+            fresh = old.fresh()
+        except FMIAdapterError as error:
+            # an FMU file deleted or rebuilt meanwhile: the old system stays,
+            # and the next tick tries again (a file put back restarts it)
+            raise FMIAdapterError(
+                f"ROS time jumped back from {old.time_ns() / 1e9:.3f} s to {now_ns / 1e9:.3f} s "
+                f"and the system cannot restart: {error}; it publishes nothing and tries again "
+                "at each update") from error
+        self.system = fresh  # the callbacks' samples go to it from here on
         old.close()
         self._bind()
         self._initialise(now_ns)
@@ -148,6 +158,18 @@ class SystemRunner:
         """
         m = self.inputs[index]
         stamp = msg.header.stamp.to_nsec() if m.use_header_stamp else 0
+        warning = None
+        if stamp and not -FUTURE_STAMP_NS <= stamp - now_ns <= FUTURE_STAMP_NS:
+            # another clock's: a past stamp would land in a stretch run already
+            # (and a newer sample hides it), a future one would wait there;
+            # either was lost without a word
+            ahead = stamp - now_ns
+            warning = (f"{m.topic}: stamped {abs(ahead) / 1e9:.3f} s "
+                       f"{'after' if ahead > 0 else 'before'} ROS time (use_header_stamp "
+                       f"allows {FUTURE_STAMP_NS / 1e9:g} s either way): fed at its arrival "
+                       "instead (is it stamped with another clock? with /use_sim_time its "
+                       "publisher must stamp in /clock's time)")
+            stamp = 0
         at = rospy.Time(nsecs=stamp or now_ns)
         values = m.values(msg)
         try:
@@ -159,7 +181,7 @@ class SystemRunner:
                     self.system.set_input_value(variable, at, value)
         except VariableUsageError as error:
             return f"{m.topic}: {error}; the last good value holds"
-        return None
+        return warning
 
     # ------------------------------------------------------------- stepping
     def _next_due(self) -> int | None:
