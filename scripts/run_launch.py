@@ -205,14 +205,9 @@ class SimTimeGuard:
             print(f"run_launch: could not restore /use_sim_time: {error}", file=sys.stderr)
 
 
-def port_number(text: str) -> int:
-    """argparse type of -p: a TCP port, 1 to 65535."""
-    return number(lambda port: 1 <= port <= 65535, "a port number (1 to 65535)", int)(text)
-
-
-def seconds(text: str) -> float:
-    """argparse type of --grace: a finite number of seconds, >= 0."""
-    return number(lambda s: math.isfinite(s) and s >= 0.0, "a finite number of seconds >= 0")(text)
+# argparse types of -p (a TCP port) and --grace (wall seconds)
+port_number = number(lambda port: 1 <= port <= 65535, "a port number (1 to 65535)", int)
+seconds = number(lambda s: math.isfinite(s) and s >= 0.0, "a finite number of seconds >= 0")
 
 
 def launch_file_args(path: str) -> tuple[set[str], set[str]]:
@@ -417,7 +412,7 @@ def parse(argv: list[str]) -> argparse.Namespace:
     if args.done_by is not None and not re.fullmatch(r"[A-Za-z_][\w/]*", args.done_by):
         p.error(f"--done-by {args.done_by!r} is not a node name")
     from fmi_adapter.params import master_uri_problem
-    bad_uri = master_uri_problem(os.environ.get("ROS_MASTER_URI", "http://localhost:11311"))
+    bad_uri = master_uri_problem(master_uri(None))
     if bad_uri:  # rosgraph would die on it in a traceback
         p.error(bad_uri)
     if not os.path.isfile(args.launch):

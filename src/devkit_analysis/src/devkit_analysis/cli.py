@@ -92,8 +92,8 @@ def parser() -> argparse.ArgumentParser:
                    help="output folder (created if missing)")
     p.add_argument("--time", choices=("header", "record"), default="header",
                    help="time base: header stamps where set (default) or record time")
-    p.add_argument("--jobs", type=number(lambda n: n >= 1, "a whole number >= 1", int), default=os.cpu_count() or 1,
-                   help="bags analysed in parallel")
+    p.add_argument("--jobs", type=number(lambda n: n >= 1, "a whole number >= 1", int),
+                   default=os.cpu_count() or 1, help="bags analysed in parallel")
     p.add_argument("--max-gap", type=positive, default=MAX_GAP,
                    help=f"s: a needed topic silent for longer inside a segment makes it "
                         f"incomplete (default {MAX_GAP:g})")
@@ -165,6 +165,7 @@ def output_folder(path: str) -> pathlib.Path:
     except OSError as error:
         raise UsageError(f"--out {path}: cannot be created: {error.strerror}") from None
     return out
+
 
 WRITTEN = ".analyze_bags_topics"  # in --out: the topic CSVs of the last call, one per line
 # file names are bytes to the system: the list keeps any name a bag may have
@@ -518,23 +519,18 @@ def analyse_into(out: pathlib.Path, bags: list[str], vehicle: Vehicle,
     pairs, ratio_rows, pair_notes = pair_ratios(runs)
     unpaired = unpaired_runs(pairs)
     pair_notes += unpaired
-    for line in failed + [p for r in runs for p in r.problems()]:
+    left_out = failed + [p for r in runs for p in r.problems()]
+    for line in left_out:
         print(f"{PROG}: {line}", file=sys.stderr)
     for line in [n for r in runs for n in r.bag.notes] + same_names + pair_notes:
         print(f"{PROG}: note: {line}", file=sys.stderr)
     rows = [as_dict(m) for r in runs for m in r.metrics]
     status = exit_status(runs, failed)
     try:
-        write_table(rows, TABLE_KEYS, out / "summary")
-        left_out = failed + [p for r in runs for p in r.problems()]
-        if left_out:
-            with open(out / "summary.md", "a", encoding="utf-8") as f:
-                f.write("\nNot analysed (no number given, left out of the ratios):\n\n" +
-                        "".join(f"- {line}\n" for line in left_out))
-        write_table(ratio_rows, RATIO_KEYS, out / "ratios")
-        if not ratio_rows and unpaired:
-            with open(out / "ratios.md", "a", encoding="utf-8") as f:
-                f.write("\nNo ratios:\n\n" + "".join(f"- {line}\n" for line in unpaired))
+        write_table(rows, TABLE_KEYS, out / "summary",
+                    ("Not analysed (no number given, left out of the ratios)", left_out))
+        write_table(ratio_rows, RATIO_KEYS, out / "ratios",
+                    ("No ratios", unpaired if not ratio_rows else []))
         compared = comparison(pairs)
         write_table(compared, COMPARISON_KEYS, out / "comparison")
         plots = draw_plots(pairs, vehicle, out / "plots")

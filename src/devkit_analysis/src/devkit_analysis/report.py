@@ -4,7 +4,7 @@ from __future__ import annotations
 import csv
 import json
 import pathlib
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -39,13 +39,16 @@ def markdown(rows: list[dict], keys: Iterable[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_table(rows: list[dict], keys: Iterable[str], stem: pathlib.Path) -> None:
+def write_table(rows: list[dict], keys: Iterable[str], stem: pathlib.Path,
+                notes: tuple[str, Sequence[str]] = ("", ())) -> None:
     """`stem`.csv and `stem`.md of `rows`.
 
     Args:
         rows: the table's rows, as dicts.
         keys: the columns, in order.
         stem: the path without suffix.
+        notes: a heading and its lines, listed under the Markdown table when
+            there are lines (what the table leaves out, and why).
 
     Raises:
         OSError: the files cannot be written.
@@ -56,7 +59,11 @@ def write_table(rows: list[dict], keys: Iterable[str], stem: pathlib.Path) -> No
         writer.writeheader()
         for r in rows:
             writer.writerow({k: r.get(k) for k in keys})
-    pathlib.Path(f"{stem}.md").write_text(markdown(rows, keys), encoding="utf-8")
+    heading, lines = notes
+    text = markdown(rows, keys)
+    if lines:
+        text += f"\n{heading}:\n\n" + "".join(f"- {line}\n" for line in lines)
+    pathlib.Path(f"{stem}.md").write_text(text, encoding="utf-8")
 
 
 def topic_csv_name(stem: str, topic: str) -> str:
