@@ -5,6 +5,16 @@ function and what the FMU itself logged.
 """
 from __future__ import annotations
 
+import difflib
+from collections.abc import Iterable
+
+
+def close_names(name: str, known: Iterable[str]) -> str:
+    """The end of a message about an unknown `name`: "; did you mean A, B?"
+    with up to three of the `known` names close to it, or nothing."""
+    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.5)
+    return f"; did you mean {', '.join(close)}?" if close else ""
+
 
 class FMIAdapterError(Exception):
     """Base class of everything the FMI-Adapter raises."""

@@ -33,7 +33,6 @@ genpy (``roslib.message``); no master is needed.
 """
 from __future__ import annotations
 
-import difflib
 import importlib
 import math
 import operator
@@ -42,7 +41,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from .errors import FMIAdapterError
+from .errors import FMIAdapterError, close_names
 from .fmu_instance import BOOLEAN, INTEGER, REAL
 
 __all__ = ["MessageMappingError", "InputMapping", "OutputMapping", "message_class",
@@ -68,10 +67,6 @@ class MessageMappingError(FMIAdapterError):
     the topic, the field or the variable."""
 
 
-def _hint(name: str, known: list[str]) -> str:
-    close = difflib.get_close_matches(name, known, n=3, cutoff=0.5)
-    return f"; did you mean {', '.join(close)}?" if close else ""
-
 
 def message_class(type_name: Any, where: str) -> Any:
     """The genpy class of message type ``package/Type``.
@@ -96,7 +91,7 @@ def message_class(type_name: Any, where: str) -> Any:
     known = sorted(n for n in dir(module) if not n.startswith("_")
                    and hasattr(getattr(module, n), "_type"))
     raise MessageMappingError(f"{where}: package {package!r} has no message {name!r}"
-                              f"{_hint(name, known)}")
+                              f"{close_names(name, known)}")
 
 
 @dataclass(frozen=True)
@@ -137,7 +132,7 @@ def field_spec(cls: Any, path: Any, where: str) -> FieldSpec:
         slots = list(current.__slots__)
         if name not in slots:
             raise MessageMappingError(
-                f"{where}: {current._type} has no field {name!r}{_hint(name, slots)} (its "
+                f"{where}: {current._type} has no field {name!r}{close_names(name, slots)} (its "
                 f"fields: {', '.join(slots)})" + (f", in {path!r}" if len(names) > 1 else ""))
         type_name = current._slot_types[slots.index(name)]
         parts.append(name)
@@ -221,7 +216,7 @@ def _common(key: Any, entry: Any, keys: tuple, where: str, system: Any, role: st
         raise MessageMappingError(f"{where}: a mapping with the keys {', '.join(keys)}")
     for k in entry:
         if k not in keys:
-            raise MessageMappingError(f"{where}: unknown key {k!r}{_hint(str(k), list(keys))} "
+            raise MessageMappingError(f"{where}: unknown key {k!r}{close_names(str(k), keys)} "
                                       f"(the keys are {', '.join(keys)})")
     cls = message_class(entry.get("type"), f"{where}/type")
     fields = entry.get("fields")

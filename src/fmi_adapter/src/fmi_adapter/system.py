@@ -43,7 +43,6 @@ multiple of the master's. Plain Python: tested without a master.
 from __future__ import annotations
 
 import contextlib
-import difflib
 import math
 import threading
 from collections.abc import Callable, Iterator
@@ -60,6 +59,7 @@ from .errors import (
     StopTimeReached,
     UnknownVariableError,
     VariableUsageError,
+    close_names,
 )
 from .fmu_instance import BOOLEAN, INTEGER, REAL
 from .system_description import Component, SystemDescription, SystemDescriptionError
@@ -199,8 +199,7 @@ class FMISystem:
     def _member(self, name: str, where: str) -> _Member:
         member = self._members.get(name)
         if member is None:
-            close = difflib.get_close_matches(name, list(self._members), n=3, cutoff=0.5)
-            hint = f"; did you mean {', '.join(close)}?" if close else ""
+            hint = close_names(name, self._members)
             raise SystemDescriptionError(f"{where}: no component {name!r}{hint} (the components "
                                          f"are {', '.join(self._members)})")
         return member
@@ -211,8 +210,7 @@ class FMISystem:
         a, (component, variable) = member.adapter, end
         wanted = member.outputs if role == "output" else member.inputs
         if variable not in a.get_all_variable_names():
-            close = difflib.get_close_matches(variable, wanted, n=3, cutoff=0.5)
-            hint = f"; did you mean {', '.join(close)}?" if close else ""
+            hint = close_names(variable, wanted)
             raise SystemDescriptionError(
                 f"{where}: component {component!r} ({a.fmu_path}) has no variable "
                 f"{variable!r}{hint} (its {role}s: {', '.join(wanted) or 'none'})")
@@ -243,8 +241,7 @@ class FMISystem:
             member = self._member(connector.component, where)
             names = member.inputs + member.outputs + member.parameters
             if connector.variable not in names:
-                close = difflib.get_close_matches(connector.variable, names, n=3, cutoff=0.5)
-                hint = f"; did you mean {', '.join(close)}?" if close else ""
+                hint = close_names(connector.variable, names)
                 raise SystemDescriptionError(
                     f"{where}: component {connector.component!r} has no input, output or "
                     f"parameter {connector.variable!r}{hint}")
@@ -265,8 +262,7 @@ class FMISystem:
         for name, kind, type_name in c.declared:
             where = f"{self.description.origin}: component {c.name!r} connector {name!r}"
             if name not in causalities:
-                close = difflib.get_close_matches(name, list(causalities), n=3, cutoff=0.5)
-                hint = f"; did you mean {', '.join(close)}?" if close else ""
+                hint = close_names(name, causalities)
                 raise SystemDescriptionError(f"{where}: {member.adapter.fmu_path} has no "
                                              f"variable {name!r}{hint}")
             causality = causalities[name]
@@ -285,8 +281,7 @@ class FMISystem:
             try:
                 member.adapter.set_initial_value(name, value)
             except UnknownVariableError:
-                close = difflib.get_close_matches(name, member.parameters, n=3, cutoff=0.5)
-                hint = f"; did you mean {', '.join(close)}?" if close else ""
+                hint = close_names(name, member.parameters)
                 raise SystemDescriptionError(f"{where}: {member.adapter.fmu_path} has no such "
                                              f"variable{hint}") from None
             except VariableUsageError as error:
@@ -367,8 +362,7 @@ class FMISystem:
         member = self._member(component, f"{self.description.origin}")
         if variable not in member.adapter.get_all_variable_names():
             names = member.adapter.get_all_variable_names()
-            close = difflib.get_close_matches(variable, names, n=3, cutoff=0.5)
-            hint = f"; did you mean {', '.join(close)}?" if close else ""
+            hint = close_names(variable, names)
             raise SystemDescriptionError(f"component {component!r} ({member.adapter.fmu_path}) "
                                          f"has no variable {variable!r}{hint}")
         return member.adapter, variable

@@ -41,7 +41,6 @@ have the variables is :class:`fmi_adapter.system.FMISystem`'s to check.
 """
 from __future__ import annotations
 
-import difflib
 import math
 import os
 import re
@@ -50,7 +49,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from .errors import FMIAdapterError
+from .errors import FMIAdapterError, close_names
 
 ANNOTATION_TYPE = "org.ros.fmi_adapter"
 ANNOTATION_NS = "http://wiki.ros.org/fmi_adapter"
@@ -141,13 +140,9 @@ class SystemDescription:
             if c.name == name:
                 return c
         names = [c.name for c in self.components]
-        raise SystemDescriptionError(f"{self.origin}: no component {name!r}{_hint(name, names)} "
+        raise SystemDescriptionError(f"{self.origin}: no component {name!r}{close_names(name, names)} "
                                      f"(the components are {', '.join(names)})")
 
-
-def _hint(name: str, known: Sequence[str]) -> str:
-    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.5)
-    return f"; did you mean {', '.join(close)}?" if close else ""
 
 
 # ------------------------------------------------------------------ sources
@@ -218,7 +213,7 @@ def _step(value: Any, what: str) -> float | None:
 def _unknown_keys(given: Mapping, known: Sequence[str], where: str) -> None:
     for key in given:
         if key not in known:
-            raise SystemDescriptionError(f"{where}: unknown key {key!r}{_hint(str(key), known)} "
+            raise SystemDescriptionError(f"{where}: unknown key {key!r}{close_names(str(key), known)} "
                                          f"(the keys are {', '.join(known)})")
 
 
