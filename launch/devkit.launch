@@ -23,9 +23,10 @@
   <arg name="profile" default="S_FIELD" doc="the profile played in input:=profile (S_FIELD, S_TURN, S_REV, S_BF)"/>
   <arg name="record" default="true" doc="record /velDes, /velDesFil, /engine_data and the ground truth into bag_dir"/>
   <arg name="bag_dir" default="$(dirname)/../bags/runs" doc="where the bags go (created when missing)"/>
-  <arg name="sim_speed" default="fast" doc="realtime, or fast: simulated time run faster than real time"/>
-  <arg name="real_time_factor" default="3" doc="with sim_speed:=fast, how much faster than real time (0: as fast as possible; above about 3 the message latencies, ten times larger in simulated time, begin to show in the currents)"/>
-  <arg name="clock_period" default="0.005" doc="with sim_speed:=fast, the /clock period in simulated time, s (and so the grid the other nodes' timers wake on)"/>
+  <arg name="sim_speed" default="fast" doc="realtime, or fast: simulated time in lockstep, as fast as the nodes go (or at real_time_factor), the same bag on any machine at any load"/>
+  <arg name="real_time_factor" default="0" doc="with sim_speed:=fast, simulated s per wall s at most (0: as fast as the nodes go); it changes how long a run takes, never what it records"/>
+  <arg name="clock_period" default="0.01" doc="with sim_speed:=fast, the tick of simulated time, s: the commands' and engine data's period"/>
+  <arg name="patience" default="10" doc="with sim_speed:=fast, wall s the clock waits for a node's part of a tick before it names the node and ends the run (status 1)"/>
   <arg name="plant_step" default="" doc="plant:=fmu: the plant FMU's communication step, s (empty: 1 ms, the filter's)"/>
   <arg name="filter_params" default="$(find path_filter)/config/devkit.yaml" doc="rosparam YAML of the Path Filter"/>
   <arg name="seed" default="1" doc="seed of the simulated floor's micro-slip"/>
@@ -44,7 +45,7 @@
       --input='$(arg input)' --profile='$(arg profile)' --sim_speed='$(arg sim_speed)'
       --plant='$(arg plant)' --bag_dir='$(arg bag_dir)' --compliance='$(arg compliance)'
       --load_transfer='$(arg load_transfer)' --plant_step='$(arg plant_step)'
-      --plant_params='$(arg plant_params)'"/>
+      --plant_params='$(arg plant_params)' --patience='$(arg patience)'"/>
 
   <arg name="fast" value="$(eval sim_speed == 'fast')"/>
   <!-- path_filter as checked above: true / false (roslaunch may give them as
@@ -54,6 +55,13 @@
   <arg name="fmu" value="$(eval plant == 'fmu')"/>
   <arg name="plant_tag" value="$(eval '_fmu' if plant == 'fmu' else '')"/>
   <param name="use_sim_time" value="$(arg fast)"/>
+  <!-- sim_speed:=fast is lockstep (node_kit.lockstep_ros): the clock master (engine_sim,
+       or devkit_fmus) lets time past a tick only once these nodes have done their part
+       of it and every message of the chain is handled, the recorder's too -->
+  <arg name="recording" value="$(eval str(record).lower() == 'true')"/>
+  <param if="$(arg fast)" name="lockstep/participants" type="yaml"
+         value="$(eval str(['manual_input'] + (['PathFilter'] if filter_on and not fmu else []) + (['record'] if recording else [])))"/>
+  <param if="$(arg fast)" name="lockstep/patience" value="$(arg patience)" type="double"/>
 
   <!-- required: a node the run cannot do without ends the launch when it ends
        (manual_input: when its profile is done). The Path Filter is not: when it
@@ -88,8 +96,6 @@
     <param name="publish_clock" value="$(arg fast)"/>
     <param name="clock_period" value="$(arg clock_period)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
-    <!-- time starts once the recorder listens: the bag has the profile's start -->
-    <param name="wait_for_recorder" value="$(arg record)"/>
   </node>
 
   <!-- plant:=fmu: the filter and the vehicle as FMUs, connected by the system
@@ -123,7 +129,13 @@
 
   <!-- a run without its bag is no run. 32 KB chunks (rosbag's default is
        768 KB): a recorder killed with -9 loses at most about half a second
-       of simulated data instead of the whole run so far. -->
-  <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="screen" required="true"
-        args="--lz4 --chunksize=32 -o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag)$(arg plant_tag) /velDes /velDesFil /engine_data /measured_velocity /sim_truth"/>
+       of simulated data instead of the whole run so far. In lockstep the
+       recorder takes part in the ticks (node_kit's lockstep_record): time
+       waits until the bag has each tick's messages. -->
+  <arg name="bag_prefix" value="$(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag)$(arg plant_tag)"/>
+  <arg name="recorded" value="/velDes /velDesFil /engine_data /measured_velocity /sim_truth"/>
+  <node if="$(eval recording and fast)" name="record" pkg="node_kit" type="lockstep_record" output="screen" required="true"
+        args="--lz4 --chunksize=32 -o $(arg bag_prefix) $(arg recorded)"/>
+  <node if="$(eval recording and not fast)" name="record" pkg="rosbag" type="record" output="screen" required="true"
+        args="--lz4 --chunksize=32 -o $(arg bag_prefix) $(arg recorded)"/>
 </launch>

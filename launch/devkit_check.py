@@ -186,6 +186,22 @@ def prepare_bag_dir(path: str) -> str:
     return full
 
 
+def check_patience(value: str) -> float:
+    """The lockstep clock's patience: wall seconds in (0, 3600].
+
+    Raises:
+        LaunchArgError: anything else, named.
+    """
+    allowed = "give the wall seconds the clock waits for a node's part of a tick, in (0, 3600]"
+    try:
+        seconds = float(value)
+    except ValueError:
+        raise LaunchArgError("patience", value, allowed) from None
+    if not (math.isfinite(seconds) and 0.0 < seconds <= 3600.0):
+        raise LaunchArgError("patience", value, allowed)
+    return seconds
+
+
 def check(args: argparse.Namespace) -> str:
     """All checks of the launch's arguments; the run's summary line.
 
@@ -200,6 +216,7 @@ def check(args: argparse.Namespace) -> str:
     mass = check_mass(args.mass)
     check_plant_step(args.plant_step, plant)
     check_plant_params(args.plant_params)
+    check_patience(args.patience)
     model = [name.replace("_", " ") for name in ("compliance", "load_transfer")
              if check_model_switch(name, getattr(args, name))]
     if mode == "keyboard" and shutil.which("xterm") is None:
@@ -223,6 +240,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--plant", default="sim")
     parser.add_argument("--plant_step", default="")
     parser.add_argument("--plant_params", default="")
+    parser.add_argument("--patience", default="10")
     for name in ("compliance", "load_transfer"):   # the vehicle model's switches: rigid
         parser.add_argument("--" + name, default="0")
     try:

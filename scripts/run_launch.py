@@ -265,7 +265,9 @@ def launch_node_names(path: str) -> list[str]:
                      if child.get("ns") else ns)
             elif child.tag == "node" and child.get("name"):
                 inner = child.get("ns", "").strip("/")
-                names.append(ns + (inner + "/" if inner else "") + child.get("name"))
+                name = ns + (inner + "/" if inner else "") + child.get("name")
+                if name not in names:  # one name under two conditions (the recorders)
+                    names.append(name)
     walk(root, "/")
     return names
 

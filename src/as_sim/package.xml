@@ -24,6 +24,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>
+  <exec_depend>node_kit</exec_depend>
   <exec_depend>as_core</exec_depend>
   <exec_depend>path_filter</exec_depend>
   <exec_depend>fmi_adapter</exec_depend>

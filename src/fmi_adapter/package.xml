@@ -13,6 +13,7 @@
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>as_core</exec_depend>
   <exec_depend>rospy</exec_depend>
+  <exec_depend>node_kit</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <test_depend>rostest</test_depend>

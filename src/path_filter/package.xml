@@ -17,6 +17,7 @@
   <exec_depend>fmi_adapter</exec_depend>
   <exec_depend>as_core</exec_depend>
   <exec_depend>rospy</exec_depend>
+  <exec_depend>node_kit</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>dynamic_reconfigure</exec_depend>
 </package>

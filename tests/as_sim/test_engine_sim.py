@@ -148,7 +148,7 @@ def config(**given):
 def test_defaults_and_the_mass_alias():
     c = config()
     assert (c.rate, c.cmd_timeout, c.seed, c.publish_clock, c.clock_period,
-            c.real_time_factor) == (100.0, 0.5, 1, False, 0.005, 10.0)
+            c.real_time_factor) == (100.0, 0.5, 1, False, 0.01, 10.0)
     assert c.params == PlantParams()
     assert config(mass=150).params.m == 150.0
     assert config(m=200).params.m == 200.0

@@ -68,7 +68,7 @@ def test_as_clock_master_time_waits_for_a_command_publisher(ros_master):
                      what="time running once a publisher is connected")
             times = [m.clock.to_sec() for _, m in clock.messages]
             steps = {round(b - a, 6) for a, b in itertools.pairwise(times) if b > a}
-            assert steps == {0.005}                     # ~clock_period of simulated time
+            assert steps == {0.01}                      # ~clock_period of simulated time
         finally:
             pub.unregister()
 

@@ -1,22 +1,19 @@
 """launch/devkit.launch plant:=fmu: the Path Filter and the vehicle as FMUs
 in one generic fmi_adapter_node, against the engine_sim_node pipeline. Each
-launch under a roscore of its own on a free loopback port, in simulated time.
+launch under a roscore of its own on a free loopback port, in simulated time
+in lockstep: one run of each pipeline is its result (test_lockstep_runs
+holds that a second gives the same bag).
 
-Two runs of one pipeline give the same table: the profile starts on the
-grid of its command period (as_core.profiles.ProfilePlayer) at the same
-time of the plant's noise (the clock master holds time until the command
-publisher has seen its subscriber), so that only the ROS latencies differ,
-and the median of two runs each is compared.
+The two pipelines differ in their schedule: in the FMU node the filter's
+output reaches the plant at every plant step (1 ms) and the feedback filter
+gets the measured motion there too, under engine_sim_node the filter answers
+each 100 Hz command and gets the engine data at 100 Hz. So they agree within
+2 %, not exactly; each is exactly its own model (test_lockstep_runs,
+test_devkit_launch).
 
 The peak currents are those of the 100 Hz engine data, which report the
 engine driver's low-pass of the current (plant parameter tau_I, 5 ms), as a
-real driver's anti-aliasing filter does. At the start of the turn the right
-drive reaches its torque limit for a few milliseconds; a report of the
-instantaneous current (tau_I = 0) sampled that plateau or missed it as the
-two-node pipeline's commands reached the plant about 2 ms later relative to
-the report grid (17.8 A against the FMU node's 18.2 A, 2.2 %). Filtered, a
-report no longer depends on where a short plateau falls between two
-samples, and every peak agrees within 2 %.
+real driver's anti-aliasing filter does.
 """
 from __future__ import annotations
 
@@ -31,16 +28,14 @@ from test_devkit_launch import launch
 from devkit_analysis.bagio import read_bag
 
 pytestmark = [pytest.mark.slow, pytest.mark.ros]
-RUNS = 2
-SPEED = 2  # the launch's default is 3: a little slower leaves room for a busy machine
+RUNS = 1
 PEAKS = ("peak_current_left_A", "peak_current_right_A")
-FEEDBACK_PEAKS = 0.05  # the feedback filter's pipelines: see its test
 
 
 @pytest.fixture(scope="module")
 def turn_bags(tmp_path_factory):
     return {plant: [launch(tmp_path_factory.mktemp(f"{plant}{k}"), plant=plant, mass=250,
-                           profile="S_TURN", real_time_factor=SPEED) for k in range(RUNS)]
+                           profile="S_TURN") for k in range(RUNS)]
             for plant in ("fmu", "sim")}
 
 
@@ -122,8 +117,7 @@ def feedback_bags(tmp_path_factory):
     at every plant step, under engine_sim_node over /measured_velocity at
     100 Hz."""
     return {plant: [launch(tmp_path_factory.mktemp(f"feedback_{plant}"), plant=plant,
-                           path_filter="feedback", mass=250, profile="S_TURN",
-                           real_time_factor=SPEED)]
+                           path_filter="feedback", mass=250, profile="S_TURN")]
             for plant in ("fmu", "sim")}
 
 
@@ -140,9 +134,6 @@ def test_with_the_feedback_filter_the_turn_completes_and_the_bag_has_its_topics(
 def test_with_the_feedback_filter_analyze_bags_gives_the_same_table(feedback_bags,
                                                                    tmp_path_factory):
     # the feedback reaches the filter at every plant step in the FMU node and
-    # over ROS at 100 Hz, with the node's latency, under engine_sim_node: the
-    # second pipeline's peaks move with that latency (its forward peak 8.20 -
-    # 8.42 A over runs on this machine, 2.6 %), so the table is held to
-    # FEEDBACK_PEAKS rather than issue 11's 2 % of the feed-forward filter
-    assert_same_table(analyse(feedback_bags, tmp_path_factory.mktemp("feedback_analysis")), 1,
-                      rel=FEEDBACK_PEAKS)
+    # at 100 Hz under engine_sim_node: another schedule, the same 2 % as the
+    # feed-forward filter's (in lockstep no machine's latency adds to it)
+    assert_same_table(analyse(feedback_bags, tmp_path_factory.mktemp("feedback_analysis")), 1)

@@ -10,12 +10,11 @@ import sys
 
 import numpy as np
 import pytest
+from replay import bag_reports, mil_reports
 
 from conftest import ROOT
 from devkit_analysis.bagio import read_bag
 from rosharness import free_port
-
-AT_LIMIT_REPORTS = 3   # 100 Hz engine data: 0.03 s
 
 
 def launch(tmp_path, **args) -> str:
@@ -35,12 +34,18 @@ def launch(tmp_path, **args) -> str:
 
 @pytest.fixture(scope="module")
 def turn_bags(tmp_path_factory):
-    # the feedback filter steers by /measured_velocity, which reaches it over
-    # ROS: a little slower than the launch's default leaves its latency in
-    # simulated time small on a busy machine
     return {f: launch(tmp_path_factory.mktemp(f"turn_{f}"), path_filter=f, mass=250,
-                      profile="S_TURN", **({"real_time_factor": 2} if f == "feedback" else {}))
-            for f in ("true", "false", "feedback")}
+                      profile="S_TURN") for f in ("true", "false", "feedback")}
+
+
+@pytest.mark.parametrize("path_filter", ["false", "true", "feedback"])
+def test_the_run_is_mils_run_of_the_launch_schedule(turn_bags, path_filter):
+    # lockstep: the latencies are the model's, so `mil --schedule launch`
+    # predicts the bag's engine data exactly
+    bag, mil = bag_reports(turn_bags[path_filter]), mil_reports("S_TURN", path_filter, 250)
+    np.testing.assert_array_equal(bag["stamp"], mil["stamp"])
+    assert np.abs(bag["current"] - mil["current"]).max() <= 1e-9
+    assert np.abs(bag["speed"] - mil["speed"]).max() <= 1e-9
 
 
 def test_with_the_filter_the_250_kg_turn_on_the_spot_completes(turn_bags):
@@ -55,12 +60,10 @@ def test_with_the_feedback_filter_too_and_never_at_the_torque_limit(turn_bags):
     assert "devkit_250kg_filter-feedback_" in bag.path
     assert bag.topics["/sim_truth"]["theta"][-1] <= -0.95 * 2.5
     engine = bag.topics["/engine_data"]
-    # in MiL (measured motion one 10 ms sample late) it never reaches the
-    # limit; over ROS on a loaded machine its feedback can come later still,
-    # and a report or two at the limit is that, not the 0.15 s of the
-    # unfiltered turn's break-away (0.57 s of the paper's filter at a reversal)
+    # as in MiL: in lockstep its feedback comes with the model's latency,
+    # whatever the machine's load
     at_limit = (np.abs(engine["torque_left"]) >= 8.0) | (np.abs(engine["torque_right"]) >= 8.0)
-    assert at_limit.sum() <= AT_LIMIT_REPORTS, f"{at_limit.sum()} reports at the torque limit"
+    assert at_limit.sum() == 0, f"{at_limit.sum()} reports at the torque limit"
 
 
 def test_without_it_the_casters_lock(turn_bags):

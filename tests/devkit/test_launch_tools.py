@@ -255,7 +255,8 @@ def test_an_argument_the_launch_file_fixes_cannot_be_given(capsys):
 def test_every_argument_the_launch_declares_may_be_given():
     settable, fixed = run_launch.launch_file_args(str(ROOT / "launch/devkit.launch"))
     assert {"mass", "path_filter", "record", "bag_dir", "seed"} <= settable
-    assert {"fast", "filter_tag", "filter_on", "fmu", "plant_tag"} == fixed
+    assert {"fast", "filter_tag", "filter_on", "fmu", "plant_tag", "recording", "bag_prefix",
+            "recorded"} == fixed
     args = run_launch.parse([str(ROOT / "launch/devkit.launch"),
                              *(f"{name}:=x" for name in sorted(settable))])
     assert len(args.args) == len(settable)

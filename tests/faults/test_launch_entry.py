@@ -120,7 +120,10 @@ def test_ctrl_c_while_an_entry_point_imports_ends_it_quietly(command, delay, mas
             os.killpg(process.pid, signal.SIGINT)
             out, _ = process.communicate(timeout=20)
             no_traceback(interpreter_start_left_out(out), " ".join(command))
-            assert process.returncode in (0, 130, -signal.SIGINT), \
+            # CPython's own start-up, interrupted (INTERPRETER_START), exits 1
+            # by itself: on a loaded machine the delay can land there
+            ended = (0, 130, -signal.SIGINT) + ((1,) if INTERPRETER_START in out else ())
+            assert process.returncode in ended, \
                 f"exit status {process.returncode}\n{out[-1500:]}"
     finally:
         if process.poll() is None:

@@ -11,16 +11,23 @@ start (as soon as the node has registered), mid-forward (2 s), mid-turn
   (Ctrl-C of the launch itself: 130);
 * the bag stays readable (a killed recorder's ``.bag.active`` after
   ``rosbag reindex``);
-* when the engine driver's command source dies (the Path Filter) the vehicle
-  stands still within about ``~cmd_timeout`` (0.5 s) of its last command;
+* in lockstep (the launch's sim_speed:=fast) simulated time stops with a
+  node of the chain: run_launch.py ends the run after its grace when the
+  node died, the clock master after its patience when the node stalls
+  (SIGSTOP), naming it; in real time (sim_speed:=realtime) the vehicle
+  stands still within about ``~cmd_timeout`` (0.5 s) of the Path Filter's
+  last command, as on the real DevKit;
 * a run hurt mid-profile is marked incomplete by the analysis: exit status 1
   and a line naming the topic that is missing.
 """
 from __future__ import annotations
 
+import contextlib
+import os
 import re
 import signal
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -139,11 +146,78 @@ def test_a_hurt_launch_ends_cleanly(fault, tmp_path):
             bag_path = run.bag()
             bag = read_bag(bag_path)
             assert "/engine_data" in bag.topics, sorted(bag.topics)
-            if node == "PathFilter":
-                assert_vehicle_stops(bag, moving=tau < 12.0)
             if tau < 12.0:
                 assert_marked_incomplete(bag_path, MISSING_TOPIC[node], tmp_path / "analysis")
     finally:
+        run.close()
+
+
+def test_in_real_time_the_vehicle_stops_when_the_path_filter_dies(tmp_path):
+    # the engine driver's ~cmd_timeout, as on the real DevKit (in lockstep
+    # time stops with the filter instead: the case above)
+    run = DevKitRun(tmp_path, "profile:=S_TURN", "sim_speed:=realtime")
+    try:
+        with case("SIGKILL PathFilter at 8 s of S_TURN in real time",
+                  f"{run.shown}; kill -KILL PathFilter"):
+            start = run.profile_start()  # wall time: no /clock to probe
+            wait_for(lambda: time.time() >= start + 8.0, 60.0, 0.01, "8 s of the profile")
+            run.hurt("/PathFilter", signal.SIGKILL)
+            status = run.finish(AFTER_FAULT)
+            assert status != 0, f"{run.shown}: exit status 0 after the fault"
+            assert_vehicle_stops(read_bag(run.bag()), moving=True)
+    finally:
+        run.close()
+
+
+def test_in_lockstep_a_stalled_node_is_named_after_the_patience(tmp_path):
+    # SIGSTOP: the filter neither dies nor answers; roslaunch sees nothing,
+    # the clock master waits `patience` wall seconds, names it and ends
+    run = DevKitRun(tmp_path, "profile:=S_TURN", "patience:=3", "real_time_factor:=5")
+    try:
+        with case("SIGSTOP PathFilter at 8 s of S_TURN (lockstep, patience 3 s)",
+                  f"{run.shown}; kill -STOP PathFilter"):
+            run.start_probe()
+            run.at_profile_time(8.0)
+            pid = run.hurt("/PathFilter", signal.SIGSTOP)
+            try:
+                status = run.finish(AFTER_FAULT)
+            finally:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGCONT)
+            assert status == 1, f"{run.shown}: exit status {status}"
+            out = run.output()
+            no_traceback(out, run.shown)
+            assert re.search(r"\[FATAL\].*/engine_sim: t = \d+\.\d+ s: waited 3 s of wall time "
+                             r"for /PathFilter", out), out[-3000:]
+            assert_marked_incomplete(run.bag(), "/velDesFil", tmp_path / "analysis")
+    finally:
+        run.close()
+
+
+def test_in_lockstep_another_publisher_on_the_chain_is_named_and_refused(tmp_path):
+    # a node outside the launch publishing on /velDesFil (as a path_filter_node
+    # left from an earlier rosrun would): the vehicle would get both commands
+    run = DevKitRun(tmp_path, "profile:=S_FIELD")  # long enough for rostopic to start
+    stray = None
+    try:
+        with case("another publisher on /velDesFil while the launch starts",
+                  f"rostopic pub /velDesFil ...; {run.shown}"):
+            run.wait_master()
+            env = dict(os.environ, ROS_MASTER_URI=run.uri)
+            stray = subprocess.Popen(["rostopic", "pub", "-r", "10", "/velDesFil",
+                                      "geometry_msgs/TwistStamped", "{}", "__name:=stray"],
+                                     env=env, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL)
+            status = run.finish(AFTER_FAULT + 60.0)
+            out = run.output()
+            assert status == 1, f"{run.shown}: exit status {status}"
+            no_traceback(out, run.shown)
+            assert "another node publishes on a topic of the run's chain: /stray" in out, \
+                out[-3000:]
+    finally:
+        if stray is not None:
+            stray.kill()
+            stray.wait()
         run.close()
 
 

@@ -8,9 +8,9 @@ import threading
 from typing import Any
 
 import pytest
+from node_kit.pacing import Pacer
 
 from fmi_adapter.params import Param, ParameterError, check_params, check_value, unknown_names
-from fmi_adapter.ros_time import Pacer
 
 RATE = Param("rate", 100.0, float, "Hz", low=0.0, low_open=True)
 TIMEOUT = Param("timeout", 0.5, float, "s", low=0.0, low_open=True, high=3600.0)

@@ -8,8 +8,11 @@
  * loop, which the tests hold this one equal to bit for bit:
  *   every `measured_every` steps: the filter gets the measured motion of the
  *   last sample (one sample late, as a DevKit's engine data arrive), and this
- *   step's measurement becomes the next sample;
- *   filter inputs <- command(t_k); (v, w) <- filter outputs;
+ *   step's measurement becomes the next sample (with `measured_now`: this
+ *   step's, as the DevKit launch's lockstep hands its engine data over);
+ *   every `hold_every` steps (each step for 0 or 1): filter inputs <-
+ *   command(t_k); (v, w) <- filter outputs, held until the next command (the
+ *   launch's filter answers each command of the 100 Hz commander once);
  *   plant step; filter doStep(t_k, h).
  * The vehicle steps as a PlantRun (plant_run.h), whose own generator draws
  * the micro-slip noise, as it does under as_sim.Plant.step and in
@@ -44,6 +47,11 @@ typedef struct {
     double pending[2];            /* the measured sample the filter gets next (in, out) */
     int status;                   /* out: the failing call's fmi2Status */
     int call;                     /* out: which call failed (MIL_CALL_...) */
+    long hold_every;              /* steps between two commands to the filter, whose
+                                     output is held in between (<= 1: every step) */
+    int measured_now;             /* 1: the filter gets this step's measurement (as the
+                                     launch's lockstep hands it over); 0: the last one */
+    double held[2];               /* the filter's output held since the last command */
 } MilFilter;
 
 #define MIL_CALL_SET_MEASURED 1
@@ -58,11 +66,14 @@ typedef struct {
  * Runs the next n steps of `run` (global step numbers run->steps on: step k
  * ends at (k + 1) h). command: 2 n values, (v, w) of each step; filter: NULL
  * for none. After each step the state goes to record[k] and what reached the
- * engine driver to sent[2k], sent[2k + 1]. *done is the number of steps
+ * engine driver to sent[2k], sent[2k + 1], and (when `reported` is not NULL)
+ * the currents the engine driver reports (run->I_rep) to reported[2k],
+ * reported[2k + 1]. *done is the number of steps
  * completed: all n, or those before the step that failed (its state left as
  * it was, but for the noise plant_run_step drew for it).
  */
 int mil_run(const PlantParams *p, PlantRun *run, long n, const double *command,
-            MilFilter *filter, PlantState *record, double *sent, long *done);
+            MilFilter *filter, PlantState *record, double *sent, double *reported,
+            long *done);
 
 #endif

@@ -18,7 +18,17 @@ from as_core.argtypes import number, seed
 from as_core.profiles import SCENARIOS, ProfileError, scenario
 
 from .errors import AsSimError
-from .mil import FILTERS, FMU_FILTERS, check_duration, plot, run_mil, summary, write_csv, write_json
+from .mil import (
+    FILTERS,
+    FMU_FILTERS,
+    SCHEDULES,
+    check_duration,
+    plot,
+    run_mil,
+    summary,
+    write_csv,
+    write_json,
+)
 from .params import PlantParams, plant_spec
 
 EXIT_USAGE, EXIT_RUN, EXIT_INTERRUPTED = 2, 1, 130
@@ -100,6 +110,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=number(lambda d: math.isfinite(d) and d > 0.0,
                                               "a number of seconds > 0"),
                    help="s (default: the scenario's)")
+    p.add_argument("--schedule", choices=SCHEDULES, default="mil",
+                   help="mil: the command and the filter's output at every plant step "
+                        "(design note §7.5); launch: what launch/devkit.launch records in "
+                        "lockstep (1 s of standstill first, 100 Hz commands and filter "
+                        "answers held between them, the feedback filter fed each tick's "
+                        "engine data; --filter off, fmu or feedback; its own duration), so "
+                        "that the run predicts the launch's bag exactly")
     p.add_argument("--csv", type=output("csv"), help="write one row per 10 ms here")
     p.add_argument("--plot", type=output("plot"),
                    help="write the Fig. 6/7/10-style plot here (.png)")
@@ -186,8 +203,15 @@ def _main(argv: list[str] | None) -> int:
         check_duration(profile.duration if args.duration is None else args.duration, params.h)
     except (ProfileError, AsSimError) as error:
         p.error(str(error))
+    if args.schedule == "launch":
+        if args.duration is not None:
+            p.error("--duration: the launch schedule runs as long as the launch does "
+                    "(the profile, a second before and after it)")
+        if args.filter not in ("off", *FMU_FILTERS):
+            p.error(f"--schedule launch runs the FMU (or no filter), as the launch does: "
+                    f"--filter off, {' or '.join(FMU_FILTERS)}, not {args.filter}")
     run = run_mil(profile, params, args.filter, args.seed, args.duration, args.fmu,
-                  progress=True, filter_params=filter_params)
+                  progress=True, filter_params=filter_params, schedule=args.schedule)
     result = summary(run)
     for path, write in ((args.csv, write_csv), (args.plot, plot)):
         if path:

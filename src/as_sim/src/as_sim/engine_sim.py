@@ -35,26 +35,14 @@ NODE_PARAMS: tuple[Param, ...] = (
     Param("seed", 1, int, "", 0, 2**31 - 1, doc="micro-slip noise seed"),
     Param("caster_angle", 0.0, float, "rad", -math.pi, math.pi, doc="initial caster angle"),
     Param("publish_clock", False, bool, doc="be the clock master"),
-    Param("clock_period", 0.005, float, "s", 0.0, 1.0, low_open=True,
+    Param("clock_period", 0.01, float, "s", 0.0, 1.0, low_open=True,
           doc="/clock period in simulated time"),
     Param("real_time_factor", 10.0, float, "", 0.0, 1000.0,
           doc="as clock master: simulated s per wall s (0: as fast as possible)"),
     Param("wait_for_command_publisher", 30.0, float, "s", 0.0, 3600.0,
           doc="as clock master: hold time until a command publisher connects"),
-    Param("wait_for_recorder", False, bool,
-          doc="as clock master: hold time also until engine_data and sim_truth have a "
-              "subscriber (a recorder), within wait_for_command_publisher"),
-    Param("wait_for_commands", 1.0, float, "s", 0.0, 60.0,
-          doc="as clock master: wall s time waits for a command once COMMAND_LEAD * "
-              "cmd_timeout past the last one (0: never)"),
     Param("frame_id", "base_link", str, doc="frame of the published messages"),
 )
-
-
-# As clock master, simulated time runs at most this fraction of ~cmd_timeout
-# past the last command's arrival while commands flow: a stalled commander
-# is waited for well before its command would time out.
-COMMAND_LEAD = 0.5
 
 
 def clock_awaits(command_topic: str, command_publishers: int,
@@ -86,9 +74,8 @@ class EngineSimConfig:
         params: the plant.
         rate: engine data rate, Hz.
         cmd_timeout, seed, caster_angle: see :class:`EngineSimulator`.
-        publish_clock, clock_period, real_time_factor, wait_for_command_publisher,
-        wait_for_recorder, wait_for_commands: the clock master's settings (s, s/s,
-            s, bool, s).
+        publish_clock, clock_period, real_time_factor, wait_for_command_publisher:
+            the clock master's settings (s, s/s, s).
         frame_id: frame of the published messages.
     """
 
@@ -98,11 +85,9 @@ class EngineSimConfig:
     seed: int = 1
     caster_angle: float = 0.0
     publish_clock: bool = False
-    clock_period: float = 0.005
+    clock_period: float = 0.01
     real_time_factor: float = 10.0
     wait_for_command_publisher: float = 30.0
-    wait_for_recorder: bool = False
-    wait_for_commands: float = 1.0
     frame_id: str = "base_link"
 
     @classmethod
@@ -234,7 +219,10 @@ class EngineSimulator:
         if now < self.time - CLOCK_RESET_NS * 1e-9:
             self._on_clock_reset(now)
         h = self.plant.params.h
-        n = max(0, math.floor((now - self.time) / h + 1e-9))
+        # the steps due counted from the start, not from the plant's time:
+        # (now - time) / h of two nearby floats can come out 9.9999999999998
+        # for ten steps, and a step made a tick late shifts every command
+        n = max(0, math.floor((now - self.start) / h + 1e-6) - self.plant.steps)
         if max_steps is not None:
             n = min(n, max_steps)
         for _ in range(n):

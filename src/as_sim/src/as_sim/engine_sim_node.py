@@ -16,44 +16,37 @@ Params (as_sim.engine_sim.NODE_PARAMS, with units and ranges): ``~mass`` and
 every plant parameter by name (as_sim.params), ``~cmd_timeout`` (0.5 s: an
 older command stops the vehicle), ``~seed``, ``~caster_angle``;
 ``~publish_clock`` (false): the node is the clock master, publishes /clock
-every ``~clock_period`` (0.005 s) of simulated time and runs at
-``~real_time_factor`` (10; 0 = as fast as it can), so that a whole DevKit
-test profile takes seconds; the other nodes run with use_sim_time. It lets
-time run only once a publisher of its command topic is connected
-(``~wait_for_command_publisher``, 30 s), and, with ``~wait_for_recorder``
-(false), a subscriber of engine_data and of sim_truth, so that nodes that
-start slowly miss no simulated time. While commands flow, time runs at most
-COMMAND_LEAD * ``~cmd_timeout`` past the last one's arrival and then waits
-for the next, up to ``~wait_for_commands`` (1 s) of wall time: a commander
-slowed by a loaded machine does not time out, one that ended does not
-freeze the simulation.
+every ``~clock_period`` (0.01 s) of simulated time and runs at
+``~real_time_factor`` (10; 0 = as fast as the chain goes). In a lockstep
+run (the launch names the chain's nodes in ``/lockstep/participants``:
+node_kit.lockstep_ros) time moves past a tick only once every node of the
+chain has done its part of it and the commands of the tick have reached the
+vehicle: a command applies from the tick it was published at, whatever the
+machine's load. Without lockstep, time waits at its start until a publisher
+of the command topic is connected (``~wait_for_command_publisher``, 30 s)
+and then runs at its factor.
 
 The node is wiring only: the simulator, its timeout and its report schedule
-are as_sim.engine_sim.EngineSimulator; the clock-master loop is
-fmi_adapter.ros_time.ClockMaster.
+are as_sim.engine_sim.EngineSimulator; the clock master's loop is
+node_kit.lockstep_ros.LockstepClock.
 """
 from __future__ import annotations
 
 import math
-import threading
 import time
 
 import rospy
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
+from node_kit.lockstep import LockstepError
+from node_kit.lockstep_ros import FreeRunning, LockstepClock
+from node_kit.pacing import Pacer
 
 from as_sim.msg import CasterTruth, EngineData
 from fmi_adapter.params import read_params, run_node, warn_unknown
-from fmi_adapter.ros_time import (
-    ClockMaster,
-    CommandTether,
-    Pacer,
-    shutting_down,
-    wait_for_ros_time,
-)
+from fmi_adapter.ros_time import shutting_down, wait_for_ros_time
 
 from .engine_sim import (
-    COMMAND_LEAD,
     NODE_PARAMS,
     TUPLE_PARAMS,
     EngineSimConfig,
@@ -88,22 +81,22 @@ class EngineSimNode:
     def __init__(self) -> None:
         self.config = c = config_from_ros()
         self.name = rospy.get_name()
-        self.lock = threading.Lock()
         start = CLOCK_START if c.publish_clock else wait_for_ros_time().to_sec()
         if shutting_down():
             raise rospy.ROSInterruptException("shut down while waiting for /clock")
         self.sim = EngineSimulator(c.params, start, c.cmd_timeout, c.seed, c.caster_angle,
                                    c.rate)
-        self.engine_pub = rospy.Publisher("engine_data", EngineData, queue_size=20)
-        self.measured_pub = rospy.Publisher("measured_velocity", TwistStamped, queue_size=20)
-        self.truth_pub = rospy.Publisher("sim_truth", CasterTruth, queue_size=20)
-        self.odom_pub = rospy.Publisher("sim_odom", Odometry, queue_size=20)
-        self.tether = CommandTether(COMMAND_LEAD * c.cmd_timeout, c.wait_for_commands) \
-            if c.publish_clock and c.wait_for_commands > 0.0 else None
-        self.clock = ClockMaster(self._advance, c.clock_period, c.real_time_factor,
-                                 CLOCK_START, self.name, self.tether) if c.publish_clock else None
-        self.sub = rospy.Subscriber("velDes", TwistStamped, self._on_command, queue_size=20,
-                                    tcp_nodelay=True)
+        # as clock master the topics are the master's part of a lockstep run
+        self.clock = LockstepClock(self._advance, c.clock_period, c.real_time_factor,
+                                   CLOCK_START, self.name) if c.publish_clock else None
+        kit = self.clock.kit if self.clock is not None else FreeRunning()
+        self.lock = kit.lock  # one lock for the callbacks and the clock's steps
+        self.engine_pub = kit.publisher("engine_data", EngineData, queue_size=20)
+        self.measured_pub = kit.publisher("measured_velocity", TwistStamped, queue_size=20)
+        self.truth_pub = kit.publisher("sim_truth", CasterTruth, queue_size=20)
+        self.odom_pub = kit.publisher("sim_odom", Odometry, queue_size=20)
+        self.sub = kit.subscriber("velDes", TwistStamped, self._on_command, queue_size=20,
+                                  tcp_nodelay=True)
         self.pacer: Pacer | None = None  # real-time mode: judges plant time against ROS time
         self._tick_time = 0.0             # the ROS time of the current timer tick, s
         self.max_steps = 1
@@ -120,8 +113,6 @@ class EngineSimNode:
             try:
                 now = self._now()
                 self.sim.set_command(msg.twist.linear.x, msg.twist.angular.z, now)
-                if self.tether is not None:
-                    self.tether.arrived(now)
             except CommandError as error:
                 rospy.logwarn_throttle(1.0, f"{self.name}: {error} on {self.sub.resolved_name}")
 
@@ -136,7 +127,7 @@ class EngineSimNode:
                           "from there, stopped until the next command", self.name, before, after)
         r = self.sim.report()
         msg = EngineData()
-        msg.header.stamp = rospy.Time.from_sec(r.t)
+        msg.header.stamp = rospy.Time(nsecs=round(r.t * 1e9))  # on the grid: from_sec truncates
         msg.header.frame_id = self.config.frame_id
         msg.speed_left, msg.speed_right = r.speed_left, r.speed_right
         msg.current_left, msg.current_right = r.current_left, r.current_right
@@ -167,16 +158,14 @@ class EngineSimNode:
 
     # ------------------------------------------------------------------ run
     def run(self) -> None:
-        """As clock master: hold time until a command publisher (and, with
-        ~wait_for_recorder, the recorder) is there, then let it run; otherwise:
-        a timer at ~rate on ROS time. Until shutdown."""
+        """As clock master: tick (in lockstep once the chain has started, else
+        once a command publisher is there) until the run ends, then wait for
+        shutdown; otherwise: a timer at ~rate on ROS time. Until shutdown."""
         if self.clock is not None:
-            heard = (self.engine_pub, self.truth_pub) if self.config.wait_for_recorder else ()
-            self.clock.hold_until(
-                lambda: clock_awaits(self.sub.resolved_name, self.sub.get_num_connections(),
-                                     {p.resolved_name: p.get_num_connections() for p in heard}),
-                self.config.wait_for_command_publisher)
-            self.clock.run()
+            self.clock.run(hold=lambda: clock_awaits(self.sub.resolved_name,
+                                                     self.sub.get_num_connections(), {}),
+                           hold_for=self.config.wait_for_command_publisher)
+            rospy.spin()  # time has ended: the run ends with the launch
             return
         period = 1.0 / self.config.rate
         self.max_steps = max(1, math.ceil(CATCH_UP_TICKS * period / self.config.params.h))
@@ -203,4 +192,4 @@ class EngineSimNode:
 
 def main() -> int:
     """The node's entry point; the exit status (1: bad parameters, one FATAL line)."""
-    return run_node("engine_sim", EngineSimNode, lambda node: node.run(), errors=(AsSimError,))
+    return run_node("engine_sim", EngineSimNode, lambda node: node.run(), errors=(AsSimError, LockstepError))

@@ -21,10 +21,13 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 import time
 
 import rospy
 from geometry_msgs.msg import TwistStamped
+from node_kit.lockstep import LockstepError
+from node_kit.lockstep_ros import join
 
 from as_core.profiles import SCENARIOS, Profile, ProfileError, ProfilePlayer, scenario
 from fmi_adapter.params import Param, read_params, run_node, warn_unknown
@@ -91,7 +94,9 @@ class ManualInput:
         self.rate = self.cfg["rate"]
         # refused here, before anything plays (ProfileError: one FATAL line)
         self.profile = profile_to_play(self.cfg)
-        self.pub = rospy.Publisher("velDes", TwistStamped, queue_size=20)
+        # in a lockstep run its commands are its part of each tick
+        self.kit = join()
+        self.pub = self.kit.publisher("velDes", TwistStamped, queue_size=20)
 
     def publish(self, v: float, w: float, stamp: rospy.Time | None = None) -> None:
         """Publish one command, stamped `stamp` (default: now)."""
@@ -119,6 +124,9 @@ class ManualInput:
         name, profile = self.cfg["profile"], self.profile
         assert profile is not None
         wait_for_ros_time()
+        if self.kit.lockstep:
+            self.play_in_lockstep()
+            return
         while self.pub.get_num_connections() == 0 and not rospy.is_shutdown():
             rospy.loginfo_once(f"{self.name}: waiting for a subscriber of "
                                f"{self.pub.resolved_name}")
@@ -153,6 +161,54 @@ class ManualInput:
         # waits for commands (engine_sim ~wait_for_commands) lets it pass at once
         self.stop(max(5, math.ceil(self.cfg["end_delay"] * self.rate)))
         rospy.loginfo("%s: %s done", self.name, name)
+        if self.cfg["exit_when_done"]:
+            rospy.signal_shutdown("profile done")
+        else:
+            rospy.spin()
+
+    def play_in_lockstep(self) -> None:
+        """~profile on the ticks of a lockstep run: ~start_delay after the
+        first tick, each sample at its tick, then ~end_delay of zeros (at
+        least five); then the node leaves the run and (~exit_when_done) ends
+        once the clock master has ended time."""
+        profile, rate = self.profile, self.rate
+        assert profile is not None
+        stops = max(5, math.ceil(self.cfg["end_delay"] * rate))
+        played = threading.Event()
+        state: dict = {"player": None, "stops": None}
+
+        def tick(t_ns: int) -> None:
+            player = state["player"]
+            if player is None:  # the first tick: the run's start
+                player = state["player"] = ProfilePlayer(
+                    profile, rate, t_ns + round(self.cfg["start_delay"] * 1e9))
+                rospy.loginfo("%s: playing %s (%.0f s) from t = %.3f s", self.name,
+                              self.cfg["profile"], profile.duration, player.start_ns * 1e-9)
+            if t_ns < player.start_ns or played.is_set():
+                return
+            if state["stops"] is None:
+                sample = player.take(t_ns)
+                if sample is not None:
+                    stamp, v, w = sample
+                    self.publish(v, w, rospy.Time(nsecs=stamp))
+                    return
+                state["stops"] = stops
+            # the standstill is recorded too, and commanded
+            self.publish(0.0, 0.0, rospy.Time(nsecs=t_ns))
+            state["stops"] -= 1
+            if state["stops"] == 0:
+                self.kit.leave()  # in this tick: time ends with it
+                played.set()
+
+        self.kit.every(1.0 / rate, tick)
+        self.kit.ready()
+        while not played.wait(0.1):
+            if rospy.is_shutdown():  # interrupted: the engine driver's timeout stops the vehicle
+                return
+        rospy.loginfo("%s: %s done", self.name, self.cfg["profile"])
+        if not self.kit.wait_for_end():
+            rospy.logwarn("%s: the clock master did not end time within its patience",
+                          self.name)
         if self.cfg["exit_when_done"]:
             rospy.signal_shutdown("profile done")
         else:
@@ -205,4 +261,4 @@ class ManualInput:
 def main() -> int:
     """The node's entry point; the exit status (1: bad parameters, one FATAL line)."""
     return run_node("manual_input", ManualInput, lambda node: node.run(),
-                    errors=(AsSimError, ProfileError))
+                    errors=(AsSimError, ProfileError, LockstepError))

@@ -9,6 +9,12 @@ the measured motion from the driven wheels' speeds at the engine-data rate,
 one sample late, as the DevKit's engine driver reports it: every
 1/measured_rate s it gets the sample taken 1/measured_rate s before.
 
+``schedule="launch"`` runs what the DevKit launch does in lockstep
+(sim_speed:=fast, :class:`LaunchSchedule`): a second of standstill before
+the profile, the commander's samples at 100 Hz each held for ten steps, the
+filter's answer to each held until the next, the feedback filter's measured
+motion that of the tick it answers; a MiL run then predicts a launch's bag.
+
 Without a filter or with the FMU the steps run in C (csrc/mil_loop.c, the
 FMU's own functions handed over by FMIAdapter), at a few hundred times real
 time; with the Python reference in Python. ``loop="python"`` runs the FMU in
@@ -44,6 +50,7 @@ FILTERS = ("off", "fmu", "feedback", "reference", "feedback-reference")
 FMU_FILTERS = ("fmu", "feedback")
 FEEDBACK_FILTERS = ("feedback", "feedback-reference")
 MEASURED_RATE = 100.0  # Hz: the DevKit's engine data, whose motor speeds give the measured motion
+SCHEDULES = ("mil", "launch")
 MAX_STEPS = 2_000_000  # a run records every step (~0.45 kB each): about 0.9 GB at most
 CHUNK = 5000           # steps per call of the C loop: the progress bar and Ctrl-C get a look in
 
@@ -202,12 +209,64 @@ class MilRun:
     cmd: np.ndarray        # (n, 2) what reached the engine driver
     state: np.ndarray      # plant state after each step (STATE_DTYPE)
     wall_time: float = 0.0
+    reported: np.ndarray | None = None  # (n, 2) the currents the engine driver reports, A
     extra: dict = field(default_factory=dict)
 
     @property
     def real_time_factor(self) -> float:
         """Simulated seconds per wall second of the run."""
         return (self.t[-1] if len(self.t) else 0.0) / max(self.wall_time, 1e-9)
+
+
+@dataclass(frozen=True)
+class LaunchSchedule:
+    """The DevKit launch's schedule in lockstep (launch/devkit.launch,
+    sim_speed:=fast; node_kit.lockstep_ros), step by step.
+
+    The vehicle and the filter start at rest `start_delay` s before the
+    profile (manual_input_node's ~start_delay, from the first tick). The
+    commander publishes sample k of the profile at k / `rate` s of it (as
+    as_core.profiles.ProfilePlayer takes them), the filter answers it in the
+    same tick, and the engine driver holds the answer until the next tick;
+    the feedback filter has the engine data of that tick first (the master
+    hands them over before the tick's commands). After the profile come
+    max(5, ceil(`end_delay` * rate)) zeros, and time ends at the tick of the
+    last one: it reaches no step.
+
+    Args:
+        rate: the commands' rate (manual_input ~rate), Hz.
+        start_delay, end_delay: manual_input ~start_delay, ~end_delay, s.
+    """
+
+    rate: float = 100.0
+    start_delay: float = 1.0
+    end_delay: float = 1.0
+
+    def every(self, h: float) -> int:
+        """Plant steps per command.
+
+        Raises:
+            MilError: a rate whose period is no whole number of steps.
+        """
+        return measured_every(self.rate, h)
+
+    def samples(self, profile: Profile) -> list[tuple[float, float]]:
+        """The commander's (v, w), one per tick from the profile's start: the
+        profile's samples, then the zeros (time ends at the last)."""
+        from as_core.profiles import ProfilePlayer
+        player = ProfilePlayer(profile, self.rate, 0)
+        samples = []
+        while (sample := player.take(player.due_ns())) is not None:
+            samples.append((sample[1], sample[2]))
+        return samples + [(0.0, 0.0)] * max(5, math.ceil(self.end_delay * self.rate))
+
+    def commands(self, profile: Profile, h: float) -> np.ndarray:
+        """The command the engine driver holds at each step, (n, 2): the
+        lead-in's zeros, then each sample for `every` steps but the last."""
+        lead = round(self.start_delay / h)
+        held = np.repeat(np.array(self.samples(profile)[:-1], dtype=float), self.every(h),
+                         axis=0)
+        return np.ascontiguousarray(np.vstack([np.zeros((lead, 2)), held]))
 
 
 def measured_every(rate: float, h: float) -> int:
@@ -229,7 +288,8 @@ def measured_every(rate: float, h: float) -> int:
 def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "off",
             seed: int = 1, duration: float | None = None, fmu_path: str | None = None,
             progress: bool = False, filter_params: Mapping[str, Any] | None = None,
-            measured_rate: float = MEASURED_RATE, loop: str = "c") -> MilRun:
+            measured_rate: float = MEASURED_RATE, loop: str = "c",
+            schedule: str | LaunchSchedule = "mil") -> MilRun:
     """Run `profile` on the vehicle model.
 
     Args:
@@ -246,6 +306,11 @@ def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "
             (a tuning: path_filter.parameters names them).
         measured_rate: Hz of the measured motion the feedback filter gets.
         loop: "c" (the steps in C where the filter allows) or "python".
+        schedule: "mil" (design note §7.5: the command and the filter's
+            output at every step), or "launch" (or a LaunchSchedule): what
+            the DevKit launch does in lockstep; its duration is the launch's
+            (`duration` must be None), and it runs in C (no filter, or the
+            FMU).
 
     Raises:
         MilError: an unknown filter or parameter, a missing FMU, a bad
@@ -253,24 +318,41 @@ def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "
         PlantError: the model refused a step.
     """
     params = params or PlantParams()
-    duration = profile.duration if duration is None else duration
-    n = check_duration(duration, params.h)
     h = params.h
     every = measured_every(measured_rate, h)
     if loop not in ("c", "python"):
         raise MilError(f"loop {loop!r} is invalid: use 'c' or 'python'")
+    launch = LaunchSchedule() if schedule == "launch" else schedule
+    if isinstance(launch, LaunchSchedule):
+        if duration is not None:
+            raise MilError("the launch schedule runs as long as the launch does: give no "
+                           "--duration")
+        if loop != "c" or filter not in ("off", *FMU_FILTERS):
+            raise MilError(f"the launch schedule runs in C: --filter off, fmu or feedback, "
+                           f"not {filter}")
+        command = launch.commands(profile, h)
+        n = check_duration(len(command) * h, h)
+        hold = launch.every(h)
+    elif schedule == "mil":
+        duration = profile.duration if duration is None else duration
+        n = check_duration(duration, h)
+        command = profile.commands(np.arange(n) * h)
+        hold = 0
+    else:
+        raise MilError(f"schedule {schedule!r} is invalid: use one of {', '.join(SCHEDULES)}")
     plant = Plant(params, seed, caster_angle=profile.caster_angle)
     filt = make_filter(filter, profile, h, fmu_path, filter_params)
-    command = profile.commands(np.arange(n) * h)
     cmd = np.empty((n, 2))
     state = np.empty(n, dtype=STATE_DTYPE)
+    reported = np.empty((n, 2))
     bar = _Progress(n) if progress else None
     started = time.perf_counter()
     try:
         if loop == "c" and (filter == "off" or isinstance(filt, _FmuFilter)):
-            _run_in_c(plant, filt, command, state, cmd, every, bar)
+            _run_in_c(plant, filt, command, state, cmd, reported, every, bar, hold,
+                      measured_now=bool(hold))
         else:
-            _run_in_python(plant, filt, command, state, cmd, every, h, bar)
+            _run_in_python(plant, filt, command, state, cmd, reported, every, h, bar)
         if bar is not None:
             bar.done()
     finally:
@@ -279,17 +361,26 @@ def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "
             bar.end_line()
     wall = time.perf_counter() - started
     return MilRun(profile, params, filter, seed, state["t"].copy(), command, cmd, state, wall,
-                  extra={"filter_params": dict(filter_params or {})})
+                  reported=reported, extra={
+                      "filter_params": dict(filter_params or {}),
+                      "schedule": "launch" if isinstance(launch, LaunchSchedule) else "mil",
+                      # the run's time at the profile's start (the launch's lead-in)
+                      "profile_start_s": launch.start_delay
+                      if isinstance(launch, LaunchSchedule) else 0.0})
 
 
 def _run_in_c(plant: Plant, filt: _NoFilter, command: np.ndarray, state: np.ndarray,
-              cmd: np.ndarray, every: int, bar: _Progress | None) -> None:
+              cmd: np.ndarray, reported: np.ndarray, every: int, bar: _Progress | None,
+              hold: int = 0, measured_now: bool = False) -> None:
     mf = filt.hand_over(every) if isinstance(filt, _FmuFilter) else None
+    if mf is not None:
+        mf.hold_every, mf.measured_now = hold, int(measured_now)
     n = len(command)
     for first in range(0, n, CHUNK):
         last = min(n, first + CHUNK)
         try:
-            plant.run_steps(command[first:last], state[first:last], cmd[first:last], mf)
+            plant.run_steps(command[first:last], state[first:last], cmd[first:last], mf,
+                            reported[first:last])
         except MilFilterFailure as failure:
             assert isinstance(filt, _FmuFilter)
             log = "; ".join(filt.adapter.fmu_log()) or "the FMU logged nothing"
@@ -301,7 +392,8 @@ def _run_in_c(plant: Plant, filt: _NoFilter, command: np.ndarray, state: np.ndar
 
 
 def _run_in_python(plant: Plant, filt: _NoFilter, command: np.ndarray, state: np.ndarray,
-                   cmd: np.ndarray, every: int, h: float, bar: _Progress | None) -> None:
+                   cmd: np.ndarray, reported: np.ndarray, every: int, h: float,
+                   bar: _Progress | None) -> None:
     view = plant.view
     measured = filt.measured
     pending = (0.0, 0.0)
@@ -316,6 +408,7 @@ def _run_in_python(plant: Plant, filt: _NoFilter, command: np.ndarray, state: np
         filt.step(h)
         cmd[k] = v, w
         state[k] = view[0]
+        reported[k] = plant.reported_currents()
         if bar is not None and k % 500 == 0:
             bar.update(k)
 
@@ -380,7 +473,8 @@ def summary(run: MilRun) -> dict:
     breakaway = None
     if turn_segments:
         seg = turn_segments[0]
-        window = np.flatnonzero((run.t >= seg.start) & (np.abs(omega) > 0.05))
+        window = np.flatnonzero((run.t >= seg.start + run.extra.get("profile_start_s", 0.0))
+                                & (np.abs(omega) > 0.05))
         breakaway = float(run.t[window[0]]) if window.size else None
     current = np.abs(s["I"])
     return {
@@ -400,6 +494,8 @@ def summary(run: MilRun) -> dict:
         "flip_times_s": dict(zip(CASTERS, flip_times(run.t, run.state["phi"]), strict=True)),
         "final_caster_angles_rad": [round(float(a), 4) for a in s["phi"][-1]],
         "real_time_factor": round(run.real_time_factor, 1),
+        "schedule": run.extra.get("schedule", "mil"),
+        "profile_start_s": run.extra.get("profile_start_s", 0.0),
         "filter_params": run.extra.get("filter_params", {}),
     }
 

@@ -99,7 +99,8 @@ class MilFilter(Structure):
         ("component", c_void_p), ("set_real", c_void_p), ("get_real", c_void_p),
         ("do_step", c_void_p), ("vr_command", c_uint * 2), ("vr_output", c_uint * 2),
         ("vr_measured", c_uint * 2), ("measured_every", c_long), ("start_time", c_double),
-        ("pending", c_double * 2), ("status", c_int), ("call", c_int)]
+        ("pending", c_double * 2), ("status", c_int), ("call", c_int),
+        ("hold_every", c_long), ("measured_now", c_int), ("held", c_double * 2)]
 
 
 def _find_library() -> str:
@@ -143,7 +144,7 @@ def typed(lib: ctypes.CDLL) -> ctypes.CDLL:
                                        POINTER(c_double), POINTER(c_double)]
     lib.plant_motor_speeds.restype = None
     lib.mil_run.argtypes = [POINTER(CParams), POINTER(CRun), c_long, c_void_p,
-                            POINTER(MilFilter), c_void_p, c_void_p, POINTER(c_long)]
+                            POINTER(MilFilter), c_void_p, c_void_p, c_void_p, POINTER(c_long)]
     lib.mil_run.restype = c_int
     return lib
 
@@ -283,7 +284,8 @@ class Plant:
             raise self._refusal(code, "torques", T_L, T_R)
 
     def run_steps(self, command: np.ndarray, record: np.ndarray, sent: np.ndarray,
-                  mil_filter: MilFilter | None = None) -> int:
+                  mil_filter: MilFilter | None = None,
+                  reported: np.ndarray | None = None) -> int:
         """Steps with the commands `command` (n x 2: v, w per step), in C: the
         MiL loop of mil_loop.h, through the handed-over Path Filter FMU
         `mil_filter` if given. The same states, bit for bit, as `step` per
@@ -294,6 +296,8 @@ class Plant:
             record: STATE_DTYPE, n: the state after each step.
             sent: float64, C-contiguous, (n, 2): what reached the engine driver.
             mil_filter: the filter (its `pending` measured sample is carried on).
+            reported: float64, C-contiguous, (n, 2), or None: the currents the
+                engine driver reports after each step (`reported_currents`).
 
         Returns:
             The number of steps made: n, unless a step failed (then raised).
@@ -309,14 +313,19 @@ class Plant:
                 and command.flags.c_contiguous and sent.shape == (n, 2)
                 and sent.dtype == np.float64 and sent.flags.c_contiguous
                 and record.dtype == STATE_DTYPE and len(record) == n
-                and record.flags.c_contiguous):
-            raise PlantError("run_steps: command and sent must be C-contiguous float64 (n, 2) "
-                             "and record STATE_DTYPE of length n")
+                and record.flags.c_contiguous
+                and (reported is None or (reported.shape == (n, 2)
+                                          and reported.dtype == np.float64
+                                          and reported.flags.c_contiguous))):
+            raise PlantError("run_steps: command, sent (and reported) must be C-contiguous "
+                             "float64 (n, 2) and record STATE_DTYPE of length n")
         # the noise is the run's own (plant_run_step), drawn as `step` draws it
         done = c_long(0)
         status = self._lib.mil_run(self._pref, self._rref, n, command.ctypes.data,
                                    byref(mil_filter) if mil_filter is not None else None,
-                                   record.ctypes.data, sent.ctypes.data, byref(done))
+                                   record.ctypes.data, sent.ctypes.data,
+                                   reported.ctypes.data if reported is not None else None,
+                                   byref(done))
         if status == MIL_FILTER_FAILED:
             assert mil_filter is not None
             raise MilFilterFailure(MIL_CALLS.get(mil_filter.call, "a call"), mil_filter.status,
@@ -339,6 +348,11 @@ class Plant:
         return _no_support(self._cparams)
 
     # ------------------------------------------------------------ readings
+    @property
+    def steps(self) -> int:
+        """The steps made since the start (the run's own count)."""
+        return int(self.run.steps)
+
     @property
     def t(self) -> float:
         """The plant's time, s (zero at the start)."""

@@ -30,6 +30,7 @@ from collections.abc import Callable
 from typing import Any
 
 import rospy
+from node_kit.lockstep import LockstepError
 from std_msgs.msg import Bool, Float64, Int32
 
 from .adapter import FMIAdapter
@@ -37,7 +38,7 @@ from .errors import AdapterStateError, FMIAdapterError, FMUCallError, VariableUs
 from .fmu_instance import BOOLEAN, INTEGER, REAL
 from .keep_up import CHUNK_STEPS, CatchUp
 from .params import Param, read_params, run_node, warn_unknown
-from .ros_time import ClockMaster, shutting_down, wait_for_ros_time
+from .ros_time import shutting_down, wait_for_ros_time
 from .timebase import checked_step
 
 MESSAGE_OF_KIND = {REAL: Float64, INTEGER: Int32, BOOLEAN: Bool}
@@ -207,14 +208,15 @@ class FMIAdapterNode:
         return self.adapter
 
     def _run_as_clock_master(self) -> None:
-        master = ClockMaster(self._advance_to, self.update_period, self.real_time_factor,
-                             name=rospy.get_name())
-        self._start(rospy.Time(0, int(round(master.start * 1e9))))
+        from node_kit.lockstep_ros import LockstepClock
+        master = LockstepClock(self._advance_to, self.update_period, self.real_time_factor,
+                               name=rospy.get_name())
+        self._start(rospy.Time(0, master.start_ns))
         master.run()
 
     def _advance_to(self, t: float) -> bool:
-        """ClockMaster's step: the FMU to simulated time `t`; False at the stop time."""
-        target = rospy.Time(0, int(round(t * 1e9)))  # as ClockMaster publishes it
+        """The clock's step: the FMU to simulated time `t`; False at the stop time."""
+        target = rospy.Time(0, int(round(t * 1e9)))  # as LockstepClock publishes it
         try:
             while not self.adapter.do_steps_until(target, max_steps=CHUNK_STEPS):
                 if shutting_down():
@@ -295,4 +297,5 @@ def build() -> FMIAdapterNode | Any:
 def main() -> int:
     """The node's entry point; returns the exit status."""
     return run_node("fmi_adapter_node", build, lambda node: node.run(),
-                    errors=(FMIAdapterError,), close=lambda node: node.close())
+                    errors=(FMIAdapterError, LockstepError),
+                    close=lambda node: node.close())

@@ -28,22 +28,21 @@ reads parameters and wires topics, timers and the clock.
 """
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import rospy
+from node_kit.lockstep_ros import FreeRunning, LockstepClock
 
 from .errors import AdapterStateError, FMIAdapterError, FMUCallError
 from .fmu_instance import BOOLEAN, INTEGER, REAL
 from .messages import check_distinct_topics, read_inputs, read_outputs
 from .node import stop_timer, timer_tick
 from .params import Param
-from .ros_time import ClockMaster, shutting_down, wait_for_ros_time
+from .ros_time import shutting_down, wait_for_ros_time
 from .system import FMISystem
 from .system_description import read_system
 from .system_runner import SystemRunner
 
-INPUT_SETTLE = 0.3  # wall s the clock master holds on once every ~inputs topic is connected
 SYSTEM_PARAMS = (
     Param("wait_for_inputs", 30.0, float, "s", 0.0, 3600.0,
           doc="with clock_master: hold time until each ~inputs topic has a publisher"),
@@ -74,6 +73,10 @@ class FMISystemNode:
         self.clock_master = p["clock_master"]
         self.real_time_factor = p["real_time_factor"]
         self.wait_for_inputs = p["wait_for_inputs"]
+        # as clock master its topics are the master's part of a lockstep run
+        self.clock = LockstepClock(self._advance_to, self.update_period, self.real_time_factor,
+                                   name=self.name) if self.clock_master else None
+        self.kit = self.clock.kit if self.clock is not None else FreeRunning()
         description = read_system(rospy.get_param("~system"), rospy.resolve_name("~system"))
         system = FMISystem(description, p["interpolate_input"], interface=p["interface"] or None,
                            honour_stop_time=p["honour_stop_time"],
@@ -91,9 +94,7 @@ class FMISystemNode:
         except BaseException:
             system.close()
             raise
-        # ROS time in ns, without a rospy.Time per message under wall time
-        self.now_ns = (time.time_ns if rospy.rostime.is_wallclock()
-                       else lambda: rospy.Time.now().to_nsec())
+        self.now_ns = self.kit.now_ns  # the master's tick in lockstep, else ROS time
         self.timer: rospy.Timer | None = None
         self.subscribers: list = []
         rospy.loginfo("%s: %s: %s; inputs %s; outputs %s", self.name, description.origin,
@@ -103,8 +104,8 @@ class FMISystemNode:
 
     def _wire(self, free_topics: bool) -> None:
         r = self.runner
-        self.publishers = {out.mapping.key: rospy.Publisher(out.mapping.topic, out.mapping.cls,
-                                                            queue_size=10)
+        self.publishers = {out.mapping.key: self.kit.publisher(out.mapping.topic,
+                                                               out.mapping.cls, queue_size=10)
                            for out in r.outputs}
         kinds = _message_of_kind()
         self.free_outputs = []
@@ -115,7 +116,8 @@ class FMISystemNode:
             kind = r.system.variable_kind((component, variable))
             if kind is None:
                 continue
-            pub = rospy.Publisher(f"~{component}/{_rosify(variable)}", kinds[kind], queue_size=10)
+            pub = self.kit.publisher(f"~{component}/{_rosify(variable)}", kinds[kind],
+                                     queue_size=10)
             self.free_outputs.append(((component, variable), pub, kinds[kind]))
         self.free_inputs = [(end, kinds[kind]) for end in r.free_inputs
                             if (kind := r.system.variable_kind(end)) is not None]
@@ -132,7 +134,10 @@ class FMISystemNode:
 
     def _on_input(self, msg: Any, index: int) -> None:
         try:
-            warning = self.runner.on_input(index, msg, self.now_ns())
+            # in lockstep at its stamp when that is after the tick (it came first)
+            header = getattr(msg, "header", None)
+            now = self.now_ns(header.stamp) if header is not None else self.now_ns()
+            warning = self.runner.on_input(index, msg, now)
         except AdapterStateError:
             return  # closed at shutdown
         if warning:
@@ -147,18 +152,22 @@ class FMISystemNode:
             rospy.logwarn_throttle(1.0, f"{self.name}: {'.'.join(end)}: {error}; the last good "
                                         "value holds")
 
-    def _start(self, start_ns: int) -> None:
+    def _start(self, start_ns: int, publish: bool = True) -> None:
+        """Initialise the system, publish its outputs there (unless `publish`
+        is false: in lockstep once the run's nodes are connected, see
+        :meth:`_publish_start`) and subscribe its inputs."""
         try:
-            self.runner.start(start_ns, self._publish)
+            self.runner.start(start_ns, self._publish if publish else None)
         except FMUCallError as error:
             raise FMIAdapterError(f"the system refused its parameters: {error}") from error
-        self._publish_free()
+        if publish:
+            self._publish_free()
         for index, m in enumerate(self.runner.inputs):
-            self.subscribers.append(rospy.Subscriber(m.topic, m.cls, self._on_input,
-                                                     callback_args=index, queue_size=100,
-                                                     tcp_nodelay=True))
+            self.subscribers.append(self.kit.subscriber(m.topic, m.cls, self._on_input,
+                                                        callback_args=index, queue_size=100,
+                                                        tcp_nodelay=True))
         for end, msg_type in self.free_inputs:
-            self.subscribers.append(rospy.Subscriber(
+            self.subscribers.append(self.kit.subscriber(
                 f"~{end[0]}/{_rosify(end[1])}", msg_type, self._on_free_input,
                 callback_args=end, queue_size=100))
 
@@ -170,17 +179,15 @@ class FMISystemNode:
             FMIAdapterError: the system refused its parameters, or (clock
                 master) a step failed.
         """
-        if self.clock_master:
-            master = ClockMaster(self._advance_to, self.update_period, self.real_time_factor,
-                                 name=self.name)
-            self._start(int(round(master.start * 1e9)))
-            if self.wait_for_inputs > 0 and self.runner.inputs:
-                # held a little past the connections, so that a publisher that
-                # polls for its subscribers (manual_input_node) starts at the
-                # start of time, whenever it was that the connection came
-                master.hold_until(self._inputs_awaited, self.wait_for_inputs,
-                                  settle=INPUT_SETTLE)
-            master.run()
+        if self.clock is not None:
+            self._start(self.clock.start_ns, publish=False)
+            # without lockstep: held until every ~inputs topic has a publisher
+            hold = self._inputs_awaited if self.wait_for_inputs > 0 and self.runner.inputs \
+                else None
+            self.clock.run(hold=hold, hold_for=self.wait_for_inputs,
+                           started=self._publish_start)
+            if self.clock.lockstep:
+                rospy.spin()  # time has ended: the run ends with the launch
             return
         start = wait_for_ros_time()
         if shutting_down():
@@ -189,6 +196,13 @@ class FMISystemNode:
         self.timer = rospy.Timer(rospy.Duration.from_sec(self.update_period), self._on_timer,
                                  reset=True)  # a clock set back must not end the timer thread
         rospy.spin()
+
+    def _publish_start(self) -> None:
+        """The outputs at the start, once the clock's subscribers are there
+        (in lockstep a message nobody could receive would never be handled)."""
+        with self.kit.lock:
+            self.runner.publish_all(self._publish)
+            self._publish_free()
 
     def _inputs_awaited(self) -> str | None:
         """What the clock still waits for: the input topics without a publisher."""
@@ -205,7 +219,11 @@ class FMISystemNode:
         return self.runner.system.reached_stop_time
 
     def _advance_to(self, t: float) -> bool:
-        """ClockMaster's step: the system to simulated time `t`; False at the end."""
+        """The clock's step: the system to simulated time `t`; False at the end."""
+        with self.kit.lock:  # no input callback in between
+            return self._advance_locked(t)
+
+    def _advance_locked(self, t: float) -> bool:
         try:
             if not self.runner.advance(int(round(t * 1e9)), self._publish,
                                        keep_going=lambda: not shutting_down()):

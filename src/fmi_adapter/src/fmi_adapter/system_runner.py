@@ -106,13 +106,19 @@ class SystemRunner:
         self.free_readers = {end: system.output_reader(end) for end in self.free_outputs}
 
     # ---------------------------------------------------------------- start
-    def start(self, start_ns: int, publish: Publish) -> None:
-        """Initialise the system at ROS time `start_ns` and publish every output there.
+    def start(self, start_ns: int, publish: Publish | None) -> None:
+        """Initialise the system at ROS time `start_ns` and publish every
+        output there (None: later, with :meth:`publish_all`).
 
         Raises:
             FMUCallError: a component refused its parameters (named).
         """
         self._initialise(start_ns)
+        if publish is not None:
+            self.publish_all(publish)
+
+    def publish_all(self, publish: Publish) -> None:
+        """Publish every output topic now (the start's)."""
         for out in self.outputs:
             self._publish(out, publish)
 

@@ -16,11 +16,11 @@ wheels' speeds) and says when none comes.
 from __future__ import annotations
 
 import gc
-import threading
-import time
 
 import rospy
 from geometry_msgs.msg import TwistStamped
+from node_kit.lockstep import LockstepError
+from node_kit.lockstep_ros import join
 
 from fmi_adapter import FMIAdapterError
 from fmi_adapter.params import read_params, run_node, warn_unknown
@@ -54,33 +54,33 @@ class PathFilterNode:
         start = wait_for_ros_time()
         if start.is_zero():
             raise rospy.ROSInterruptException("shut down while waiting for ROS time")
-        self.lock = threading.Lock()
-        # ROS time in ns: under wall time the clock itself, exact and without
-        # building a rospy.Time per command (rospy decides at init_node)
-        self.now_ns = (time.time_ns if rospy.rostime.is_wallclock()
-                       else lambda: rospy.Time.now().to_nsec())
+        # in a lockstep run: counted topics, the timer on the run's ticks, and
+        # a command handled at its tick (or its stamp, when it came first)
+        self.kit = join()
+        self.lock = self.kit.lock
+        self.now_ns = self.kit.now_ns
         self.header_stamps = settings.use_header_stamp
         self.runner = PathFilterRunner(
             settings, {spec.name: values[spec.name] for spec in ROS_FILTER_PARAMS},
             start.to_nsec(), log=lambda level, message: _LOG[level]("%s: %s", name, message))
         try:
-            self.pub = rospy.Publisher("velDesFil", TwistStamped, queue_size=10)
+            self.pub = self.kit.publisher("velDesFil", TwistStamped, queue_size=10)
             self.out_msg = TwistStamped()  # one message, reused: publish serialises it at once
             # tcp_nodelay: a control path must not wait for Nagle's algorithm (up to 40 ms)
-            self.sub = rospy.Subscriber("velDes", TwistStamped, self._on_command, queue_size=10,
-                                        tcp_nodelay=True)
+            self.sub = self.kit.subscriber("velDes", TwistStamped, self._on_command,
+                                           queue_size=10, tcp_nodelay=True)
             self.measured_sub = None
             if self.runner.measured:
-                self.measured_sub = rospy.Subscriber("measured_velocity", TwistStamped,
-                                                     self._on_measured, queue_size=10,
-                                                     tcp_nodelay=True)
+                self.measured_sub = self.kit.subscriber("measured_velocity", TwistStamped,
+                                                        self._on_measured, queue_size=10,
+                                                        tcp_nodelay=True)
             from dynamic_reconfigure.server import Server
 
             from path_filter.cfg import PathFilterConfig
             self.reconfigure = Server(PathFilterConfig, self._on_reconfigure)
-            # reset: a clock set back must not end the timer (and the watchdog)
-            self.timer = rospy.Timer(rospy.Duration.from_sec(settings.timer_period()),
-                                     self._on_timer, reset=True)
+            # a clock set back does not end it (and the watchdog)
+            self.timer = self.kit.every(settings.timer_period(), self._on_timer)
+            self.kit.ready()
         except BaseException:
             self.runner.close()
             raise
@@ -113,20 +113,20 @@ class PathFilterNode:
         twist = msg.twist
         stamp = msg.header.stamp.to_nsec() if self.header_stamps else 0
         with self.lock:  # ROS time read under it: the timer may just have stepped
-            out = self.runner.command(self.now_ns(), twist.linear.x, twist.angular.z, stamp,
-                                      msg.header.frame_id)
+            out = self.runner.command(self.now_ns(msg.header.stamp), twist.linear.x,
+                                      twist.angular.z, stamp, msg.header.frame_id)
             if out is not None:
                 self._publish(out)
 
     def _on_measured(self, msg: TwistStamped) -> None:
         stamp = msg.header.stamp.to_nsec() if self.header_stamps else 0
         with self.lock:
-            self.runner.measured_velocity(self.now_ns(), msg.twist.linear.x, msg.twist.angular.z,
-                                          stamp)
+            self.runner.measured_velocity(self.now_ns(msg.header.stamp), msg.twist.linear.x,
+                                          msg.twist.angular.z, stamp)
 
-    def _on_timer(self, event) -> None:
+    def _on_timer(self, now_ns: int) -> None:
         with self.lock:
-            out = self.runner.tick(self.now_ns())
+            out = self.runner.tick(now_ns)
             if out is not None:
                 self._publish(out)
 
@@ -149,5 +149,5 @@ class PathFilterNode:
 def main() -> int:
     """The node's main: exit status 1 with one FATAL line for a bad start."""
     return run_node("path_filter", PathFilterNode, lambda node: rospy.spin(),
-                    errors=(FMIAdapterError, PathFilterError),
+                    errors=(FMIAdapterError, PathFilterError, LockstepError),
                     close=PathFilterNode.close)

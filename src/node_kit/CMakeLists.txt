@@ -1,0 +1,8 @@
+cmake_minimum_required(VERSION 3.10)
+project(node_kit)
+find_package(catkin REQUIRED COMPONENTS message_generation)
+catkin_python_setup()
+add_message_files(FILES LockstepReport.msg)
+generate_messages()
+catkin_package(CATKIN_DEPENDS message_runtime)
+catkin_install_python(PROGRAMS nodes/lockstep_record DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
