@@ -580,7 +580,7 @@ class LockstepClock:
                     self._wait(functools.partial(self.barrier.waiting_for, t_ns, floor),
                                self.patience, f"t = {self.time:.3f} s")
                     with self._cond:
-                        floor = self.barrier.totals()
+                        over = self.barrier.totals()  # the sinks' floor from the next tick on
                 if self.barrier.leaving():
                     # the recorder has everything before time is said to end
                     self._wait(self.barrier.waiting_for, self.patience,
@@ -598,8 +598,11 @@ class LockstepClock:
                 self.time = t
                 published = [topic for topic, n in self.kit.sent.items() if n != before.get(topic)]
                 if self.lockstep and published and self.barrier.must_settle(published):
-                    self._wait(lambda: self.barrier.waiting_for(None), self.patience,
-                               f"t = {t:.3f} s, the master's messages")
+                    # (a recorder among the subscribers may still lag its tick)
+                    self._wait(functools.partial(self.barrier.waiting_for, None, floor),
+                               self.patience, f"t = {t:.3f} s, the master's messages")
+                if self.lockstep:
+                    floor = over
                 self.publish()
                 pacer.pace(t)
         finally:
