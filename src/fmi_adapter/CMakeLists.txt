@@ -8,12 +8,15 @@ catkin_package(CFG_EXTRAS fmu_build.cmake)
 include("${CATKIN_DEVEL_PREFIX}/share/${PROJECT_NAME}/cmake/fmu_build.cmake")
 
 # Example FMUs built from this package's own C sources: the C++ adapter's
-# TransportDelay and a DampedPendulum, in FMI 2.0 and 3.0. The tests and the
+# TransportDelay, a DampedPendulum and a Selector (an Enumeration input, a
+# model that fails on purpose), in FMI 2.0 and 3.0. The tests and the
 # demo run them; they land in devel/share/fmi_adapter/fmus/fmi<2|3>/.
 set(FMU_OUT "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_SHARE_DESTINATION}/fmus")
-foreach(model transport_delay pendulum)
+foreach(model transport_delay pendulum selector)
   if(model STREQUAL transport_delay)
     set(name TransportDelay)
+  elseif(model STREQUAL selector)
+    set(name Selector)
   else()
     set(name DampedPendulum)
   endif()

@@ -109,7 +109,7 @@ def test_a_step_that_is_not_a_multiple_of_the_master_step_is_refused():
     ("aa.y -> b.x", r"no component 'aa'; did you mean a"),
     ("a.y -> b.y", r"b\.y is an output: an output connected to an output"),
     ("a.x -> b.x", r"a\.x is not an output \(its causality is input\)"),
-    ("a.steps -> b.x", r"type mismatch: a\.steps is Integer, b\.x is Real"),
+    ("a.steps -> b.x", r"type mismatch: a\.steps is an Integer, b\.x is a Real"),
     ("a.y -> b.d", r"b\.d is not an input \(its causality is parameter\)"),
 ])
 def test_a_connection_that_does_not_fit_the_fmus_is_refused_naming_it(connection, words):

@@ -108,7 +108,7 @@ def raw_fmu():
 def test_nan_input_is_refused_with_an_error():
     with FMIAdapter(FMU) as a:
         a.exit_initialization_mode(0.0)
-        raw_set = a._instance.make_writer("real", [0], "setting v_des")
+        raw_set = a._instance.make_writer(a.get_variable("v_des").vtype, [0], "setting v_des")
         with pytest.raises(FMUCallError, match="refused the non-finite value nan for Real "
                                                "variable 0"):
             raw_set((float("nan"),))

@@ -1,9 +1,11 @@
 /*
  * fmi3_wrapper.c: the FMI 3.0 API, co-simulation and model exchange, mapped
- * onto instance.h. The SDK's models use Float64, Int32 and Boolean only; the
- * other types and the clock and scheduled-execution functions exist (an
+ * onto instance.h. The SDK's models use Float64, Int32 and Boolean only, and
+ * Int64 for the Integers a model declares as Enumerations (N_ENUMERATIONS);
+ * the other types and the clock and scheduled-execution functions exist (an
  * importer binds them all) and refuse with a logged error.
  */
+#include <stdint.h>
 #include <stdlib.h>
 
 #include "fmi3Functions.h"
@@ -161,14 +163,28 @@ fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t 
     return fmi3OK;
 }
 
+/* The first N_ENUMERATIONS Integers of a model are Enumerations, which FMI 3.0
+   reads and writes as Int64 (fmi3GetInt64/SetInt64) and never as Int32: a
+   call of the other width is refused as an unknown reference, as the
+   standard's Reference FMUs do. */
+#ifndef N_ENUMERATIONS
+#define N_ENUMERATIONS 0
+#endif
+
+static bool is_enumeration(fmi3ValueReference vr) {
+    return vr >= INTEGER_VR_OFFSET && vr < INTEGER_VR_OFFSET + (unsigned)N_ENUMERATIONS;
+}
+
 fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
                         fmi3Int32 values[], size_t nValues) {
     REQUIRE(c, fmi3GetInt32);
     ARRAY(c, fmi3GetInt32, vr, nvr);
     ARRAY(c, fmi3GetInt32, values, nvr);
     if (nValues < nvr) return (fmi3Status)instance_unsupported(INST(c), "arrays in fmi3GetInt32");
-    for (size_t k = 0; k < nvr; k++)
+    for (size_t k = 0; k < nvr; k++) {
+        if (is_enumeration(vr[k])) return (fmi3Status)instance_no_such_variable(INST(c), "Int32", vr[k]);
         if (instance_get_integer(INST(c), vr[k], &values[k]) != MODEL_OK) return fmi3Error;
+    }
     return fmi3OK;
 }
 
@@ -178,8 +194,41 @@ fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nv
     ARRAY(c, fmi3SetInt32, vr, nvr);
     ARRAY(c, fmi3SetInt32, values, nvr);
     if (nValues < nvr) return (fmi3Status)instance_unsupported(INST(c), "arrays in fmi3SetInt32");
-    for (size_t k = 0; k < nvr; k++)
+    for (size_t k = 0; k < nvr; k++) {
+        if (is_enumeration(vr[k])) return (fmi3Status)instance_no_such_variable(INST(c), "Int32", vr[k]);
         if (instance_set_integer(INST(c), vr[k], values[k]) != MODEL_OK) return fmi3Error;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetInt64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                        fmi3Int64 values[], size_t nValues) {
+    REQUIRE(c, fmi3GetInt64);
+    ARRAY(c, fmi3GetInt64, vr, nvr);
+    ARRAY(c, fmi3GetInt64, values, nvr);
+    if (nValues < nvr) return (fmi3Status)instance_unsupported(INST(c), "arrays in fmi3GetInt64");
+    for (size_t k = 0; k < nvr; k++) {
+        int32_t value;
+        if (!is_enumeration(vr[k])) return (fmi3Status)instance_no_such_variable(INST(c), "Int64", vr[k]);
+        if (instance_get_integer(INST(c), vr[k], &value) != MODEL_OK) return fmi3Error;
+        values[k] = value;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetInt64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                        const fmi3Int64 values[], size_t nValues) {
+    REQUIRE(c, fmi3SetInt64);
+    ARRAY(c, fmi3SetInt64, vr, nvr);
+    ARRAY(c, fmi3SetInt64, values, nvr);
+    if (nValues < nvr) return (fmi3Status)instance_unsupported(INST(c), "arrays in fmi3SetInt64");
+    for (size_t k = 0; k < nvr; k++) {
+        if (!is_enumeration(vr[k])) return (fmi3Status)instance_no_such_variable(INST(c), "Int64", vr[k]);
+        /* the model keeps its Enumerations as int32_t: a wider value is refused, never cut */
+        if (values[k] < INT32_MIN || values[k] > INT32_MAX)
+            return (fmi3Status)instance_unsupported(INST(c), "an Enumeration value beyond Int32");
+        if (instance_set_integer(INST(c), vr[k], (int32_t)values[k]) != MODEL_OK) return fmi3Error;
+    }
     return fmi3OK;
 }
 
@@ -230,7 +279,6 @@ NO_VARIABLES_OF(fmi3GetUInt8, fmi3SetUInt8, fmi3UInt8, "UInt8")
 NO_VARIABLES_OF(fmi3GetInt16, fmi3SetInt16, fmi3Int16, "Int16")
 NO_VARIABLES_OF(fmi3GetUInt16, fmi3SetUInt16, fmi3UInt16, "UInt16")
 NO_VARIABLES_OF(fmi3GetUInt32, fmi3SetUInt32, fmi3UInt32, "UInt32")
-NO_VARIABLES_OF(fmi3GetInt64, fmi3SetInt64, fmi3Int64, "Int64")
 NO_VARIABLES_OF(fmi3GetUInt64, fmi3SetUInt64, fmi3UInt64, "UInt64")
 NO_VARIABLES_OF(fmi3GetString, fmi3SetString, fmi3String, "String")
 

@@ -6,6 +6,9 @@
  *   MODEL_IDENTIFIER, INSTANTIATION_TOKEN   names and GUID of modelDescription.xml
  *   N_REALS, N_INTEGERS, N_BOOLEANS         number of variables of each type
  *   N_STATES                                continuous states (0: co-simulation only)
+ *   N_ENUMERATIONS (optional, default 0)    the first so many Integers are Enumerations,
+ *                                           which the FMI 3.0 build reads and writes as
+ *                                           Int64, as the standard says
  *   ModelData                               a flat struct (no pointers) with the
  *                                           arrays r[], i[], b[] and any extra state
  * Value references: Real k is k, Integer k is INTEGER_VR_OFFSET + k and Boolean k

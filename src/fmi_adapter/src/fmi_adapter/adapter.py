@@ -38,10 +38,10 @@ from .errors import (
     UnknownVariableError,
     VariableUsageError,
 )
-from .fmu_instance import BOOLEAN, INTEGER, REAL, FMUInstance
+from .fmu_instance import BOOLEAN, REAL, FMUInstance
 from .input_series import InputSeries
 from .timebase import SAME_INSTANT, TimeLike, checked_step, nsec
-from .variables import Variable
+from .variables import Variable, carries
 
 __all__ = ["FMIAdapter", "RawStepping", "TimeLike", "SAME_INSTANT", "DEFAULT_MAX_STEPS"]
 
@@ -354,6 +354,17 @@ class FMIAdapter:
         """
         return self._variable(name).kind
 
+    @_open_only
+    def get_variable(self, name: str) -> Variable:
+        """What the adapter knows of variable `name`: its FMI type (``type_name``,
+        ``vtype``), causality, the values it takes (``allowed()``, ``items``,
+        ``low``/``high``). For reading; set values through the adapter.
+
+        Raises:
+            UnknownVariableError: no such variable.
+        """
+        return self._variable(name)
+
     def _variable(self, name: str) -> Variable:
         try:
             return self._variables[name]
@@ -600,16 +611,16 @@ class FMIAdapter:
         readers = [self._output_read(name) for name in names]
         lock = self._lock
         if len(names) > 1:
-            # one FMI call per kind of value, not one per variable
-            by_kind: dict[str, list[int]] = {}
+            # one FMI call per type of value, not one per variable
+            by_type: dict[Any, list[int]] = {}
             for k, name in enumerate(names):
-                kind = self._variables[name].kind
-                assert kind is not None  # _output_read refused the others
-                by_kind.setdefault(kind, []).append(k)
+                vtype = self._variables[name].vtype
+                assert vtype is not None  # _output_read refused the others
+                by_type.setdefault(vtype, []).append(k)
             calls = [(self._instance.make_multi_reader(
-                kind, [self._variables[names[k]].vr for k in positions],
+                vtype, [self._variables[names[k]].vr for k in positions],
                 f"reading {', '.join(names[k] for k in positions)}"), positions,
-                kind == BOOLEAN) for kind, positions in by_kind.items()]
+                vtype.kind == BOOLEAN) for vtype, positions in by_type.items()]
             if len(calls) == 1 and not calls[0][2]:
                 read_many = calls[0][0]
 
@@ -687,11 +698,11 @@ class FMIAdapter:
         """One function per value kind in use that sets all inputs of that
         kind to their values at a time, in one FMI call."""
         feed = []
-        for kind in (REAL, INTEGER, BOOLEAN):
-            names = [n for n in self._inputs if self._variables[n].kind == kind]
-            if not names:
-                continue
-            write = self._instance.make_writer(kind, [self._variables[n].vr for n in names],
+        by_type: dict[Any, list[str]] = {}  # one FMI call per type of value
+        for n in self._inputs:
+            by_type.setdefault(self._variables[n].vtype, []).append(n)
+        for vtype, names in by_type.items():
+            write = self._instance.make_writer(vtype, [self._variables[n].vr for n in names],
                                                "setting the inputs")
             value_at = [self._inputs[n].value_at for n in names]
             if len(value_at) == 1:
@@ -885,7 +896,8 @@ class FMIAdapter:
         """
         var = self._variable(name)
         if var.read is None:
-            raise VariableUsageError(f"variable {name!r} has a type the adapter does not read")
+            raise VariableUsageError(f"variable {name!r} of {self.fmu_path} is "
+                                     f"{var.describe()}")
         value = var.read()
         return bool(value) if var.kind == BOOLEAN else value
 
@@ -898,7 +910,8 @@ class FMIAdapter:
                 raise VariableUsageError(f"{name!r} is not an output of {self.fmu_path} "
                                          f"(its causality is {var.causality}); use get_value")
             if var.read is None:
-                raise VariableUsageError(f"output {name!r} has a type the adapter does not read")
+                raise VariableUsageError(f"output {name!r} of {self.fmu_path} is "
+                                         f"{var.describe()}")
             read = var.read if var.kind != BOOLEAN else (lambda r=var.read: bool(r()))
             self._output_readers[name] = read
         return read
@@ -972,17 +985,25 @@ class Lockstep:
 
         Raises:
             UnknownVariableError: no such variable.
-            VariableUsageError: not outputs and inputs of one kind, or an
-                input that has samples already.
+            VariableUsageError: not as many outputs as inputs, outputs of
+                one type, inputs of one type, each input holding every value
+                of its output (variables.carries); or an input that has
+                samples already.
         """
         src, dst = self._adapter, target._adapter
         with dst._lock:
             out_vars = [src._variable(name) for name in outputs]
             in_vars = [dst._variable(name) for name in inputs]
-            kinds = {v.kind for v in out_vars + in_vars}
-            if len(kinds) != 1 or None in kinds or len(out_vars) != len(in_vars):
+            if len(out_vars) != len(in_vars) or len({v.vtype for v in out_vars}) != 1 \
+                    or len({v.vtype for v in in_vars}) != 1:
                 raise VariableUsageError(f"connection {list(outputs)} -> {list(inputs)}: "
-                                         "outputs and inputs of one kind, as many of each")
+                                         "outputs of one type and inputs of one type, as many "
+                                         "of each")
+            for out_var, in_var in zip(out_vars, in_vars, strict=True):
+                problem = carries(out_var, in_var)
+                if problem:
+                    raise VariableUsageError(f"connection {out_var.name} -> {in_var.name}: "
+                                             f"{problem}")
             for var in out_vars:
                 if var.causality != "output":
                     raise VariableUsageError(f"{var.name!r} is not an output of {src.fmu_path}")
@@ -992,9 +1013,10 @@ class Lockstep:
                 if var.name in dst._inputs:
                     raise VariableUsageError(f"input {var.name!r} of {dst.fmu_path} has samples "
                                              "already; a connection cannot drive it too")
-            kind = kinds.pop()
-            assert kind is not None
-            move = src._instance.make_transfer(kind, [v.vr for v in out_vars], dst._instance,
+            source_type, target_type = out_vars[0].vtype, in_vars[0].vtype
+            assert source_type is not None and target_type is not None  # carries() said so
+            move = src._instance.make_transfer(source_type, [v.vr for v in out_vars],
+                                               dst._instance, target_type,
                                                [v.vr for v in in_vars])
             dst._direct.update(inputs)
         return move

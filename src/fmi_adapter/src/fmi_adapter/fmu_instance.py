@@ -7,6 +7,7 @@ made once, which is what keeps the adapter as fast as a bare fmpy loop.
 from __future__ import annotations
 
 import logging
+import math
 import os
 from collections import deque
 from ctypes import (
@@ -15,13 +16,23 @@ from ctypes import (
     byref,
     c_bool,
     c_double,
+    c_float,
     c_int,
+    c_int8,
+    c_int16,
     c_int32,
+    c_int64,
     c_size_t,
     c_uint,
+    c_uint8,
+    c_uint16,
+    c_uint32,
+    c_uint64,
     c_void_p,
     cast,
+    sizeof,
 )
+from dataclasses import dataclass
 from typing import Any
 
 from fmpy import platform as fmpy_platform
@@ -44,12 +55,65 @@ LOG = logging.getLogger("fmi_adapter.fmu")
 
 REAL, INTEGER, BOOLEAN = "real", "integer", "boolean"
 
-# Variable types of the two standards onto the kinds the adapter handles.
-KIND_OF_TYPE = {
-    "Real": REAL, "Float64": REAL,
-    "Integer": INTEGER, "Enumeration": INTEGER, "Int32": INTEGER,
-    "Boolean": BOOLEAN,
+FLOAT32_MAX = 3.4028234663852886e38
+
+
+@dataclass(frozen=True)
+class ValueType:
+    """How the values of one FMI variable type travel between Python and the
+    FMU: the kind the adapter converts to, the FMI function pair that reads
+    and writes them (``fmi<2|3>Get<api>``/``Set<api>``), their C type and the
+    range that C type holds.
+
+    FMI 3.0 reads and writes an Enumeration through fmi3GetInt64/SetInt64
+    (FMI 3.0, section 2.4.7.5, and fmpy's simulate); FMI 2.0 through
+    fmi2GetInteger. The range is the C type's; a variable narrows it with its
+    declared min/max or items (fmi_adapter.variables).
+    """
+
+    name: str       # as declared: "Real", "Int8", "Enumeration", ...
+    kind: str       # REAL, INTEGER or BOOLEAN
+    api: str        # the suffix of the FMI get/set functions
+    ctype: Any
+    low: float
+    high: float
+
+
+def _type(name: str, kind: str, api: str, ctype: Any) -> ValueType:
+    if kind == INTEGER:
+        bits = 8 * sizeof(ctype)
+        signed = ctype(-1).value < 0
+        low, high = (-2 ** (bits - 1), 2 ** (bits - 1) - 1) if signed else (0, 2 ** bits - 1)
+    elif ctype is c_float:
+        low, high = -FLOAT32_MAX, FLOAT32_MAX
+    else:
+        low, high = -math.inf, math.inf
+    return ValueType(name, kind, api, ctype, low, high)
+
+
+#: The variable types of each standard that the adapter maps, by (FMI 3.0?, type).
+VALUE_TYPES: dict[tuple[bool, str], ValueType] = {
+    (False, "Real"): _type("Real", REAL, "Real", c_double),
+    (False, "Integer"): _type("Integer", INTEGER, "Integer", c_int),
+    (False, "Enumeration"): _type("Enumeration", INTEGER, "Integer", c_int),
+    (False, "Boolean"): _type("Boolean", BOOLEAN, "Boolean", c_int),
+    (True, "Float64"): _type("Float64", REAL, "Float64", c_double),
+    (True, "Float32"): _type("Float32", REAL, "Float32", c_float),
+    **{(True, name): _type(name, INTEGER, name, ctype) for name, ctype in (
+        ("Int8", c_int8), ("UInt8", c_uint8), ("Int16", c_int16), ("UInt16", c_uint16),
+        ("Int32", c_int32), ("UInt32", c_uint32), ("Int64", c_int64), ("UInt64", c_uint64))},
+    (True, "Enumeration"): _type("Enumeration", INTEGER, "Int64", c_int64),
+    (True, "Boolean"): _type("Boolean", BOOLEAN, "Boolean", c_bool),
 }
+#: What the adapter does not map (no number a ROS message or parameter carries):
+#: a variable of one of these is left out, and refused by name where it is used.
+UNMAPPED_TYPES = ("String", "Binary", "Clock")
+
+
+def value_type(fmi3: bool, type_name: str) -> ValueType | None:
+    """The ValueType of FMI type `type_name`, or None for String, Binary, Clock."""
+    return VALUE_TYPES.get((fmi3, type_name))
+
 
 _LOG_LEVEL = {0: logging.DEBUG, 1: logging.WARNING, 2: logging.WARNING, 3: logging.ERROR,
               4: logging.CRITICAL}
@@ -117,14 +181,7 @@ class FMUInstance:
             self.fmu.freeLibrary()
             raise
         dll = self.fmu.dll
-        if self.fmi3:
-            self.access = {REAL: ValueAccess(dll, "fmi3", "Float64", c_double, True),
-                           INTEGER: ValueAccess(dll, "fmi3", "Int32", c_int32, True),
-                           BOOLEAN: ValueAccess(dll, "fmi3", "Boolean", c_bool, True)}
-        else:
-            self.access = {REAL: ValueAccess(dll, "fmi2", "Real", c_double, False),
-                           INTEGER: ValueAccess(dll, "fmi2", "Integer", c_int, False),
-                           BOOLEAN: ValueAccess(dll, "fmi2", "Boolean", c_int, False)}
+        self._access: dict[str, ValueAccess] = {}  # by ValueType.api, made on first use
         self.component = self.fmu.component
         self._raw_do_step = None
         if not self.model_exchange:
@@ -258,9 +315,18 @@ class FMUInstance:
                     fail("fmi2DoStep", status)
         return do_step
 
-    def make_reader(self, kind: str, vr: int, what: str):
-        """A function returning the current value of one variable."""
-        access = self.access[kind]
+    def access(self, vtype: ValueType) -> ValueAccess:
+        """The raw getter and setter of values of `vtype` (made once per FMI function pair)."""
+        access = self._access.get(vtype.api)
+        if access is None:
+            prefix = "fmi3" if self.fmi3 else "fmi2"
+            access = ValueAccess(self.fmu.dll, prefix, vtype.api, vtype.ctype, self.fmi3)
+            self._access[vtype.api] = access
+        return access
+
+    def make_reader(self, vtype: ValueType, vr: int, what: str):
+        """A function returning the current value of one variable of `vtype`."""
+        access = self.access(vtype)
         get, component, fail = access.get, c_void_p(self.component), self.fail
         vrs, vals, one = (c_uint * 1)(vr), (access.ctype * 1)(), c_size_t(1)
         if access.fmi3:
@@ -277,10 +343,10 @@ class FMUInstance:
                 return vals[0]
         return read
 
-    def make_multi_reader(self, kind: str, vrs_list: list[int], what: str):
+    def make_multi_reader(self, vtype: ValueType, vrs_list: list[int], what: str):
         """A function returning the current values of several variables of one
-        kind (a list), in one FMI call."""
-        access = self.access[kind]
+        type (a list), in one FMI call."""
+        access = self.access(vtype)
         get, component, fail = access.get, c_void_p(self.component), self.fail
         n = len(vrs_list)
         vrs, vals, count = (c_uint * n)(*vrs_list), (access.ctype * n)(), c_size_t(n)
@@ -294,9 +360,10 @@ class FMUInstance:
             return vals[:]
         return read
 
-    def make_writer(self, kind: str, vrs_list: list[int], what: str):
-        """A function writing values (a sequence, one per reference) in one call."""
-        access = self.access[kind]
+    def make_writer(self, vtype: ValueType, vrs_list: list[int], what: str):
+        """A function writing values of `vtype` (a sequence, one per reference)
+        in one call; the caller has checked them (Variable.convert)."""
+        access = self.access(vtype)
         put, component, fail = access.set, c_void_p(self.component), self.fail
         n = len(vrs_list)
         vrs, vals, count = (c_uint * n)(*vrs_list), (access.ctype * n)(), c_size_t(n)
@@ -314,18 +381,20 @@ class FMUInstance:
                     fail(what, status)
         return write
 
-    def make_transfer(self, kind: str, vrs_list: list[int], target: FMUInstance,
-                      target_vrs: list[int]):
-        """A function moving the values of `vrs_list` (this FMU's) into
-        `target_vrs` of `target`, one get and one set: a connection."""
-        source, sink = self.access[kind], target.access[kind]
+    def make_transfer(self, vtype: ValueType, vrs_list: list[int], target: FMUInstance,
+                      target_type: ValueType, target_vrs: list[int]):
+        """A function moving the values of `vrs_list` (this FMU's, of `vtype`)
+        into `target_vrs` of `target` (of `target_type`, whose range holds
+        every value of `vtype`: Lockstep.connection checks), one get and one
+        set: a connection."""
+        source, sink = self.access(vtype), target.access(target_type)
         get, put, fail, target_fail = source.get, sink.set, self.fail, target.fail
         src_c, dst_c = c_void_p(self.component), c_void_p(target.component)
         n = len(vrs_list)
         vrs, to_vrs, count = (c_uint * n)(*vrs_list), (c_uint * n)(*target_vrs), c_size_t(n)
         vals = (source.ctype * n)()
-        # the same buffer both ways where the C types agree (all but Booleans
-        # between FMI 2.0, an int, and FMI 3.0, a bool)
+        # the same buffer both ways where the C types agree (not so for Booleans
+        # between FMI 2.0, an int, and FMI 3.0, a bool, nor across widths)
         out = vals if sink.ctype is source.ctype else (sink.ctype * n)()
         get_args = (src_c, vrs, count, vals, count) if source.fmi3 else (src_c, vrs, count, vals)
         put_args = (dst_c, to_vrs, count, out, count) if sink.fmi3 else (dst_c, to_vrs, count, out)

@@ -45,7 +45,7 @@ from .errors import FMIAdapterError, close_names
 from .fmu_instance import BOOLEAN, INTEGER, REAL
 
 __all__ = ["MessageMappingError", "InputMapping", "OutputMapping", "message_class",
-           "read_inputs", "read_outputs", "field_spec",
+           "read_inputs", "read_outputs", "field_spec", "std_message",
            "check_distinct_topics"]
 
 INPUT_KEYS = ("type", "fields", "topic", "use_header_stamp")
@@ -60,6 +60,33 @@ FIELD_KIND = {
 # (kind of the value's source, kind of its destination) that carry every value exactly
 FITS = {(REAL, REAL), (INTEGER, REAL), (INTEGER, INTEGER), (BOOLEAN, BOOLEAN)}
 KIND_WORD = {REAL: "Real", INTEGER: "Integer", BOOLEAN: "Boolean", None: "untyped"}
+
+
+# The std_msgs type of a variable's own topic, by its FMI type: the message of
+# the same width, so that every value the variable takes travels exactly.
+_STD_MESSAGE = {
+    "Real": "Float64", "Float64": "Float64", "Float32": "Float32", "Integer": "Int32",
+    "Int8": "Int8", "UInt8": "UInt8", "Int16": "Int16", "UInt16": "UInt16", "Int32": "Int32",
+    "UInt32": "UInt32", "Int64": "Int64", "UInt64": "UInt64", "Boolean": "Bool",
+}
+_INT32 = (-2**31, 2**31 - 1)
+
+
+def std_message(variable: Any) -> Any:
+    """The std_msgs class of the topic of its own that carries the values of
+    `variable` (a fmi_adapter.variables.Variable), or None for a type the
+    adapter does not map. An Enumeration travels as std_msgs/Int32 when its
+    items fit one (they do in FMI 2.0, whose Enumerations are Integers), else
+    as Int64; the FMI 3.0 API reads it as an Int64 all the same."""
+    if variable.vtype is None:
+        return None
+    if variable.type_name == "Enumeration":
+        values = list(variable.items) if variable.items else [variable.low, variable.high]
+        name = "Int32" if all(_INT32[0] <= v <= _INT32[1] for v in values) else "Int64"
+    else:
+        name = _STD_MESSAGE[variable.type_name]
+    import std_msgs.msg
+    return getattr(std_msgs.msg, name)
 
 
 class MessageMappingError(FMIAdapterError):
@@ -241,10 +268,14 @@ def _common(key: Any, entry: Any, keys: tuple, where: str, system: Any, role: st
         try:
             end = qualified(variable)
             causality = system.causality(end)
-            kind = system.variable_kind(end)
+            variable_info = system.variable(end)
         except SystemDescriptionError as error:
             raise MessageMappingError(f"{where}/fields/{path}: {error}") from None
         name = ".".join(end)
+        kind = variable_info.kind
+        if kind is None:
+            raise MessageMappingError(f"{where}/fields/{path}: {name} is "
+                                      f"{variable_info.describe()}")
         if role == "input":
             if causality != "input":
                 raise MessageMappingError(f"{where}/fields/{path}: {name} is not an input (its "

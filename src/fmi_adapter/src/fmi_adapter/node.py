@@ -16,9 +16,15 @@ steps the FMU to the current ROS time. Also:
   time), so that a launch file of FMU nodes with ``use_sim_time`` runs faster
   than real time.
 
-Real variables travel as std_msgs/Float64, Integer as std_msgs/Int32,
-Boolean as std_msgs/Bool. An input its variable cannot hold (NaN, say) is
-refused with a warning and the last good value holds. The parameters are
+Each variable travels as the std_msgs type of its width (Real and Float64
+as Float64, Float32 as Float32, Integer as Int32, Int8 ... UInt64 as the
+message of that name, an Enumeration as Int32, Boolean as Bool:
+fmi_adapter.messages.std_message); String, Binary and Clock variables have
+no topic (one warning names them). An input its variable cannot hold (NaN,
+a value outside its type, its min/max or an Enumeration's items) is refused
+with a warning before it reaches the FMU, and the last good value holds. An
+FMU that fails a step or a set of its inputs is in its error state: that is
+reported once (FATAL) and the node ends with exit status 1. The parameters are
 checked at start (one FATAL line and exit status 1 for a bad one); private
 parameters that are neither the node's nor an FMU variable's get a warning
 with the close names.
@@ -30,17 +36,14 @@ from collections.abc import Callable
 from typing import Any
 
 import rospy
-from std_msgs.msg import Bool, Float64, Int32
 
 from .adapter import FMIAdapter
 from .errors import AdapterStateError, FMIAdapterError, FMUCallError, VariableUsageError
-from .fmu_instance import BOOLEAN, INTEGER, REAL
 from .keep_up import CHUNK_STEPS, CatchUp
+from .messages import std_message
 from .params import Param, read_params, run_node, warn_unknown
 from .ros_time import ClockMaster, shutting_down, wait_for_ros_time
 from .timebase import checked_step
-
-MESSAGE_OF_KIND = {REAL: Float64, INTEGER: Int32, BOOLEAN: Bool}
 
 PARAMS = (
     Param("fmu_path", None, str, doc="the FMU file to run (required)"),
@@ -107,31 +110,31 @@ class FMIAdapterNode:
 
     def _wire(self) -> None:
         a = self.adapter
+        variables = {name: a.get_variable(name) for name in
+                     a.get_input_variable_names() + a.get_output_variable_names()}
+        warn_left_out([(None, v.name, v.type_name) for v in variables.values()
+                       if v.vtype is None])
         self.outputs = []
         for name in a.get_output_variable_names():
-            kind = a.get_variable_kind(name)
-            if kind is None:
-                rospy.logwarn("%s: output %r has a type without a message; not published",
-                              rospy.get_name(), name)
+            msg_type = std_message(variables[name])
+            if msg_type is None:
                 continue
-            pub = rospy.Publisher("~" + a.rosify_name(name), MESSAGE_OF_KIND[kind],
-                                  queue_size=10)
-            self.outputs.append((name, a.output_reader(name), pub, MESSAGE_OF_KIND[kind]))
+            pub = rospy.Publisher("~" + a.rosify_name(name), msg_type, queue_size=10)
+            self.outputs.append((name, a.output_reader(name), pub, msg_type))
         self.subscribers: list = []
         self.timer: rospy.Timer | None = None
+        self.failure = RunFailure()
 
     # ------------------------------------------------------------ callbacks
     def _subscribe_inputs(self) -> None:
         """One subscriber per input, once the FMU runs (a sample needs ROS time)."""
         a = self.adapter
         for name in a.get_input_variable_names():
-            kind = a.get_variable_kind(name)
-            if kind is None:
-                rospy.logwarn("%s: input %r has a type without a message; not subscribed",
-                              rospy.get_name(), name)
-                continue
+            msg_type = std_message(a.get_variable(name))
+            if msg_type is None:
+                continue  # warned at the start
             self.subscribers.append(rospy.Subscriber(
-                "~" + a.rosify_name(name), MESSAGE_OF_KIND[kind], self._on_input,
+                "~" + a.rosify_name(name), msg_type, self._on_input,
                 callback_args=name, queue_size=100))
 
     def _on_input(self, msg: Any, name: str) -> None:
@@ -183,10 +186,10 @@ class FMIAdapterNode:
         # reset: a clock set back (ROS time reset) must not end the timer thread
         self.timer = rospy.Timer(rospy.Duration.from_sec(self.update_period), self._on_timer,
                                  reset=True)
-        rospy.spin()
+        self.failure.spin()
 
     def _on_timer(self, event: Any) -> None:
-        timer_tick(self._tick, self.timer, "the FMU")
+        timer_tick(self._tick, self.timer, "the FMU", self.failure)
 
     def _tick(self) -> bool:
         self.catch_up.advance(rospy.Time.now())  # a clock set back: _restart, then on
@@ -233,15 +236,61 @@ class FMIAdapterNode:
         self.adapter.close()
 
 
-def timer_tick(tick: Callable[[], bool], timer: rospy.Timer | None, what: str) -> None:
+def warn_left_out(left_out: list[tuple[str | None, str, str]]) -> None:
+    """One warning naming the inputs and outputs of a type the adapter does
+    not map, (component or None, variable, FMI type): they have no topic."""
+    if left_out:
+        names = ", ".join(f"{c + '.' if c else ''}{v} ({t})" for c, v, t in left_out)
+        rospy.logwarn("%s: %s: no topic for these variables (the adapter maps numbers and "
+                      "Booleans; String, Binary and Clock it leaves out)", rospy.get_name(), names)
+
+
+class RunFailure:
+    """The error that ends a node's run from its stepping timer: an FMU that
+    failed a step or a set of its inputs is in its error state (FMI: it may
+    only be reset or freed), so another tick would fail again, every second,
+    forever. The first such error shuts the node down; :meth:`spin` raises it
+    in the main thread, where run_node reports it once (FATAL, exit status 1).
+    """
+
+    def __init__(self) -> None:
+        self.error: FMIAdapterError | None = None
+
+    def end(self, error: FMIAdapterError, timer: rospy.Timer | None) -> None:
+        """Keep the first `error`, stop `timer` and shut the node down."""
+        if self.error is None:
+            self.error = error
+            if timer is not None:
+                timer.shutdown()
+            rospy.signal_shutdown("an FMU in its error state")
+
+    def spin(self) -> None:
+        """rospy.spin(), then the error that ended it, if one did.
+
+        Raises:
+            FMIAdapterError: the FMU's failure, naming the function, the FMU
+                and what it logged.
+        """
+        rospy.spin()
+        if self.error is not None:
+            raise FMIAdapterError(f"{self.error}; the FMU is in its error state, so the node "
+                                  "ends") from self.error
+
+
+def timer_tick(tick: Callable[[], bool], timer: rospy.Timer | None, what: str,
+               failure: RunFailure) -> None:
     """One tick of a node's stepping timer: `tick()` steps and publishes and
     says whether the stop time is reached. What a tick may meet is logged,
-    throttled, not raised (a closed FMU at shutdown, a failed step, a publish
-    after the topics closed); at the stop time the node shuts down."""
+    throttled, not raised (a closed FMU at shutdown, a publish after the
+    topics closed); an FMU's failure ends the node (`failure`); at the stop
+    time the node shuts down."""
     try:
         stop = tick()
     except AdapterStateError:
         return  # closed by the shutdown while this tick ran
+    except FMUCallError as error:
+        failure.end(error, timer)
+        return
     except FMIAdapterError as error:
         rospy.logerr_throttle(1.0, f"{rospy.get_name()}: {error}")
         return

@@ -64,11 +64,11 @@ from .errors import (
 from .fmu_instance import BOOLEAN, INTEGER, REAL
 from .system_description import Component, SystemDescription, SystemDescriptionError
 from .timebase import TimeLike, checked_step, nsec
+from .variables import Variable, carries
 
 __all__ = ["FMISystem", "SystemDescriptionError", "qualified"]
 
-KIND_WORD = {REAL: "Real", INTEGER: "Integer", BOOLEAN: "Boolean", None: "of a type the "
-             "adapter does not handle"}
+KIND_WORD = {REAL: "Real", INTEGER: "Integer", BOOLEAN: "Boolean"}  # SSP's names of the kinds
 MAX_PATTERN = 100_000  # communication points before the pattern of due components repeats
 
 
@@ -144,12 +144,18 @@ class FMISystem:
             raise
         connected = {conn.target for conn in description.connections}
         sources = {conn.source for conn in description.connections}
+        #: the inputs and outputs of a type the adapter does not map (String,
+        #: Binary, Clock), (component, variable, type): no topic, no reader
+        self.left_out = [(m.name, v, m.adapter.get_variable(v).type_name)
+                         for m in self._members.values() for v in m.inputs + m.outputs
+                         if m.adapter.get_variable(v).vtype is None]
+        unmapped = {(c, v) for c, v, _ in self.left_out}
         #: the inputs no connection drives, (component, variable): topics in a node
         self.free_inputs = [(m.name, v) for m in self._members.values() for v in m.inputs
-                            if (m.name, v) not in connected]
+                            if (m.name, v) not in connected and (m.name, v) not in unmapped]
         #: the outputs that feed no connection, (component, variable)
         self.free_outputs = [(m.name, v) for m in self._members.values() for v in m.outputs
-                             if (m.name, v) not in sources]
+                             if (m.name, v) not in sources and (m.name, v) not in unmapped]
         self._started = False
         self._ticks = 0
         self._start_ns = 0
@@ -204,8 +210,8 @@ class FMISystem:
                                          f"are {', '.join(self._members)})")
         return member
 
-    def _variable(self, end: tuple[str, str], role: str, where: str) -> str | None:
-        """The kind of `end`, which must be an input or an output as `role` says."""
+    def _variable(self, end: tuple[str, str], role: str, where: str) -> Variable:
+        """The variable `end`, which must be an input or an output as `role` says."""
         member = self._member(end[0], where)
         a, (component, variable) = member.adapter, end
         wanted = member.outputs if role == "output" else member.inputs
@@ -223,17 +229,16 @@ class FMISystem:
                     "output; a connection goes from an output to an input")
             raise SystemDescriptionError(f"{where}: {component}.{variable} is not an {role} "
                                          f"(its causality is {causality})")
-        return a.get_variable_kind(variable)
+        return a.get_variable(variable)
 
     def _check_connections(self) -> None:
         for conn in self.description.connections:
             where = f"{self.description.origin}: connection {conn}"
             source = self._variable(conn.source, "output", where)
             target = self._variable(conn.target, "input", where)
-            if source != target or source is None:
-                raise SystemDescriptionError(
-                    f"{where}: type mismatch: {'.'.join(conn.source)} is {KIND_WORD[source]}, "
-                    f"{'.'.join(conn.target)} is {KIND_WORD[target]}")
+            problem = carries(source, target, ('.'.join(conn.source), '.'.join(conn.target)))
+            if problem:
+                raise SystemDescriptionError(f"{where}: {problem}")
 
     def _check_connectors(self) -> None:
         for connector in self.description.connectors:
@@ -269,7 +274,8 @@ class FMISystem:
             if kind in ("input", "output", "parameter") and kind != causality:
                 raise SystemDescriptionError(f"{where} is declared {kind} but {c.name}.{name} "
                                              f"is an {causality}")
-            actual = KIND_WORD[member.adapter.get_variable_kind(name)]
+            kind_of = member.adapter.get_variable_kind(name)
+            actual = KIND_WORD[kind_of] if kind_of is not None else "unmapped"
             if type_name in ("Real", "Integer", "Boolean") and type_name != actual:
                 raise SystemDescriptionError(f"{where} is declared {type_name} but "
                                              f"{c.name}.{name} is {actual}")
@@ -416,11 +422,13 @@ class FMISystem:
         groups: list[tuple[str, str, list]] = []
         for conn in self._transfers:
             src, dst = conn.source[0], conn.target[0]
-            kind = self._members[src].adapter.get_variable_kind(conn.source[1])
-            if groups and groups[-1][:2] == (src, dst) and groups[-1][2][0][2] == kind:
-                groups[-1][2].append((conn.source[1], conn.target[1], kind))
+            # one FMI get and set per run of connections of the same two value types
+            types = (self._members[src].adapter.get_variable(conn.source[1]).vtype,
+                     self._members[dst].adapter.get_variable(conn.target[1]).vtype)
+            if groups and groups[-1][:2] == (src, dst) and groups[-1][2][0][2] == types:
+                groups[-1][2].append((conn.source[1], conn.target[1], types))
             else:
-                groups.append((src, dst, [(conn.source[1], conn.target[1], kind)]))
+                groups.append((src, dst, [(conn.source[1], conn.target[1], types)]))
         self._groups = [(src, dst, self._locksteps[src].connection(
             [p[0] for p in pairs], self._locksteps[dst], [p[1] for p in pairs]))
             for src, dst, pairs in groups]
@@ -642,6 +650,11 @@ class FMISystem:
         """'real', 'integer', 'boolean' or None, as FMIAdapter.get_variable_kind."""
         adapter, variable = self.adapter_of(name)
         return adapter.get_variable_kind(variable)
+
+    def variable(self, name: str | tuple[str, str]) -> Variable:
+        """A component's variable, as FMIAdapter.get_variable."""
+        adapter, variable = self.adapter_of(name)
+        return adapter.get_variable(variable)
 
     def causality(self, name: str | tuple[str, str]) -> str:
         """The causality of a component's variable ("input", "output", ...)."""

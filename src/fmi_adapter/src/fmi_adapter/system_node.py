@@ -11,8 +11,12 @@ variables field by field (fmi_adapter.messages); outputs with a ``rate`` are
 published at their due times, stamped with the FMU time. Every input that
 neither a connection nor ``~inputs`` drives, and every output that feeds no
 connection and no ``~outputs`` topic, is a topic of its own,
-``~<component>/<variable>`` (std_msgs Float64, Int32 or Bool), as for one
-FMU (``~free_topics``: false leaves them out).
+``~<component>/<variable>`` (the std_msgs type of its width, as for one FMU:
+fmi_adapter.messages.std_message; ``~free_topics``: false leaves them out).
+String, Binary and Clock variables have no topic (one warning names them)
+and are refused, naming the component, the variable and the type, where a
+connection, a mapping or a parameter uses them. A component that fails a
+step or a set of its inputs ends the node once (FATAL, exit status 1).
 
 The node's other parameters are those of the one-FMU node (``~update_period``,
 ``~interpolate_input``, ``~interface``, ``~honour_stop_time``,
@@ -34,9 +38,8 @@ from typing import Any
 import rospy
 
 from .errors import AdapterStateError, FMIAdapterError, FMUCallError
-from .fmu_instance import BOOLEAN, INTEGER, REAL
-from .messages import check_distinct_topics, read_inputs, read_outputs
-from .node import stop_timer, timer_tick
+from .messages import check_distinct_topics, read_inputs, read_outputs, std_message
+from .node import RunFailure, stop_timer, timer_tick, warn_left_out
 from .params import Param
 from .ros_time import ClockMaster, shutting_down, wait_for_ros_time
 from .system import FMISystem
@@ -50,11 +53,6 @@ SYSTEM_PARAMS = (
     Param("free_topics", True, bool,
           doc="a topic for each input and output that no connection or mapping takes"),
 )
-
-
-def _message_of_kind() -> dict:
-    from std_msgs.msg import Bool, Float64, Int32
-    return {REAL: Float64, INTEGER: Int32, BOOLEAN: Bool}
 
 
 class FMISystemNode:
@@ -95,6 +93,7 @@ class FMISystemNode:
         self.now_ns = (time.time_ns if rospy.rostime.is_wallclock()
                        else lambda: rospy.Time.now().to_nsec())
         self.timer: rospy.Timer | None = None
+        self.failure = RunFailure()
         self.subscribers: list = []
         rospy.loginfo("%s: %s: %s; inputs %s; outputs %s", self.name, description.origin,
                       ", ".join(f"{c.name} ({c.path})" for c in description.components),
@@ -106,19 +105,16 @@ class FMISystemNode:
         self.publishers = {out.mapping.key: rospy.Publisher(out.mapping.topic, out.mapping.cls,
                                                             queue_size=10)
                            for out in r.outputs}
-        kinds = _message_of_kind()
         self.free_outputs = []
         self.free_inputs = []
         if not free_topics:
             return
+        warn_left_out(list(r.system.left_out))
         for component, variable in r.free_outputs:
-            kind = r.system.variable_kind((component, variable))
-            if kind is None:
-                continue
-            pub = rospy.Publisher(f"~{component}/{_rosify(variable)}", kinds[kind], queue_size=10)
-            self.free_outputs.append(((component, variable), pub, kinds[kind]))
-        self.free_inputs = [(end, kinds[kind]) for end in r.free_inputs
-                            if (kind := r.system.variable_kind(end)) is not None]
+            msg_type = std_message(r.system.variable((component, variable)))
+            pub = rospy.Publisher(f"~{component}/{_rosify(variable)}", msg_type, queue_size=10)
+            self.free_outputs.append(((component, variable), pub, msg_type))
+        self.free_inputs = [(end, std_message(r.system.variable(end))) for end in r.free_inputs]
 
     # ------------------------------------------------------------ callbacks
     def _publish(self, key: str, msg: Any) -> None:
@@ -188,7 +184,7 @@ class FMISystemNode:
         self._start(start.to_nsec())
         self.timer = rospy.Timer(rospy.Duration.from_sec(self.update_period), self._on_timer,
                                  reset=True)  # a clock set back must not end the timer thread
-        rospy.spin()
+        self.failure.spin()
 
     def _inputs_awaited(self) -> str | None:
         """What the clock still waits for: the input topics without a publisher."""
@@ -197,7 +193,7 @@ class FMISystemNode:
         return "publisher on " + ", ".join(missing) if missing else None
 
     def _on_timer(self, event: Any) -> None:
-        timer_tick(self._tick, self.timer, "the system")
+        timer_tick(self._tick, self.timer, "the system", self.failure)
 
     def _tick(self) -> bool:
         self.runner.advance(self.now_ns(), self._publish)
