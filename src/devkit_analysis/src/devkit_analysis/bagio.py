@@ -6,6 +6,13 @@ names it) are what is read; the simulator's ground truth (/sim_truth) is
 used where present. The package's own message types are registered from
 their .msg files, so that a bag without message definitions reads too.
 
+A bag holds one run, or what comes after the first is left out, named
+(:func:`second_run`): a topic with a second publisher (the connection
+headers' callerid: a node left running beside the launch's, two players), a
+publisher's header seq that stops counting up (the node started again, two
+bags played at once into one recording), a clock set back (the header stamps,
+whatever the time base). Never are two runs analysed as one.
+
 A file that is no readable bag gets a message saying what it is instead (a
 folder, an empty file, not a bag, a bag cut within its header); only a real
 ROS 1 bag without its index (a recording killed with kill -9, a cut copy) gets
@@ -131,15 +138,15 @@ _FAST = {
 
 
 def _fast_decoder(msgtype: str, digest: str) -> Callable[[bytes], tuple] | None:
-    """A function raw -> (stamp seconds, fields...), or None to deserialise."""
+    """A function raw -> (header seq, stamp seconds, fields...), or None to deserialise."""
     if msgtype not in _FAST or typestore().generate_msgdef(msgtype)[1] != digest:
         return None
     body, pick = _FAST[msgtype]
     header, unpack = _HEADER.unpack_from, body.unpack_from
 
     def decode(raw: bytes) -> tuple:
-        _, sec, nsec, n = header(raw, 0)
-        return (sec + nsec * 1e-9, *pick(unpack(raw, 16 + n)))
+        seq, sec, nsec, n = header(raw, 0)
+        return (seq, sec + nsec * 1e-9, *pick(unpack(raw, 16 + n)))
     return decode
 
 
@@ -153,25 +160,98 @@ FIELD_NAMES = {
 }
 
 
+@dataclass
+class Stream:
+    """One topic's messages in the order read (record time), as the one-run
+    check (:func:`second_run`) needs them."""
+
+    record: np.ndarray          # record time, s
+    stamp: np.ndarray           # header stamp, s (0 where unset)
+    seq: np.ndarray             # header seq
+    caller: list[str]           # each message's publisher (its connection's callerid)
+
+
+def second_run(stream: Stream) -> tuple[int, str] | None:
+    """Where in `stream` a second run begins, and the evidence in words;
+    None when the topic holds one run.
+
+    Evidence, the earliest counting: (1) a second publisher (callerid) on the
+    topic, at its first message: at once with the first (two sources of one
+    topic, as a node left running beside the launch's), or after it (a
+    second run); (2) a header seq that does not count up, as one publisher's
+    does (rospy's count 1, 2, 3 ...): the publisher started again, or two
+    streams interleave (two bags played at once); a seq that never changes
+    (roscpp leaves it 0) says nothing; (3) a header stamp a second or more
+    before the one before it (CLOCK_RESET_NS): a clock set back, a simulator
+    started again. A smaller step back is a race between publishers, sorted
+    later (_check_times).
+    """
+    found: list[tuple[int, str]] = []
+    callers = stream.caller
+    first = callers[0] if callers else ""
+    other = next((k for k, c in enumerate(callers) if c != first), None)
+    if other is not None:
+        second = callers[other]
+        names = sorted(set(callers))
+        still = any(c == first for c in callers[other:])
+        how = ("at once: two sources of one topic, not one run" if still else
+               "one after the other: a second run")
+        found.append((other, f"{len(names)} publishers in the bag's connection headers, "
+                             f"{', '.join(names)}: {second} from t = {stream.record[other]:.3f} "
+                             f"s (record time) beside {first}, {how}"))
+    seq = stream.seq
+    if len(seq) > 1 and np.any(seq != seq[0]):
+        down = np.flatnonzero(np.diff(seq) <= 0)
+        if down.size:
+            k = int(down[0]) + 1
+            found.append((k, f"its header seq does not count up: {int(seq[k])} follows "
+                             f"{int(seq[k - 1])} at t = {stream.record[k]:.3f} s (record time): "
+                             f"its publisher started again, or a second stream of it interleaves "
+                             f"({down.size} such steps)"))
+    stamps = stream.stamp
+    back = np.flatnonzero(np.diff(stamps) <= -CLOCK_RESET_NS * 1e-9)
+    if back.size:
+        k = int(back[0]) + 1
+        found.append((k, f"the clock was set back from t = {stamps[k - 1]:.3f} s to "
+                         f"{stamps[k]:.3f} s"))
+    return min(found, key=lambda f: f[0]) if found else None
+
+
+def _one_run(bag: BagData, streams: dict[str, Stream]) -> dict[str, np.ndarray]:
+    """Which messages of each topic belong to the bag's first run: all, or
+    those recorded before the earliest evidence of a second one (any topic's,
+    :func:`second_run`); a problem line names the evidence and what is left
+    out, so that no segment is analysed across two runs."""
+    evidence = {topic: found for topic, s in streams.items() if (found := second_run(s))}
+    keep = {topic: np.ones(len(s.record), dtype=bool) for topic, s in streams.items()}
+    if not evidence:
+        return keep
+    cut = min(streams[topic].record[k] for topic, (k, _) in evidence.items())
+    said, with_it = [], []
+    for topic, s in streams.items():
+        keep[topic] = s.record < cut
+        left = int(len(s.record) - keep[topic].sum())
+        if topic in evidence and s.record[evidence[topic][0]] == cut:
+            why = ("a run cannot be analysed across a clock reset" if "set back" in
+                   evidence[topic][1] else "a bag of more than one run is not analysed as one")
+            said.append(f"{bag.path}: {topic}: {evidence[topic][1]}; the {left} messages from "
+                        f"there on are left out ({why})")
+        elif left:
+            with_it.append(f"{bag.path}: {topic}: the {left} messages recorded from "
+                           f"t = {cut:.3f} s (record time) on are left out with it")
+    bag.problems.extend(said + with_it)  # the evidence first, then what goes with it
+    return keep
+
+
 def _check_times(bag: BagData, topic: str, t: np.ndarray,
                  values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Sort out-of-order stamps and note them and any gaps, naming bag and topic.
 
     A gap is noted here only; whether it costs a segment its numbers is the
     analysis' call (analysis.silent_spans), against the segment's window.
-    A step back of a second or more is a clock set back (a simulator started
-    again), not a race: sorted, the two runs would interleave into one that
-    never happened. What comes after it is left out, as a problem; the
-    segments it cuts are incomplete.
+    A clock set back (a step back of a second or more) never gets here: it
+    begins a second run, left out before (_one_run).
     """
-    back = np.flatnonzero(np.diff(t) <= -CLOCK_RESET_NS * 1e-9)
-    if back.size:
-        k = int(back[0]) + 1
-        bag.problems.append(
-            f"{bag.path}: {topic}: the clock was set back from t = {t[k - 1]:.3f} s to "
-            f"{t[k]:.3f} s; the {len(t) - k} messages from there on are left out (a run "
-            "cannot be analysed across a clock reset)")
-        t, values = t[:k], values[:k]
     if len(t) > 1 and np.any(np.diff(t) < 0):
         n = int(np.sum(np.diff(t) < 0))
         bag.notes.append(f"{bag.path}: {topic}: {n} stamps out of order; sorted")
@@ -331,7 +411,11 @@ def read_bag(path: str, time_source: str = "header",
     try:
         conns = [c for c in reader.connections if c.topic in wanted]
         rows: dict[str, list] = {c.topic: [] for c in conns}
+        callers: dict[str, list[str]] = {c.topic: [] for c in conns}
         types = {c.topic: c.msgtype for c in conns}
+        # the publisher of each connection, as its header names it (rosbags: ext.callerid)
+        caller_of = {c.id: getattr(getattr(c, "ext", None), "callerid", None) or "?"
+                     for c in conns}
         total = sum(c.msgcount for c in conns) or 1
         done = 0
         decoders = {c.id: _fast_decoder(c.msgtype, c.digest) for c in conns}
@@ -343,10 +427,12 @@ def read_bag(path: str, time_source: str = "header",
                 else:
                     msg: Any = store.deserialize_ros1(raw, conn.msgtype)
                     stamp = msg.header.stamp
-                    row = (stamp.sec + stamp.nanosec * 1e-9, *_fields(conn.msgtype, msg))
-                if time_source == "record" or row[0] == 0.0:
-                    row = (timestamp * 1e-9, *row[1:])
-                rows[conn.topic].append(row)
+                    row = (msg.header.seq, stamp.sec + stamp.nanosec * 1e-9,
+                           *_fields(conn.msgtype, msg))
+                # (record time, seq, header stamp, analysis time, fields...)
+                when = timestamp * 1e-9 if time_source == "record" or row[1] == 0.0 else row[1]
+                rows[conn.topic].append((timestamp * 1e-9, row[0], row[1], when, *row[2:]))
+                callers[conn.topic].append(caller_of[conn.id])
                 done += 1
                 if progress is not None and done % 20000 == 0:
                     progress(done / total)
@@ -358,19 +444,26 @@ def read_bag(path: str, time_source: str = "header",
                                 f"read: {counts} messages")
     finally:
         reader.close()
-    for topic, data in rows.items():
-        if not data:
+    arrays = {topic: np.array(data, dtype=float) for topic, data in rows.items() if data}
+    # header stamps that are unset (0) take their record time, as the analysis does
+    keep = _one_run(bag, {topic: Stream(arr[:, 0], np.where(arr[:, 2] == 0.0, arr[:, 0],
+                                                             arr[:, 2]), arr[:, 1],
+                                        callers[topic]) for topic, arr in arrays.items()})
+    for topic, arr in arrays.items():
+        arr = arr[keep[topic]]
+        if not len(arr):
             continue
-        arr = np.array(data, dtype=float)
-        t, values = _check_times(bag, topic, arr[:, 0], arr[:, 1:])
+        t, values = _check_times(bag, topic, arr[:, 3], arr[:, 4:])
         name = ENGINE if topic in ENGINE_ALIASES else topic
         bag.topics[name] = TopicData(name, t, dict(zip(FIELD_NAMES[types[topic]], values.T, strict=True)))
     if not bag.topics:
-        bag.problems.append(f"{bag.path}: holds no message of /velDes, /velDesFil, /engine_data "
-                            f"or /sim_truth: nothing to analyse")
+        if not arrays:  # (else all of it was left out as a second run, and said so)
+            bag.problems.append(f"{bag.path}: holds no message of /velDes, /velDesFil, "
+                                "/engine_data or /sim_truth: nothing to analyse")
         return bag
     for topic, label in ((COMMAND, "the commands"), (ENGINE, "the engine data")):
-        if topic not in bag.topics:
+        recorded = topic in arrays or (topic == ENGINE and any(a in arrays for a in ENGINE_ALIASES))
+        if topic not in bag.topics and not recorded:  # (left out as a second run: said so)
             bag.problems.append(f"{bag.path}: no {topic}" +
                                 (" (nor /engine-data)" if topic == ENGINE else "") +
                                 f": without {label} this bag cannot be analysed")
