@@ -25,11 +25,14 @@ class DaskCluster:
 
     Args:
         workers: how many worker processes.
+        worker_env: the workers' environment (default: this process's).
         **scheduler_config: Dask config for the scheduler, as DASK_* variables
             (e.g. DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="0").
     """
 
-    def __init__(self, workers: int = 2, **scheduler_config: str):
+    def __init__(self, workers: int = 2, worker_env: dict[str, str] | None = None,
+                 **scheduler_config: str):
+        self.worker_env = worker_env
         self.port = free_port()
         self.address = f"tcp://127.0.0.1:{self.port}"
         self.n_workers = workers
@@ -60,7 +63,8 @@ class DaskCluster:
             for i in range(self.n_workers):
                 self.workers.append(self._start(f"worker{i}", [
                     "worker", self.address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
-                    "--host", "127.0.0.1", "--name", f"w{i}"], dict(os.environ)))
+                    "--host", "127.0.0.1", "--name", f"w{i}"],
+                    dict(os.environ if self.worker_env is None else self.worker_env)))
             wait_for(lambda: self.connected() >= self.n_workers, 90.0, 0.2,
                      f"{self.n_workers} Dask workers")
         except BaseException:

@@ -37,7 +37,8 @@ def test_bad_names_and_parameters():
         scenario("S_X")
     with pytest.raises(ProfileError, match="direction must be"):
         scenario("S_TURN", direction=0)
-    with pytest.raises(ProfileError, match="S_REV.*unexpected keyword"):
+    with pytest.raises(ProfileError, match=r"scenario S_REV has no parameter .speed. \(its "
+                                           r"parameters: v, ramp\)"):
         scenario("S_REV", speed=1)
 
 

@@ -110,17 +110,39 @@ USAGE = 2
      "estimator 1 needs trail_c > 0 m"),
     (["--filter", "feedback", "--filter-set", "estimator=kalman"],
      "estimator = 'kalman' is invalid: it must be one of 'paper', 'measured'"),
-    (["--scenario", "S_REV", "--direction", "1"], "S_REV"),
+    (["--scenario", "S_REV", "--direction", "1"], "argument --direction: scenario S_REV has no "
+                                                   "parameter 'direction'"),
+    # before: the text of Python's TypeError, "s_field() got an unexpected keyword argument"
+    (["--scenario", "S_FIELD", "--direction", "-1"],
+     "argument --direction: scenario S_FIELD has no parameter 'direction' (its parameters: v, w, "
+     "hold, gap, ramp; S_TURN has it)"),
+    # before: the JSON written over the CSV without a word
+    (["--csv", "{tmp}/run.out", "--json", "{tmp}/run.out"],
+     "argument --json: {tmp}/run.out is the file of --csv too; give each output a file of its own"),
+    (["--csv", "{tmp}/run.png", "--plot", "{tmp}/./run.png"],
+     "argument --plot: {tmp}/./run.png is the file of --csv too"),
+    (["--plot", "{tmp}/run.png", "--json", "{tmp}/../{name}/run.png"],
+     "argument --json: {tmp}/../{name}/run.png is the file of --plot too"),
     (["--fmu", "/no/such.fmu"], "argument --fmu: --filter off runs no FMU"),
     (["--filter", "reference", "--fmu", "x.fmu"], "--filter reference runs no FMU"),
 ])
 def test_a_usage_error_is_one_line_naming_the_option(argv, words, tmp_path, capsys):
-    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    def placed(text: str) -> str:
+        return text.replace("{tmp}", str(tmp_path)).replace("{name}", tmp_path.name)
+    argv = [placed(a) for a in argv]
     assert main(argv) == USAGE
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("mil: error: ")
-    assert words.replace("{tmp}", str(tmp_path)) in err
+    assert placed(words) in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_run_cut_before_its_turn_did_not_turn(tmp_path, capsys):
+    # before: "turned" (90 % of the no yaw commanded in 0.5 s is reached by any yaw)
+    assert main(["--duration", "0.5", "--json", str(tmp_path / "s.json")]) == 0
+    assert ": no turn commanded, yaw +0.000 of +0.000 rad" in capsys.readouterr().out
+    with open(tmp_path / "s.json") as f:
+        assert json.load(f)["turned"] is None
 
 
 def test_a_missing_fmu_is_a_run_error(capsys, tmp_path):

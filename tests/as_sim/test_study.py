@@ -117,6 +117,30 @@ def test_a_table_that_is_no_study_is_refused(tmp_path, capsys):
 
 # ------------------------------------------------------------ interrupted, killed, resumed
 
+def test_a_broken_middle_line_is_named_and_its_run_done_again(tmp_path, capsys):
+    # a hand edit, a disk that lost a block: before, a traceback (a TypeError
+    # in float() or json.loads) on resume
+    assert main(["--out", str(tmp_path), *SMALL]) == 0
+    lines = (tmp_path / "study.csv").read_text().splitlines()
+    assert len(lines) == 7
+    broken = [lines[0], lines[1], lines[2][:40], lines[3] + lines[4],
+              lines[5].replace(",1,", ",x1,", 1), lines[6]]
+    (tmp_path / "study.csv").write_text("\n".join(broken) + "\n")
+    capsys.readouterr()
+    assert main(["--out", str(tmp_path), *SMALL]) == 0
+    out = capsys.readouterr()
+    columns = len(lines[0].split(","))
+    path = tmp_path / "study.csv"
+    for said in (f"study: {path}: line 3: ", f"study: {path}: line 4: {2 * columns - 1} fields "
+                 f"for the {columns} columns: the row is left out and its run done again",
+                 f"study: {path}: line 5: its key columns do not read (invalid literal for "
+                 "int() with base 10: 'x1'): the row is left out and its run done again"):
+        assert said in out.out, out.out
+    assert "6 runs (2 in study.csv already)" in out.out and "Traceback" not in out.err
+    table = rows(tmp_path)
+    assert len(table) == 6 and all(r["status"] == "ok" for r in table)
+
+
 def test_kill_9_mid_study_leaves_a_readable_table_and_the_same_command_resumes(tmp_path):
     argv = study_cmd(tmp_path, *KILLED)
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -328,6 +352,25 @@ def test_runs_whose_dask_worker_dies_are_reported_failed_and_the_rest_kept(tmp_p
     assert failed and len(table) == 36
     assert all("the Dask workers running it died" in r["error"] for r in failed)
     assert f"study: {len(failed)} of " in err and "the same command runs them again" in err
+
+
+def test_a_dask_worker_that_cannot_import_the_workspace_is_named_with_the_fix(tmp_path):
+    # a worker started without the devel space sourced: before, it died
+    # unpickling the first run and the study said only "has no workers for 30 s"
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    with DaskCluster(workers=1, worker_env=env) as c:
+        done = subprocess.run(study_cmd(tmp_path / "s", "--mass", "150", "--seed", "1",
+                                        "--dask", c.address),
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 1, done.stderr
+        assert re.match(rf"study: the Dask worker tcp://127\.0\.0\.1:\d+ of {c.address} cannot "
+                        r"import the workspace \(ModuleNotFoundError: No module named 'as_sim'\), "
+                        r"so it would die on its first run: start every worker from a shell "
+                        r"where the workspace is sourced, on this interpreter \(.*\): `source "
+                        rf"devel/setup.bash && .*dask worker {c.address}`$", done.stderr), \
+            done.stderr
+        assert c.workers[0].poll() is None  # asked, not killed: nothing was sent it to run
+    assert not (tmp_path / "s" / "study.csv").exists()
 
 
 def test_an_unreachable_scheduler_is_a_clear_error_and_no_table(tmp_path):

@@ -203,7 +203,14 @@ def scenario(name: str, **params) -> Profile:
         make = SCENARIOS[name.upper()]
     except KeyError:
         raise ProfileError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}") from None
-    try:
-        return make(**params)
-    except TypeError as error:
-        raise ProfileError(f"scenario {name}: {error}") from None
+    import inspect
+    own = list(inspect.signature(make).parameters)
+    for given in params:
+        if given not in own:  # else Python's TypeError about a function's keyword argument
+            takers = [n for n, f in SCENARIOS.items() if given in inspect.signature(f).parameters]
+            raise ProfileError(
+                f"scenario {name.upper()} has no parameter {given!r} ("
+                + (f"its parameters: {', '.join(own)}" if own else "it takes none")
+                + (f"; {' and '.join(takers)} {'has' if len(takers) == 1 else 'have'} it"
+                   if takers else "") + ")")
+    return make(**params)

@@ -22,6 +22,7 @@ from .mil import FILTERS, FMU_FILTERS, check_duration, plot, run_mil, summary, w
 from .params import PlantParams, plant_spec
 
 EXIT_USAGE, EXIT_RUN, EXIT_INTERRUPTED = 2, 1, 130
+MIL_OUTPUTS = ("--csv", "--plot", "--json")
 
 
 class Parser(argparse.ArgumentParser):
@@ -69,6 +70,23 @@ def output(kind: str) -> Callable[[str], str]:
                     f"one of {', '.join(sorted(formats))}")
         return path
     return convert
+
+
+def distinct_outputs(p: argparse.ArgumentParser, args: argparse.Namespace,
+                     options: tuple[str, ...]) -> None:
+    """A usage error (`p.error` exits) when two of the output `options` name
+    one file (by its real path: ./a.csv and a.csv, a link): the second write
+    would replace the first without a word."""
+    seen: dict[str, str] = {}
+    for option in options:
+        path = getattr(args, option.lstrip("-").replace("-", "_"))
+        if not path:
+            continue
+        real = os.path.realpath(path)
+        if real in seen:
+            p.error(f"argument {option}: {path} is the file of {seen[real]} too; give each "
+                    "output a file of its own")
+        seen[real] = option
 
 
 def parser() -> argparse.ArgumentParser:
@@ -178,13 +196,17 @@ def _main(argv: list[str] | None) -> int:
     if args.fmu is not None and args.filter not in FMU_FILTERS:
         p.error(f"argument --fmu: --filter {args.filter} runs no FMU; --fmu goes with "
                 f"--filter {' or '.join(FMU_FILTERS)}")
+    distinct_outputs(p, args, MIL_OUTPUTS)
     params = plant_params(p, args.mass, args.set)
     filter_params = _filter_params(p, args)
+    kwargs = {"direction": args.direction} if args.direction is not None else {}
     try:
-        kwargs = {"direction": args.direction} if args.direction is not None else {}
         profile = scenario(args.scenario, **kwargs)
+    except ProfileError as error:
+        p.error(f"argument --direction: {error}" if kwargs else str(error))
+    try:
         check_duration(profile.duration if args.duration is None else args.duration, params.h)
-    except (ProfileError, AsSimError) as error:
+    except AsSimError as error:
         p.error(str(error))
     run = run_mil(profile, params, args.filter, args.seed, args.duration, args.fmu,
                   progress=True, filter_params=filter_params)

@@ -22,7 +22,7 @@ from typing import Any
 from as_core.argtypes import seed
 from as_core.profiles import scenario
 
-from .cli import Parser, mass, output, plant_params, run_command
+from .cli import Parser, distinct_outputs, mass, output, plant_params, run_command
 from .compliance import Oscillation, current_oscillation, decay, yaw_mode
 from .mil import FILTERS, MilRun, run_mil, write_json, written_atomically
 from .params import PlantParams
@@ -168,6 +168,7 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     p = parser()
     args = p.parse_args(argv)
+    distinct_outputs(p, args, ("--plot", "--json"))
     for option, items in (("--set", args.set), ("--rigid-set", args.rigid_set)):
         for item in items:
             if item.partition("=")[0].strip() == "compliance":

@@ -376,7 +376,10 @@ def summary(run: MilRun) -> dict:
     theta = float(s["theta"][-1])
     omega = s["omega"]
     moving = np.flatnonzero(np.abs(omega) > 0.05)
-    turn_segments = [seg for seg in run.profile.segments if seg.w != 0.0]
+    # the turns the run commanded: a run cut short before its profile's turn
+    # (--duration) has none, and did not "turn" by reaching 90 % of no yaw
+    turn_segments = [seg for seg in run.profile.segments
+                     if seg.w != 0.0 and seg.start < float(run.t[-1])]
     breakaway = None
     if turn_segments:
         seg = turn_segments[0]

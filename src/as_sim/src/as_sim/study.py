@@ -76,6 +76,7 @@ SEARCH: dict[str, dict[str, tuple[float, float, bool]]] = {
 TURN_TARGETS = ("turn_yaw_fraction", "turn_centre_travel_m")
 CONNECT_TIMEOUT = 5.0      # s to reach a Dask scheduler before giving up
 NO_WORKERS_TIMEOUT = 30.0  # s a Dask cluster may go without workers (or scheduler) mid-study
+WORKER_PROBE = "as_sim.study:__name__"  # what a Dask worker must import to run the study
 MAX_ATTEMPTS = 2           # times a run may kill its local worker process, alone, before it fails
 SAMPLER_SEED = 10          # the optimiser's seed: the same call proposes the same first trials
 MAX_RUNS = 100_000         # runs of one study (each a task held in memory): split a larger one
@@ -414,6 +415,9 @@ class StudyTable:
         self.rows: dict[Key, dict[str, str]] = {}
         self.header: list[str] = []
         self.dropped_partial = False
+        #: the rows that could not be read, each in words ("line 3: ..."): left
+        #: out, so that their runs are done again
+        self.unreadable: list[str] = []
         if os.path.exists(path):
             self._read()
         self.fd = -1  # opened at the first row: a study that never ran one leaves no file
@@ -440,7 +444,30 @@ class StudyTable:
             raise StudyError(f"{self.path} holds a study of the parameters {', '.join(theirs)}; "
                              f"this one has {', '.join(self.params)}: give another --out")
         for row in reader:
+            problem = self._unreadable(row)
+            if problem:
+                self.unreadable.append(f"line {reader.line_num}: {problem}")
+                continue
             self.rows[self.key(row)] = row
+
+    def _unreadable(self, row: Mapping[Any, Any]) -> str | None:
+        """What keeps a row as read from being one (a line cut short or run
+        into another, a key that is no number, figures that are no JSON), or None."""
+        if None in row:
+            return f"{len(self.header) + len(row[None])} fields for the {len(self.header)} columns"
+        empty = [c for c in self.header if row.get(c) is None]
+        if empty:
+            return f"{len(self.header) - len(empty)} fields for the {len(self.header)} columns"
+        try:
+            self.key(row)
+        except ValueError as error:
+            return f"its key columns do not read ({error})"
+        if row["status"] == "ok":
+            try:
+                json.loads(row["measures_json"])
+            except ValueError as error:
+                return f"its measures_json is no JSON ({error})"
+        return None
 
     def key(self, row: Mapping[str, str]) -> Key:
         """The key of a row as read."""
@@ -589,16 +616,58 @@ class DaskPool:
         self.executor = self.client.get_executor(pure=False)
         self.unhealthy_since: float | None = None
         self.looked = 0.0
-        self.slots = max(1, self._threads())
+        self.probed: set[str] = set()  # the workers known to import the workspace
+        try:
+            self.slots = max(1, self._threads())
+        except BaseException:
+            self.close(cancel=True)
+            raise
 
-    def _threads(self) -> int:
-        """The cluster's worker threads (0 without a scheduler)."""
+    def _workers(self) -> dict[str, int]:
+        """{address: threads} of the cluster's workers (none without a scheduler)."""
         if self.client.status != "running":
-            return 0
+            return {}
         done, info = _bounded(lambda: self.client.scheduler_info(n_workers=-1), 5.0)
         if not done or isinstance(info, BaseException):  # gone, or going: none to be had
-            return 0
-        return sum(int(w.get("nthreads", 1)) for w in info.get("workers", {}).values())
+            return {}
+        return {address: int(w.get("nthreads", 1))
+                for address, w in info.get("workers", {}).items()}
+
+    def _threads(self) -> int:
+        """The cluster's worker threads (0 without a scheduler), each new worker
+        asked first whether it imports the workspace (_probe)."""
+        workers = self._workers()
+        new = [address for address in workers if address not in self.probed]
+        if new:
+            self._probe(new)
+        return sum(workers.values())
+
+    def _probe(self, workers: list[str]) -> None:
+        """Ask `workers` to import the study's module (WORKER_PROBE), by name
+        through the standard library, so that the question itself needs no
+        workspace: a worker that cannot import it would die unpickling its
+        first run, and the study would see only a cluster without workers.
+
+        Raises:
+            StudyError: naming the worker, its error and the fix.
+        """
+        import pkgutil
+        done, answers = _bounded(lambda: self.client.run(
+            pkgutil.resolve_name, WORKER_PROBE, workers=workers, on_error="return"), 30.0)
+        if not done or isinstance(answers, BaseException):
+            return  # a worker gone meanwhile: check() judges the cluster as it is
+        for address in workers:
+            answer = answers.get(address)
+            if isinstance(answer, BaseException):
+                raise StudyError(
+                    f"the Dask worker {address} of {self.address} cannot import the workspace "
+                    f"({type(answer).__name__}: {answer}), so it would die on its first run: "
+                    "start every worker from a shell where the workspace is sourced, on this "
+                    f"interpreter ({sys.executable}): `source devel/setup.bash && "
+                    f"{os.path.join(os.path.dirname(sys.executable), 'dask')} worker "
+                    f"{self.address}`")
+            if answer is not None:
+                self.probed.add(address)
 
     def submit(self, case: Case) -> cf.Future:
         """Run `case` on a worker of the cluster."""
@@ -874,6 +943,9 @@ class Study:
         if self.table.dropped_partial:
             echo(f"study: {STUDY_CSV}: dropped a last row cut short (the study was killed "
                  "while writing it)")
+        for problem in self.table.unreadable:
+            echo(f"study: {self.table.path}: {problem}: the row is left out and its run done "
+                 "again")
         self.base: dict[tuple[float, int], dict[str, Any]] = {}
         for (scenario, filt, mass, seed, _), row in self.table.rows.items():
             if filt == "off" and scenario == spec.scenario and row["status"] == "ok":
