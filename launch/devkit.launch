@@ -125,5 +125,5 @@
        768 KB): a recorder killed with -9 loses at most about half a second
        of simulated data instead of the whole run so far. -->
   <node if="$(arg record)" name="record" pkg="rosbag" type="record" output="screen" required="true"
-        args="--lz4 --chunksize=32 -o $(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag)$(arg plant_tag) /velDes /velDesFil /engine_data /measured_velocity /sim_truth"/>
+        args="--lz4 --chunksize=32 -o '$(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag)$(arg plant_tag)' /velDes /velDesFil /engine_data /measured_velocity /sim_truth"/>
 </launch>

@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import shutil
 import sys
 
@@ -166,14 +167,27 @@ def check_plant_params(path: str) -> dict | None:
 
 
 def prepare_bag_dir(path: str) -> str:
-    """`path` as an existing, writable folder (created when missing).
+    """`path` as an existing, writable folder (created when missing), named so
+    that rosbag record takes it as this check does.
 
     Raises:
-        LaunchArgError: it is a file, or cannot be created or written.
+        LaunchArgError: it is empty, relative or begins with ~ (rosbag, in
+            the launch's record node, runs in ROS_HOME and expands no ~: its
+            bags would go elsewhere than the folder checked here), holds a
+            ' (the record node's quoting of the path), is a file, or cannot
+            be created or written.
     """
     if not path.strip():
         raise LaunchArgError("bag_dir", path, "it must name a folder")
-    full = os.path.abspath(os.path.expanduser(path))
+    if path.startswith("~") or not os.path.isabs(path):
+        raise LaunchArgError("bag_dir", path, "it must be an absolute path (rosbag record runs "
+                             "in ROS_HOME, ~/.ros, and expands no ~: a relative path or one "
+                             "with ~ would put the bags elsewhere); give /home/you/bags, or "
+                             "$(env HOME)/bags in a launch file")
+    if "'" in path:
+        raise LaunchArgError("bag_dir", path, "it must not hold a ' (the launch quotes the "
+                             "path with it for rosbag record)")
+    full = os.path.abspath(path)
     if os.path.exists(full) and not os.path.isdir(full):
         raise LaunchArgError("bag_dir", path, f"{full} exists and is not a folder")
     try:
@@ -215,6 +229,47 @@ def check(args: argparse.Namespace) -> str:
     return summary
 
 
+EMPTY_ARG = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*):=\s*$")
+
+
+def empty_launch_args(argv: list[str]) -> list[str]:
+    """The names of the launch arguments `argv` gives empty (``bag_dir:=``):
+    roslaunch drops them without a word (rosgraph.names.load_mappings keeps
+    only names with a value) and runs with their defaults."""
+    return [m.group(1) for arg in argv if (m := EMPTY_ARG.match(arg))]
+
+
+def launching_command_line() -> list[str]:
+    """The arguments of the roslaunch (or scripts/run_launch.py) that runs
+    this check: the nearest ancestor process whose command line names a
+    .launch file ([] when none is found, as when called by hand)."""
+    pid = os.getppid()
+    for _ in range(4):  # roslaunch, or setsid and a shell on the way
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                argv = [a.decode(errors="replace") for a in f.read().split(b"\0") if a]
+            with open(f"/proc/{pid}/stat", "rb") as f:
+                parent = int(f.read().rsplit(b")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            return []
+        if any(a.endswith(".launch") for a in argv):
+            return argv
+        pid = parent
+    return []
+
+
+def check_no_empty_args(argv: list[str]) -> None:
+    """Refuse a launch argument given empty on the command line.
+
+    Raises:
+        LaunchArgError: naming it.
+    """
+    for name in empty_launch_args(argv):
+        raise LaunchArgError(name, "", "an empty value is dropped by roslaunch, which would "
+                             "run with the argument's default instead; give a value, or leave "
+                             "the argument out for its default")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Check the arguments given as ``--name value``; 0 if all are valid."""
     parser = argparse.ArgumentParser(prog="devkit.launch")
@@ -226,6 +281,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("compliance", "load_transfer"):   # the vehicle model's switches: rigid
         parser.add_argument("--" + name, default="0")
     try:
+        check_no_empty_args(launching_command_line())
         summary = check(parser.parse_args(argv))
     except LaunchArgError as error:
         print(f"[FATAL] devkit.launch: {error}", file=sys.stderr, flush=True)

@@ -18,11 +18,11 @@ from rosharness import free_port
 AT_LIMIT_REPORTS = 3   # 100 Hz engine data: 0.03 s
 
 
-def launch(tmp_path, **args) -> str:
+def launch(tmp_path, folder: str = "bags", **args) -> str:
     port = free_port()
     env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1",
                ROS_HOSTNAME="127.0.0.1", ROS_HOME=str(tmp_path / "ros_home"))
-    bag_dir = tmp_path / "bags"
+    bag_dir = tmp_path / folder
     bag_dir.mkdir(exist_ok=True)
     argv = ["roslaunch", "-p", str(port), str(ROOT / "launch/devkit.launch"),
             f"bag_dir:={bag_dir}"] + [f"{k}:={v}" for k, v in args.items()]
@@ -41,6 +41,13 @@ def turn_bags(tmp_path_factory):
     return {f: launch(tmp_path_factory.mktemp(f"turn_{f}"), path_filter=f, mass=250,
                       profile="S_TURN", **({"real_time_factor": 2} if f == "feedback" else {}))
             for f in ("true", "false", "feedback")}
+
+
+def test_a_bag_dir_with_a_space_gets_the_bag(tmp_path):
+    # before: rosbag record got `-o .../my` and `bags/devkit_...` and aborted (exit -6)
+    bag = launch(tmp_path, folder="my bags", path_filter="false", profile="S_TURN", mass=150)
+    assert os.path.dirname(bag) == str(tmp_path / "my bags")
+    assert read_bag(bag).problems == []
 
 
 def test_with_the_filter_the_250_kg_turn_on_the_spot_completes(turn_bags):

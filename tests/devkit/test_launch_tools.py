@@ -2,7 +2,10 @@
 status of scripts/run_launch.py, without ROS."""
 from __future__ import annotations
 
+import ast
 import importlib.util
+import re
+import subprocess
 import sys
 import types
 
@@ -111,6 +114,48 @@ def test_a_bag_dir_that_is_a_file_is_refused(tmp_path):
         check.prepare_bag_dir(str(afile))
     with pytest.raises(check.LaunchArgError, match="cannot be created"):
         check.prepare_bag_dir(str(afile / "sub"))
+
+
+@pytest.mark.parametrize("path, words", [
+    # rosbag record runs in ROS_HOME and expands no ~: before, the check made
+    # the folder it was given and rosbag wrote (or failed to write) elsewhere
+    ("relative/bags", "bag_dir:=relative/bags is invalid: it must be an absolute path"),
+    ("~/bags", "bag_dir:=~/bags is invalid: it must be an absolute path (rosbag record runs in "
+               "ROS_HOME, ~/.ros, and expands no ~"),
+    ("{tmp}/it's", "it must not hold a ' (the launch quotes the path with it for rosbag record)"),
+    ("", "bag_dir:= is invalid: it must name a folder"),
+    (" ", "it must name a folder"),
+])
+def test_a_bag_dir_rosbag_would_take_otherwise_is_refused(tmp_path, path, words):
+    with pytest.raises(check.LaunchArgError, match=re.escape(words.replace("{tmp}",
+                                                                           str(tmp_path)))):
+        check.prepare_bag_dir(path.replace("{tmp}", str(tmp_path)))
+
+
+def test_a_bag_dir_with_a_space_is_one_argument_of_rosbag_record(tmp_path):
+    # before: -o /a/my bags/devkit_... split in two, and rosbag record aborted (exit -6)
+    folder = tmp_path / "my bags"
+    assert check.prepare_bag_dir(str(folder)) == str(folder) and folder.is_dir()
+    probe = ("from roslaunch.node_args import get_node_args; "
+             f"print(repr(get_node_args('/record', [{str(ROOT / 'launch/devkit.launch')!r}])))")
+    out = subprocess.run([sys.executable, "-c", probe, f"bag_dir:={folder}", "mass:=150"],
+                         capture_output=True, text=True, timeout=60, check=True).stdout
+    argv = ast.literal_eval(out.strip().splitlines()[-1])
+    assert argv[argv.index("-o") + 1] == f"{folder}/devkit_150kg_filter-on"
+
+
+def test_empty_launch_arguments_are_named(tmp_path):
+    assert check.empty_launch_args(["roslaunch", "a.launch", "bag_dir:=", "mass:= ",
+                                    "record:=true", "x:=y"]) == ["bag_dir", "mass"]
+    # roslaunch drops `name:=` without a word (before: the bags went into the
+    # repository's bags/runs); the check reads roslaunch's own command line
+    done = subprocess.run(["roslaunch", "--dump-params", str(ROOT / "launch/devkit.launch"),
+                           "bag_dir:="], capture_output=True, text=True, timeout=60)
+    # (--dump-params ends with status 0 whatever it met: the words say it)
+    assert "Unable to load file" in done.stderr
+    assert ("[FATAL] devkit.launch: bag_dir:= is invalid: an empty value is dropped by "
+            "roslaunch, which would run with the argument's default instead") in done.stderr
+    assert check.launching_command_line() == []  # called by hand (pytest): no launch to read
 
 
 # ------------------------------------------------------------- run_launch

@@ -234,3 +234,37 @@ def test_a_node_that_cannot_keep_up_says_so_publishes_and_ends_cleanly_on_sigint
         node.process.send_signal(signal.SIGINT)
         assert node.wait(30.0) == 0, node.output()
         assert "Traceback" not in node.output()
+
+
+PENDULUM2 = built_fmu("fmi_adapter", "fmus/fmi2/DampedPendulum.fmu")
+
+
+def test_an_fmu_variable_takes_a_number_in_exponent_form_as_every_node_does(ros_master):
+    # rosparam's YAML 1.1 reads `_m:=2e0` as the text '2e0': before, refused
+    # as "not a finite number", while the other nodes' parameters read it
+    with Node(ros_master, rosrun(f"_fmu_path:={PENDULUM2}", "_m:=2e0", "_l:=5E-1",
+                                 "__name:=exponent")) as node:
+        wait_for(lambda: "initial values from parameters" in node.output(), 20.0,
+                 what="the node's start")
+        assert "initial values from parameters: {'l': 0.5, 'm': 2.0}" in node.output()
+        assert rospy.get_param("/exponent/m") == 2.0  # written back as the number it is
+    rospy.delete_param("/exponent")
+
+
+def test_a_refused_command_line_parameter_does_not_stay_for_the_next_start(ros_master):
+    # before: /stale/m stayed on the master, and every later start of /stale
+    # (without _m) failed with the old value
+    with Node(ros_master, rosrun(f"_fmu_path:={PENDULUM2}", "_m:=heavy",
+                                 "__name:=stale")) as node:
+        assert node.wait(30.0) == 1
+        fatal = [line for line in node.output().splitlines() if "[FATAL]" in line]
+        assert len(fatal) == 1 and fatal[0].endswith(
+            "ROS parameter /stale/m = 'heavy' cannot set 'm': variable 'm' is a Real; 'heavy' is "
+            "not a finite number (this command line's ~fmu_path, ~m are taken off the master "
+            "again, so that a later start of /stale does not meet them)"), node.output()
+    assert not rospy.has_param("/stale/m")
+    with Node(ros_master, rosrun(f"_fmu_path:={PENDULUM2}", "__name:=stale")) as node:
+        wait_for(lambda: any(t == "/stale/theta" for t, _ in rospy.get_published_topics()),
+                 20.0, what="the second start running")
+        assert "[FATAL]" not in node.output()
+    rospy.delete_param("/stale")

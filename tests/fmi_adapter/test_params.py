@@ -119,8 +119,26 @@ def test_a_number_in_exponent_form_from_rosparam_text_is_a_number():
     for text in ("abc", "nan", "inf", "-1e3", ""):
         with pytest.raises(ParameterError, match=f"/node/rate = {text!r} is invalid"):
             check_value(RATE, text, "/node/rate")
-    with pytest.raises(ParameterError):
-        check_value(SEED, "3")  # integers stay strict: YAML reads 3 as 3 already
+    # an integer the same way (one reading of numbers everywhere, issue 19): `1e2` is 100
+    assert check_value(SEED, "3") == 3 and check_value(SEED, "1e2") == 100
+    for text in ("2.5", "1e-1", "abc"):
+        with pytest.raises(ParameterError, match=f"/node/seed = {text!r} is invalid"):
+            check_value(SEED, text, "/node/seed")
+
+
+@pytest.mark.parametrize("given, read", [
+    ("1e6", 1e6), ("-2E-3", -0.002), (" 7 ", 7), ("12", 12), ("0.5", 0.5), ("abc", "abc"),
+    ("", ""), ("0x10", "0x10"), (3, 3), (True, True), (None, None), ([1], [1]),
+])
+def test_numeric_text_is_its_number_and_anything_else_stays(given, read):
+    from fmi_adapter.params import from_text
+    assert from_text(given) == read and type(from_text(given)) is type(read)
+
+
+def test_the_private_parameters_of_a_command_line_are_its_underscore_names():
+    from fmi_adapter.params import command_line_params
+    assert command_line_params(["_mu:=1e6", "__name:=pf2", "x:=/y", "_:=1", "_a:=", "b"]) == \
+        ["~mu", "~a"]
 
 
 def test_an_integer_no_ros_parameter_can_hold_is_named_before_init_node():

@@ -433,17 +433,19 @@ class FMIAdapter:
             namespace += "/"
         applied = {}
         for name, var in self._variables.items():
-            if var.kind is None or var.causality == "independent" \
-                    or var.variability == "constant":
-                continue
+            if var.causality == "independent" or var.variability == "constant":
+                continue  # (a variable of an unmapped type is refused by name when set)
             key = namespace + self.rosify_name(name)
             if rospy.has_param(key):
-                value = rospy.get_param(key)
+                given = rospy.get_param(key)
+                value = var.parameter_value(given)  # `1e6` as every node reads it
                 try:
                     self._set_initial_value(name, value)
                 except VariableUsageError as error:
                     raise VariableUsageError(f"ROS parameter {rospy.resolve_name(key)} = "
-                                             f"{value!r} cannot set {name!r}: {error}") from error
+                                             f"{given!r} cannot set {name!r}: {error}") from error
+                if type(value) is not type(given):  # the number it was read as, as read_params
+                    rospy.set_param(key, value)
                 applied[name] = value
         return applied
 

@@ -93,6 +93,25 @@ def _bound(x: float | None) -> str:
     return str(x) if isinstance(x, int) else f"{x:g}" if x is not None else ""
 
 
+def from_text(value: Any) -> Any:
+    """A number given as text, as that number; anything else as it is.
+
+    rosparam, ``_name:=value`` and a launch file's ``<param>`` read YAML 1.1,
+    where ``1e6`` and ``-2E-3`` (an exponent without a dot) are strings, not
+    numbers: every reader of a number from a ROS parameter takes them so
+    (check_value, FMIAdapter.initialize_from_ros_parameters, a ~system's
+    parameters). Text that is no number stays text, for the caller to refuse.
+    """
+    if isinstance(value, str):
+        text = value.strip()
+        for kind in (int, float):
+            try:
+                return kind(text)
+            except ValueError:
+                continue
+    return value
+
+
 def check_value(spec: Param, value: Any, resolved_name: str | None = None) -> Any:
     """`value` converted to `spec`'s kind, or ParameterError.
 
@@ -117,6 +136,7 @@ def check_value(spec: Param, value: Any, resolved_name: str | None = None) -> An
             raise fail
         converted: Any = value
     elif spec.kind is int:
+        value = from_text(value)
         if isinstance(value, bool):
             raise fail
         if isinstance(value, float) and value.is_integer():
@@ -125,12 +145,7 @@ def check_value(spec: Param, value: Any, resolved_name: str | None = None) -> An
             raise fail
         converted = value
     elif spec.kind is float:
-        if isinstance(value, str):
-            # rosparam reads YAML 1.1, where `1e-5` (no dot) is a string
-            try:
-                value = float(value)
-            except ValueError:
-                raise fail from None
+        value = from_text(value)  # rosparam reads YAML 1.1, where `1e-5` (no dot) is a string
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise fail
         converted = float(value)
@@ -319,7 +334,7 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
     try:
         node = build()
     except refused as error:
-        rospy.logfatal("%s: %s", rospy.get_name(), error)
+        rospy.logfatal("%s: %s%s", rospy.get_name(), error, forget_command_line_params())
         return 1
     except rospy.ROSInterruptException:
         return 0
@@ -337,12 +352,47 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
         if not shutting_down():
             raise
     except refused as error:
-        rospy.logfatal("%s: %s", rospy.get_name(), error)
+        rospy.logfatal("%s: %s%s", rospy.get_name(), error, forget_command_line_params())
         return 1
     finally:
         if close is not None:
             close(node)
     return 0
+
+
+def command_line_params(argv: Sequence[str]) -> list[str]:
+    """The private parameters that ``_name:=value`` arguments of `argv` set
+    (rospy.init_node puts them on the master), as ``~name``."""
+    names = []
+    for arg in argv:
+        key, sep, _ = arg.partition(":=")
+        if sep and key.startswith("_") and not key.startswith("__") and len(key) > 1:
+            names.append("~" + key[1:])
+    return names
+
+
+def forget_command_line_params() -> str:
+    """Delete from the master the private parameters this node's command line
+    set, after a start that was refused: else they stay there, and every later
+    start of the node's name meets the refused value again, from a command
+    line that no longer gives it. Returns the words that say so ("" for none).
+    """
+    import sys
+
+    import rospy
+    removed = []
+    for name in command_line_params(sys.argv[1:]):
+        try:
+            rospy.delete_param(name)
+            removed.append(name)
+        except (KeyError, OSError):  # gone already, or the master with it
+            continue
+    if not removed:
+        return ""
+    one = len(removed) == 1
+    return (f" (this command line's {', '.join(removed)} {'is' if one else 'are'} taken off "
+            f"the master again, so that a later start of {rospy.get_name()} does not meet "
+            f"{'it' if one else 'them'})")
 
 # rospy's words (rospy.internal, on the connecting thread, named by the topic)
 # when a publisher's type differs from the subscriber's: it says so only to

@@ -285,6 +285,8 @@ class FMISystem:
         for name, value in c.parameters.items():
             where = f"{self.description.origin}: component {c.name!r} parameter {name!r}"
             try:
+                # a YAML form's value as a ROS parameter's: `1e6` is a number
+                value = member.adapter.get_variable(name).parameter_value(value)
                 member.adapter.set_initial_value(name, value)
             except UnknownVariableError:
                 hint = close_names(name, member.parameters)

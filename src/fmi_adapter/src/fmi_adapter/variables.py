@@ -17,6 +17,7 @@ import numpy as np
 
 from .errors import VariableUsageError
 from .fmu_instance import BOOLEAN, INTEGER, REAL, FMUInstance, ValueType, value_type
+from .params import from_text
 
 _TRUE_WORDS = ("true", "1")
 _FALSE_WORDS = ("false", "0")
@@ -197,6 +198,12 @@ class Variable:
         if isinstance(value, numbers.Real) and value in (0, 1):
             return bool(value)
         raise self._refuse(value)
+
+    def parameter_value(self, given: Any) -> Any:
+        """`given` as a ROS parameter or a YAML file holds it, for this
+        variable: numeric text as its number (YAML 1.1 reads `1e6` as a
+        string; params.from_text), for convert to check like any value."""
+        return from_text(given) if self.kind in (REAL, INTEGER) else given
 
     def start_value(self) -> float | int | bool:
         """The start value of the model description, or the type's zero."""
