@@ -23,6 +23,7 @@ from std_msgs.msg import Float64, Int32
 
 from conftest import built_fmu
 from fmi_adapter import FMIAdapter, VariableUsageError
+from fmi_adapter.errors import FMIAdapterError
 from fmi_adapter.messages import MessageMappingError, read_inputs, std_message
 from fmi_adapter.system import FMISystem
 from fmi_adapter.system_description import SystemDescriptionError, read_system
@@ -242,3 +243,22 @@ def test_an_fmu_in_its_error_state_ends_the_node_once(ros_master, version):
                          r"0.3 s reached: the model fails here on purpose; the FMU is in its "
                          r"error state, so the node ends", fatal[0]), text
         assert "[ERROR]" not in text and "Traceback" not in text
+        # a failure of the model, not of a parameter: _fail_at stays as given
+        assert "taken off the master" not in fatal[0]
+        assert rospy.get_param(f"/failing{version}/fail_at") == 0.3
+    rospy.delete_param(f"/failing{version}")
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_failed_step_in_a_system_names_its_component(version):
+    # two components of one FMU file: the path alone would not say which failed
+    description = read_system({"components": {
+        "a": {"fmu": SELECTOR[version]}, "b": {"fmu": SELECTOR[version],
+                                                 "parameters": {"fail_at": "5e-2"}}},
+        "connections": ["a.gear_out -> b.gear", "a.y -> b.x"]}, "~system")
+    with FMISystem(description) as system:
+        system.exit_initialization_mode(T0)
+        with pytest.raises(FMIAdapterError, match=r"component 'b': fmi[23]DoStep failed with "
+                                                  r"status error in .*Selector.fmu: fail_at = "
+                                                  r"0.05 s reached"):
+            system.do_steps_until(at(1.0))

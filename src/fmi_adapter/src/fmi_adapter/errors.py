@@ -40,15 +40,32 @@ class AdapterStateError(FMIAdapterError):
 
 
 class FMUCallError(FMIAdapterError):
-    """An FMI function returned an error status; carries what the FMU logged."""
+    """An FMI function returned an error status; carries what the FMU logged.
 
-    def __init__(self, function: str, status: int, fmu_messages: list[str], fmu_path: str):
+    `instance` is the FMI instance name of the FMU that failed (a system's
+    component is named by it). A failure of the FMU, not of a node's
+    parameters: run_node leaves those on the master (keeps_parameters).
+    """
+
+    keeps_parameters = True
+
+    def __init__(self, function: str, status: int, fmu_messages: list[str], fmu_path: str,
+                 instance: str | None = None):
         label = {2: "discard", 3: "error", 4: "fatal"}.get(status, str(status))
         detail = "; ".join(fmu_messages) if fmu_messages else "the FMU logged nothing"
         super().__init__(f"{function} failed with status {label} in {fmu_path}: {detail}")
         self.function = function
         self.status = status
         self.fmu_messages = fmu_messages
+        self.fmu_path = fmu_path
+        self.instance = instance
+
+
+class FMUErrorState(FMIAdapterError):
+    """An FMU that failed while the node ran (a step, a set of its inputs): in
+    its error state, which FMI allows only to reset or free; the node ends."""
+
+    keeps_parameters = True
 
 
 class StopTimeReached(FMIAdapterError):

@@ -154,6 +154,7 @@ class FMUInstance:
 
     def __init__(self, opened: fmu_file.OpenedFMU, instance_name: str):
         self.opened = opened
+        self.instance_name = instance_name
         md = opened.model_description
         self.fmi3 = opened.fmi_major >= 3
         self.model_exchange = opened.interface == fmu_file.MODEL_EXCHANGE
@@ -242,7 +243,8 @@ class FMUInstance:
         Raises:
             FMUCallError: always.
         """
-        raise FMUCallError(function, status, list(self.messages), self.opened.path)
+        raise FMUCallError(function, status, list(self.messages), self.opened.path,
+                           self.instance_name)
 
     def _call(self, function: str, call, *args):
         """A lifecycle call through fmpy, its failure turned into FMUCallError."""

@@ -38,7 +38,13 @@ from typing import Any
 import rospy
 
 from .adapter import FMIAdapter
-from .errors import AdapterStateError, FMIAdapterError, FMUCallError, VariableUsageError
+from .errors import (
+    AdapterStateError,
+    FMIAdapterError,
+    FMUCallError,
+    FMUErrorState,
+    VariableUsageError,
+)
 from .keep_up import CHUNK_STEPS, CatchUp
 from .messages import std_message
 from .params import Param, read_params, run_node, warn_unknown
@@ -268,13 +274,13 @@ class RunFailure:
         """rospy.spin(), then the error that ended it, if one did.
 
         Raises:
-            FMIAdapterError: the FMU's failure, naming the function, the FMU
+            FMUErrorState: the FMU's failure, naming the function, the FMU
                 and what it logged.
         """
         rospy.spin()
         if self.error is not None:
-            raise FMIAdapterError(f"{self.error}; the FMU is in its error state, so the node "
-                                  "ends") from self.error
+            raise FMUErrorState(f"{self.error}; the FMU is in its error state, so the node "
+                                "ends") from self.error
 
 
 def timer_tick(tick: Callable[[], bool], timer: rospy.Timer | None, what: str,

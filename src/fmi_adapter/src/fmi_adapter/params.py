@@ -352,7 +352,10 @@ def run_node(name: str, build: Callable[[], Any], run: Callable[[Any], Any],
         if not shutting_down():
             raise
     except refused as error:
-        rospy.logfatal("%s: %s%s", rospy.get_name(), error, forget_command_line_params())
+        # a failure of the model while it ran (keeps_parameters) says nothing against them
+        forgotten = "" if getattr(error, "keeps_parameters", False) \
+            else forget_command_line_params()
+        rospy.logfatal("%s: %s%s", rospy.get_name(), error, forgotten)
         return 1
     finally:
         if close is not None:

@@ -555,12 +555,24 @@ class FMISystem:
                                 call()
                             ticks += 1
                             self._ticks = ticks
+                    for call in self._settle_calls(self._ticks):
+                        call()
                 except StopTimeReached:
                     self.reached_stop_time = True
                     return True
-                for call in self._settle_calls(self._ticks):
-                    call()
+                except FMUCallError as error:
+                    raise self._of_component(error) from error
             return reached
+
+    def _of_component(self, error: FMUCallError) -> FMUCallError:
+        """`error` naming the component whose FMU failed (by its instance name:
+        two components may share an FMU file)."""
+        prefix = self._options[4]
+        for name in self._members:
+            if error.instance == prefix + name:
+                return FMUCallError(f"component {name!r}: {error.function}", error.status,
+                                    error.fmu_messages, error.fmu_path, error.instance)
+        return error
 
     def get_fmu_time(self) -> float:
         """Seconds of system time since the start (the master's steps)."""
