@@ -135,7 +135,7 @@
   <arg name="bag_prefix" value="$(arg bag_dir)/devkit_$(arg mass)kg_filter-$(arg filter_tag)$(arg plant_tag)"/>
   <arg name="recorded" value="/velDes /velDesFil /engine_data /measured_velocity /sim_truth"/>
   <node if="$(eval recording and fast)" name="record" pkg="node_kit" type="lockstep_record" output="screen" required="true"
-        args="--lz4 --chunksize=32 -o $(arg bag_prefix) $(arg recorded)"/>
+        args="--lz4 --chunksize=32 -o '$(arg bag_prefix)' $(arg recorded)"/>
   <node if="$(eval recording and not fast)" name="record" pkg="rosbag" type="record" output="screen" required="true"
-        args="--lz4 --chunksize=32 -o $(arg bag_prefix) $(arg recorded)"/>
+        args="--lz4 --chunksize=32 -o '$(arg bag_prefix)' $(arg recorded)"/>
 </launch>
