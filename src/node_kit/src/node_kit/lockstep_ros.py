@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import sys
 import threading
 import time
 import warnings
@@ -48,6 +49,7 @@ PATIENCE = 10.0        # wall s a tick may take before the master gives up on it
 START_PATIENCE = 60.0  # wall s for the nodes to start and connect
 RESEND_PERIOD = 0.05   # wall s between looks at the connections (they change without a callback)
 CLOCK_RESET_NS = 1_000_000_000  # a /clock this far back is a clock set back, not a race
+SWITCH_INTERVAL = 0.0002  # s: see Lockstep
 
 
 def _synchronous_publisher(topic: str, cls: Any, latch: bool = False) -> rospy.Publisher:
@@ -191,6 +193,10 @@ class Lockstep:
     lockstep = True
 
     def __init__(self, report: Callable[[Report], None] | None = None, start_ns: int = 0):
+        # a message's thread waits for the interpreter lock at most this long
+        # while another thread of the node runs (Python's default, 5 ms, is
+        # half a tick): the chain's latency is on the tick's path
+        sys.setswitchinterval(SWITCH_INTERVAL)
         self.name = rospy.get_name()
         self.lock = threading.RLock()
         self.sent: dict[str, int] = {}
