@@ -165,7 +165,7 @@ class _FmuFilter(_NoFilter):
         self.adapter.close()
 
 
-def make_filter(kind: str, profile: Profile, h: float, fmu_path: str | None = None,
+def make_filter(kind: str, profile: Profile | RecordedCommand, h: float, fmu_path: str | None = None,
                 filter_params: Mapping[str, Any] | None = None) -> _NoFilter:
     """The filter of a run (one of FILTERS), with `filter_params` on top of its settings.
 
@@ -189,11 +189,82 @@ def make_filter(kind: str, profile: Profile, h: float, fmu_path: str | None = No
             from None
 
 
+@dataclass(frozen=True)
+class RecordedCommand:
+    """A recorded command series as a profile of a MiL run (`run_mil` takes it
+    where it takes a Profile): what the engine driver received, sample by
+    sample, each held from its time until the next, as the engine driver
+    holds the last command it got. Before the first sample the command is
+    rest, and, with `timeout`, a sample older than that is replaced by rest,
+    as the engine driver's cmd_timeout stops the vehicle.
+
+    Args:
+        name: what it was recorded as (a bag's name), for the run's summary.
+        t: the times the samples take effect, s on the plant's clock, non-decreasing.
+        v, w: the samples, m/s and rad/s.
+        duration: how long a run of it lasts, s (default: up to the last sample).
+        caster_angle: the casters' angle at the start, rad.
+        filter_phi_init: the Path Filter's phi_hat_init consistent with it.
+        timeout: s a sample is held at most (None: until the next).
+
+    Raises:
+        MilError: arrays of different lengths or not finite, times out of
+            order, a duration or timeout that is no number > 0.
+    """
+
+    name: str
+    t: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    duration: float = 0.0
+    caster_angle: float = 0.0
+    filter_phi_init: float = 0.0
+    timeout: float | None = None
+    segments: tuple = ()  # no trapezoids: summary() finds no turn segment in it
+    params: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        arrays = [np.asarray(x, dtype=float) for x in (self.t, self.v, self.w)]
+        if not all(a.ndim == 1 and len(a) == len(arrays[0]) for a in arrays):
+            raise MilError(f"recorded command {self.name}: t, v and w must be 1-D arrays of "
+                           f"one length, got {[a.shape for a in arrays]}")
+        if not all(np.all(np.isfinite(a)) for a in arrays):
+            raise MilError(f"recorded command {self.name}: a time or sample is not finite")
+        if len(arrays[0]) > 1 and np.any(np.diff(arrays[0]) < 0):
+            raise MilError(f"recorded command {self.name}: the times are not in order")
+        for name, a in zip(("t", "v", "w"), arrays, strict=True):
+            object.__setattr__(self, name, a)
+        duration = self.duration or (float(arrays[0][-1]) if len(arrays[0]) else 0.0)
+        if not (math.isfinite(duration) and duration > 0.0):
+            raise MilError(f"recorded command {self.name}: duration {duration!r} s must be > 0")
+        object.__setattr__(self, "duration", float(duration))
+        if self.timeout is not None and not (math.isfinite(self.timeout) and self.timeout > 0):
+            raise MilError(f"recorded command {self.name}: timeout {self.timeout!r} s must be "
+                           "a number > 0")
+
+    def commands(self, t: np.ndarray) -> np.ndarray:
+        """The command in force at each of the times `t`, as an (n, 2) array of (v, w)."""
+        t = np.asarray(t, dtype=float)
+        k = np.searchsorted(self.t, t, side="right") - 1
+        held = k >= 0
+        if self.timeout is not None:
+            held &= (t - self.t[np.maximum(k, 0)]) <= self.timeout
+        out = np.zeros((len(t), 2))
+        out[held, 0] = self.v[k[held]]
+        out[held, 1] = self.w[k[held]]
+        return out
+
+    def command(self, t: float) -> tuple[float, float]:
+        """`commands` at one time."""
+        v, w = self.commands(np.array([t]))[0]
+        return float(v), float(w)
+
+
 @dataclass
 class MilRun:
     """A recorded run: commands and the plant state after every step."""
 
-    profile: Profile
+    profile: Profile | RecordedCommand
     params: PlantParams
     filter: str
     seed: int
@@ -208,6 +279,26 @@ class MilRun:
     def real_time_factor(self) -> float:
         """Simulated seconds per wall second of the run."""
         return (self.t[-1] if len(self.t) else 0.0) / max(self.wall_time, 1e-9)
+
+
+def reported_currents(run: MilRun) -> np.ndarray:
+    """The motor currents (L, R) the engine driver reports after each step of
+    `run`, A, (n, 2): its low-pass (time constant tau_I) of the controller's
+    current ``state["I"]``, from 0 at the start, the recursion of
+    csrc/plant_run.c (Plant.reported_currents) over the recorded steps."""
+    current = run.state["I"]
+    tau = run.params.tau_I
+    if tau <= 0.0:
+        return current.copy()
+    keep, gain = math.exp(-run.params.h / tau), -math.expm1(-run.params.h / tau)
+    from scipy.signal import lfilter
+    return lfilter([gain], [1.0, -keep], current, axis=0)
+
+
+def motor_speeds(run: MilRun) -> np.ndarray:
+    """The motor speeds (L, R) referred to the wheel after each step, rad/s,
+    (n, 2): what the engine driver's encoders measure (Plant.motor_speeds)."""
+    return (run.state["Omega_m"] if run.params.compliance else run.state["Omega"]).copy()
 
 
 def measured_every(rate: float, h: float) -> int:
@@ -226,14 +317,14 @@ def measured_every(rate: float, h: float) -> int:
     return every
 
 
-def run_mil(profile: Profile, params: PlantParams | None = None, filter: str = "off",
+def run_mil(profile: Profile | RecordedCommand, params: PlantParams | None = None, filter: str = "off",
             seed: int = 1, duration: float | None = None, fmu_path: str | None = None,
             progress: bool = False, filter_params: Mapping[str, Any] | None = None,
             measured_rate: float = MEASURED_RATE, loop: str = "c") -> MilRun:
     """Run `profile` on the vehicle model.
 
     Args:
-        profile: the command profile (as_core.profiles).
+        profile: the command profile (as_core.profiles), or a RecordedCommand.
         params: plant parameters (default: §5 at 250 kg).
         filter: one of FILTERS: "off"; "fmu" / "reference" the paper's Path
             Filter (PathFilter.fmu / the Python reference); "feedback" /
