@@ -69,3 +69,8 @@ def as_sim_study() -> NoReturn:
 def analyze_bags() -> NoReturn:
     """``analyze_bags``: devkit_analysis.cli (``rosrun devkit_analysis analyze_bags``)."""
     run("devkit_analysis.cli")
+
+
+def as_mil_calibrate() -> NoReturn:
+    """``as_mil_calibrate``: as_mil.calibrate_cli (``rosrun as_mil calibrate``)."""
+    run("as_mil.calibrate_cli")

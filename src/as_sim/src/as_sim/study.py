@@ -529,7 +529,11 @@ class LocalPool:
 
     def submit(self, case: Case) -> cf.Future:
         """Run `case` on a worker."""
-        return self.pool.submit(run_task, case)
+        return self.call(run_task, case)
+
+    def call(self, function: Callable[..., Any], *args: Any) -> cf.Future:
+        """`function(*args)` on a worker (both picklable: a module's function by name)."""
+        return self.pool.submit(function, *args)
 
     def broken(self, error: BaseException) -> bool:
         """Whether `error` says a worker process died (the pool is then renewed)."""
@@ -602,7 +606,11 @@ class DaskPool:
 
     def submit(self, case: Case) -> cf.Future:
         """Run `case` on a worker of the cluster."""
-        return self.executor.submit(run_task, case)
+        return self.call(run_task, case)
+
+    def call(self, function: Callable[..., Any], *args: Any) -> cf.Future:
+        """`function(*args)` on a worker of the cluster (both picklable)."""
+        return self.executor.submit(function, *args)
 
     def broken(self, error: BaseException) -> bool:
         """The cluster retries a run whose worker died; no pool to renew."""
