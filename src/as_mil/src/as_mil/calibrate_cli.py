@@ -116,13 +116,9 @@ def _main(p: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] 
     known: dict[str, object] = {}
     if args.plant_params:
         try:
-            base = PlantParams.from_yaml(args.plant_params)
+            known.update(PlantParams.given_in_yaml(args.plant_params))
         except PlantParameterError as error:
             raise UsageError(f"--plant-params {error}") from None
-        import yaml
-        with open(args.plant_params, encoding="utf-8") as f:
-            given = yaml.safe_load(f) or {}
-        known.update({k: getattr(base, k) for k in given})
     known.update(name_values(p, "--set", args.set))
     if args.dask is not None:
         try:

@@ -210,6 +210,21 @@ class PlantParams:
         except PlantParameterError as error:
             raise PlantParameterError(f"{path}: {error}") from None
 
+    @classmethod
+    def given_in_yaml(cls, path: str) -> dict[str, Any]:
+        """The parameters a rosparam-style YAML gives, by name, checked as
+        `from_yaml` checks them (a calibrated plant.yaml, for a tool's
+        --plant-params).
+
+        Raises:
+            PlantParameterError: as `from_yaml`.
+        """
+        import yaml
+        params = cls.from_yaml(path)
+        with open(path, encoding="utf-8") as f:
+            given = yaml.safe_load(f) or {}
+        return {name: getattr(params, name) for name in given}
+
     def validate(self) -> PlantParams:
         """This set, checked again (construction already checks); returns self.
 

@@ -61,6 +61,7 @@ from .errors import AsSimError, StudyError
 from .mil import filter_values, written_atomically
 
 STUDY_CSV, PARETO_PNG, BEST_YAML, TARGETS_MD = "study.csv", "pareto.png", "best.yaml", "targets.md"
+PLANT_JSON = "plant.json"  # the plant parameters of the study's runs (other than the mass)
 FILTERS = ("paper", "feedback")
 # Where --optimize searches each tunable parameter: (low, high, log scale).
 # Inside the parameter's own range (path_filter.parameters.BY_NAME) and
@@ -206,6 +207,8 @@ class StudySpec:
         workers: local worker processes (without `dask`).
         dask: a Dask scheduler's address, tcp://HOST:PORT, to run on instead.
         progress: draw the progress bar on stderr.
+        plant: plant parameters other than the mass, by name (a calibrated
+            vehicle's plant.yaml); every run of the study is on that plant.
     """
 
     out: str
@@ -218,6 +221,7 @@ class StudySpec:
     workers: int = field(default_factory=lambda: os.cpu_count() or 1)
     dask: str | None = None
     progress: bool = False
+    plant: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def params(self) -> list[str]:
@@ -279,6 +283,14 @@ class StudySpec:
             raise StudyError(f"--workers {self.workers!r}: it must be a whole number >= 1")
         if self.dask is not None:
             check_dask_address(self.dask)
+        if "m" in self.plant:
+            raise StudyError("--plant-params: m is the study's --mass, not a plant parameter "
+                             "to give")
+        try:
+            from .params import PlantParams
+            PlantParams().with_overrides(**dict(self.plant))
+        except AsSimError as error:
+            raise StudyError(f"--plant-params: {error}") from None
         per_set = len(self.masses) * len(self.seeds)
         sets = self.optimize or math.prod(len(vs) for vs in self.grid.values())
         if per_set * (sets + 1) > MAX_RUNS:
@@ -334,7 +346,7 @@ def task(spec: StudySpec, filter: str, mass: float, seed: int,
          params: Mapping[str, float]) -> Task:
     """The Task of one run of `spec`."""
     key = key_of(spec.scenario, filter, mass, seed, params)
-    return Task(Case(spec.scenario, mass, seed, filter, dict(params)), key,
+    return Task(Case(spec.scenario, mass, seed, filter, dict(params), dict(spec.plant)), key,
                 point_key(params) if filter != "off" else None)
 
 
@@ -878,6 +890,7 @@ class Study:
             raise StudyError(f"--out {spec.out} is a file; give a folder")
         os.makedirs(spec.out, exist_ok=True)
         self.lock = self._lock()
+        self._check_plant()
         self.table = StudyTable(os.path.join(spec.out, STUDY_CSV), spec.params)
         if self.table.dropped_partial:
             echo(f"study: {STUDY_CSV}: dropped a last row cut short (the study was killed "
@@ -899,6 +912,28 @@ class Study:
             raise StudyError(f"another study is running in {self.spec.out}: wait for it, or "
                              "give another --out") from None
         return f
+
+    def _check_plant(self) -> None:
+        """The study's plant in PLANT_JSON: a folder's runs are all of one plant
+        (a study.csv without it is of the default plant).
+
+        Raises:
+            StudyError: the folder holds a study of another plant.
+        """
+        path = os.path.join(self.spec.out, PLANT_JSON)
+        plant = {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.spec.plant.items()}
+        theirs: Any = {}
+        if os.path.exists(path):
+            with open(path, encoding="utf-8") as f:
+                theirs = json.load(f)
+        elif not os.path.exists(os.path.join(self.spec.out, STUDY_CSV)):
+            theirs = plant
+        if theirs != plant:
+            shown = ", ".join(f"{k}={v}" for k, v in theirs.items()) or "the default plant"
+            raise StudyError(f"{self.spec.out} holds a study of another plant ({shown}): give "
+                             "another --out")
+        with written_atomically(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+            json.dump(plant, f, indent=2)
 
     def figures(self, row: Mapping[str, str]) -> dict[str, Any] | None:
         """A finished row's figures, from its measures beside its unfiltered run."""

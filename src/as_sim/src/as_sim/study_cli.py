@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from typing import Any
 
 from as_core.argtypes import seed
 from as_core.profiles import SCENARIOS
@@ -66,9 +67,27 @@ def parser() -> argparse.ArgumentParser:
                    help=f"local worker processes (default: the cores, {os.cpu_count() or 1})")
     p.add_argument("--dask", metavar="tcp://HOST:PORT",
                    help="run on this existing Dask cluster's workers instead")
+    p.add_argument("--plant-params", metavar="YAML",
+                   help="the plant's parameters as rosparam YAML (a calibrated vehicle's "
+                        "plant.yaml from `calibrate`; default: the design note's plant)")
     p.add_argument("--progress", action="store_true",
                    help="draw the progress bar on stderr even when it is no terminal")
     return p
+
+
+def plant_from_yaml(path: str) -> dict[str, Any]:
+    """The plant parameters a rosparam YAML gives (by name, checked).
+
+    Raises:
+        StudyError: an unreadable file, bad YAML, a parameter that does not
+            exist or a value out of range (naming the file).
+    """
+    from .errors import PlantParameterError
+    from .params import PlantParams
+    try:
+        return PlantParams.given_in_yaml(path)
+    except PlantParameterError as error:
+        raise StudyError(f"--plant-params {error}") from None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -91,11 +110,12 @@ def _main(argv: list[str] | None) -> int:
             if "--workers" in (argv if argv is not None else sys.argv[1:]):
                 raise StudyError("--workers and --dask: choose one (the cluster has its "
                                  "own workers)")
+        plant = plant_from_yaml(args.plant_params) if args.plant_params else {}
         spec = StudySpec(out=args.out, scenario=args.scenario, masses=tuple(masses),
                          seeds=tuple(seeds), filter=args.filter,
                          grid=grid_values(args.filter, args.grid), optimize=args.optimize,
                          workers=args.workers, dask=args.dask,
-                         progress=args.progress or sys.stderr.isatty())
+                         progress=args.progress or sys.stderr.isatty(), plant=plant)
         spec.check()
     except StudyError as error:
         p.error(str(error))
