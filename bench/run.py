@@ -16,7 +16,7 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests"))  # rosharness: our own roscore
 
 BENCHMARKS = ["bench_fmi_adapter", "bench_path_filter", "bench_as_sim", "bench_study",
-              "bench_analysis", "bench_fmi_system"]
+              "bench_analysis", "bench_fmi_system", "bench_calibration"]
 
 
 def main() -> int:

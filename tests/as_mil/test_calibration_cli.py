@@ -9,11 +9,11 @@ import sys
 
 import pytest
 import yaml
+from milbags import BAG_START, TRUTH, drive, truth_bag, write_bag
 
 from as_mil.calibrate_cli import main
 from as_sim import PlantParams
 from daskharness import DaskCluster
-from milbags import BAG_START, TRUTH, drive, truth_bag, write_bag
 
 NAMES = ("K_p", "k_t")
 TRUTH_2 = {n: TRUTH[n] for n in NAMES}

@@ -18,7 +18,10 @@ far fewer independent samples than it has rows; the inflation is
 (1 + rho) / (1 - rho) with rho their lag-one autocorrelation). The floor's micro-slip noise
 is a second part: a bag's seed is not known, and the replays of NOISE_SEEDS
 other seeds at the fit, each difference taken through the fit's linear
-step, give the covariance of x that the noise alone makes. A parameter
+step, give the covariance of x that the noise alone makes. The third is the
+jackknife over the whole segments (the fit's linear step without each in
+turn): segments that want other values, as where the replay's schedule or
+the model explains some less well than others, widen it. A parameter
 is *determined* when its effect on the replays is not nil and its 95 %
 interval lies within +-MAX_HALF_WIDTH of its value; one that is not is put
 back at its start value and the others are fitted again without it (it is
@@ -600,6 +603,38 @@ class Fit:
         d = np.array(moves)
         return d.T @ d / len(moves)
 
+    def _segment_rows(self) -> list[np.ndarray]:
+        """The rows of the data residuals of each whole segment of each run."""
+        groups = []
+        k = 0
+        for run in self.runs:
+            t = run.t[run.used]
+            n = len(t)
+            for _, a, b in run.windows:
+                samples = np.flatnonzero((t >= a) & (t < b))
+                pairs = np.concatenate([2 * samples, 2 * samples + 1])
+                groups.append(np.concatenate([k + pairs, k + 2 * n + pairs]))
+            k += 4 * n
+        return [g for g in groups if len(g)]
+
+    def segment_spread(self, r: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """The jackknife covariance of x over the whole segments: the fit's
+        linear step without each segment in turn. Segments that want other
+        values (a model or schedule that explains some of them less well than
+        others) widen it; the seeds' spread does not see that."""
+        groups = self._segment_rows()
+        if len(groups) < 3:
+            return np.zeros((J.shape[1], J.shape[1]))
+        keep = np.ones(len(r), dtype=bool)
+        moves = []
+        for rows in groups:
+            keep[rows] = False
+            moves.append(-np.linalg.lstsq(J[keep], r[keep], rcond=None)[0])
+            keep[rows] = True
+        d = np.array(moves)
+        d -= d.mean(axis=0)
+        return (len(groups) - 1) / len(groups) * (d.T @ d)
+
     def judge(self, names: tuple[str, ...], x: np.ndarray, r: np.ndarray, J: np.ndarray,
               rep: Replayer) -> tuple[list[ParameterResult], float]:
         """Each parameter's value, interval and whether the bags determine it
@@ -610,7 +645,8 @@ class Fit:
         inflation = autocorrelation_inflation(self._streams(r))
         norms = np.linalg.norm(J, axis=0)
         largest = float(norms.max()) if len(norms) else 0.0
-        cov = s2 * inflation * np.linalg.pinv(J.T @ J) + self.noise_spread(names, x, J, rep)
+        cov = (s2 * inflation * np.linalg.pinv(J.T @ J) + self.noise_spread(names, x, J, rep)
+               + self.segment_spread(r, J))
         sigma = np.sqrt(np.clip(np.diag(cov), 0.0, None))
         with np.errstate(invalid="ignore", divide="ignore"):
             corr = cov / np.outer(sigma, sigma)

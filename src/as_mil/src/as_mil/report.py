@@ -21,15 +21,15 @@ PLANT_YAML, REPORT_MD, PLOTS = "plant.yaml", "report.md", "plots"
 
 def write_plant_yaml(path: str, result: FitResult, known: Mapping[str, Any],
                      bags: Sequence[str]) -> None:
-    """The plant for `devkit.launch plant_params:=`, `mil --plant-params`
-    and the study: the values given as known (--set, --plant-params) and the
+    """The plant for `devkit.launch plant_params:=` (and PlantParams.from_yaml):
+    the values given as known (--set, --plant-params) and the
     fitted ones the bags determine; the others are named in comments, at
     their start values, which the readers' defaults are. The mass is each
     launch's own (its mass:=), not written."""
     lines = [f"# The plant calibrated from {len(bags)} bag{'s' if len(bags) != 1 else ''} "
              f"({', '.join(os.path.basename(b) for b in bags)}) by as_mil calibrate.",
-             "# Load with: devkit.launch plant_params:=THIS, mil --plant-params THIS, or "
-             "study --plant-params THIS.",
+             "# Load with: devkit.launch plant_params:=THIS (rosparam, engine_sim_node's "
+             "parameters), or as_sim.PlantParams.from_yaml.",
              "# The mass is not here: give it to each launch or run (mass:=, --mass)."]
     given = {k: v for k, v in known.items() if k != "m" and k not in result.calibrated}
     if given:
