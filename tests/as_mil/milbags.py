@@ -78,9 +78,7 @@ def write_bag(bag: BagData, path: str, drop: dict[str, tuple[float, float]] | No
     T = ts.types
 
     def header(t: float):
-        sec = math.floor(t)
-        return T["std_msgs/msg/Header"](seq=0, stamp=T["builtin_interfaces/msg/Time"](
-            sec=sec, nanosec=min(999_999_999, round((t - sec) * 1e9))), frame_id="base_link")
+        return _header(T, t)
     V3 = T["geometry_msgs/msg/Vector3"]
     msgs = []
     for topic, data in bag.topics.items():
@@ -101,6 +99,55 @@ def write_bag(bag: BagData, path: str, drop: dict[str, tuple[float, float]] | No
                         angular=V3(x=0.0, y=0.0, z=float(data["w"][i]))))
                 kind = "geometry_msgs/msg/TwistStamped"
             msgs.append((round(t * 1e9), topic, kind, msg))
+    return _write(msgs, path, ts)
+
+
+MOTORS_MSG = """Header header
+float64 left_rad_s
+float64 right_rad_s
+float64 left_amps
+float64 right_amps
+"""
+
+
+def write_foreign_bag(bag: BagData, path: str, gear: float = 20.0) -> str:
+    """`bag` as another engine driver records it: the command on /cmd_vel (a
+    TwistStamped), the engine data on /motors as its own message type
+    my_driver/msg/Motors (wheel speeds in rad/s, currents in A), no torques."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    ts.register(get_types_from_msg(MOTORS_MSG, "my_driver/msg/Motors"))
+    T = ts.types
+
+    def header(t: float):
+        return _header(T, t)
+    V3 = T["geometry_msgs/msg/Vector3"]
+    to_wheel = 2.0 * math.pi / 60.0 / gear
+    msgs = []
+    c = bag.topics[COMMAND]
+    for i, t in enumerate(c.t.tolist()):
+        msgs.append((round(t * 1e9), "/cmd_vel", "geometry_msgs/msg/TwistStamped",
+                     T["geometry_msgs/msg/TwistStamped"](header=header(t), twist=T[
+                         "geometry_msgs/msg/Twist"](linear=V3(x=float(c["v"][i]), y=0.0, z=0.0),
+                                                    angular=V3(x=0.0, y=0.0,
+                                                               z=float(c["w"][i]))))))
+    e = bag.topics[ENGINE]
+    for i, t in enumerate(e.t.tolist()):
+        msgs.append((round(t * 1e9), "/motors", "my_driver/msg/Motors", T["my_driver/msg/Motors"](
+            header=header(t), left_rad_s=float(e["speed_left"][i]) * to_wheel,
+            right_rad_s=float(e["speed_right"][i]) * to_wheel,
+            left_amps=float(e["current_left"][i]), right_amps=float(e["current_right"][i]))))
+    return _write(msgs, path, ts)
+
+
+def _header(T, t: float):
+    sec = math.floor(t)
+    return T["std_msgs/msg/Header"](seq=0, stamp=T["builtin_interfaces/msg/Time"](
+        sec=sec, nanosec=min(999_999_999, round((t - sec) * 1e9))), frame_id="base_link")
+
+
+def _write(msgs: list, path: str, ts) -> str:
+    """(ns, topic, type, message) in time order into a bag at `path`."""
     msgs.sort(key=lambda m: m[0])
     with Writer(path) as writer:
         conns = {}

@@ -9,7 +9,7 @@ import sys
 
 import pytest
 import yaml
-from milbags import BAG_START, TRUTH, drive, truth_bag, write_bag
+from milbags import BAG_START, TRUTH, drive, truth_bag, write_bag, write_foreign_bag
 
 from as_mil.calibrate_cli import main
 from as_sim import PlantParams
@@ -27,7 +27,8 @@ def bags(tmp_path_factory):
     params = PlantParams().with_overrides(m=200.0, **TRUTH_2)
     good = truth_bag(drive(), 200.0, params, seed=3,
                      name="drive_200kg_filter-off.bag")
-    out = {"good": write_bag(good, str(folder / "drive_200kg_filter-off.bag"))}
+    out = {"good": write_bag(good, str(folder / "drive_200kg_filter-off.bag")),
+           "foreign": write_foreign_bag(good, str(folder / "theirs_200kg_filter-off.bag"))}
     other = truth_bag(drive(), 200.0, params, seed=4,
                       name="again_200kg_filter-off.bag")
     out["other"] = write_bag(other, str(folder / "again_200kg_filter-off.bag"))
@@ -155,3 +156,35 @@ def test_the_installed_command_runs_and_says_its_usage(tmp_path):
                            "--out", str(tmp_path / "o")], capture_output=True, text=True,
                           timeout=60)
     assert done.returncode == 2 and "none.bag: no such file" in done.stderr
+
+
+FOREIGN = ["--topic", "/velDes=/cmd_vel", "--topic", "/engine_data=/motors",
+           "--field", "/engine_data:speed_left=left_rad_s",
+           "--field", "/engine_data:speed_right=right_rad_s",
+           "--field", "/engine_data:current_left=left_amps",
+           "--field", "/engine_data:current_right=right_amps",
+           "--speed-unit", "rad/s", "--speed-at", "wheel"]
+
+
+def test_a_bag_that_is_not_ours_reads_through_its_topic_and_field_mapping(bags, tmp_path,
+                                                                          capsys):
+    fit = ("--fit", "K_p", "--fit", "k_t")
+    assert calibrate(capsys, bags["good"], "--out", str(tmp_path / "ours"), *fit)[0] == 0
+    status, _, err = calibrate(capsys, bags["foreign"], "--out", str(tmp_path / "theirs"), *fit,
+                               *FOREIGN)
+    assert status == 0, err
+    ours, theirs = fitted(tmp_path / "ours"), fitted(tmp_path / "theirs")
+    for name in NAMES:  # the same samples, but for the rad/s <-> rpm rounding
+        assert theirs[name] == pytest.approx(ours[name], rel=1e-6)
+    # without the mapping the bag holds none of our topics
+    status, _, err = calibrate(capsys, bags["foreign"], "--out", str(tmp_path / "x"), *fit)
+    assert status == 2 and "holds no message of /velDes" in err
+
+
+def test_a_mapped_field_the_messages_lack_or_a_topic_not_ours_is_named(bags, tmp_path, capsys):
+    bad = [*FOREIGN[:-4], "--field", "/engine_data:current_left=left_amp"]
+    status, _, err = calibrate(capsys, bags["foreign"], "--out", str(tmp_path / "x"), *bad)
+    assert status == 2 and "/motors: its messages have no field left_amp" in err
+    status, _, err = calibrate(capsys, bags["foreign"], "--out", str(tmp_path / "x"),
+                               "--topic", "/velocity=/cmd_vel")
+    assert status == 2 and "/velocity is not one of /velDes, /velDesFil, /engine_data" in err

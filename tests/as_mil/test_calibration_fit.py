@@ -114,6 +114,7 @@ def test_one_drive_from_rest_determines_the_drive_and_not_the_casters_bore_frict
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(900)  # a whole calibration and three predictions: its speed is the bench's
 def test_three_field_bags_recover_the_truth_vehicle_and_predict_other_runs():
     """Issue 18's acceptance on MiL-made truth: S_FIELD at 200 kg without and
     with the paper's filter and at 250 kg, the truth moved 20-40 %."""

@@ -46,6 +46,7 @@ class CalibrationSpec:
         seed: the replays' micro-slip noise seed.
         validate: bags to predict with the calibrated plant, not fitted on.
         schedule: the MiL schedule of the replays.
+        mapping: where bags that are not ours keep our topics and fields.
     """
 
     bags: Sequence[str]
@@ -61,6 +62,7 @@ class CalibrationSpec:
     seed: int = 1
     validate: Sequence[str] = ()
     schedule: Schedule = field(default_factory=ArrivalSchedule)
+    mapping: Any = None  # devkit_analysis.bagio.BagMapping: a bag that is not ours
 
     def start(self) -> PlantParams:
         """The plant to start from.
@@ -111,7 +113,7 @@ def read_runs(paths: Sequence[str], start: PlantParams, spec: CalibrationSpec,
     runs, left_out = [], []
     for path in paths:
         try:
-            run = read_run(path, start, spec.mass, spec.units, spec.max_gap)
+            run = read_run(path, start, spec.mass, spec.units, spec.max_gap, spec.mapping)
         except BagUnusable as error:
             left_out.append(f"{error} (left out of the {what})")
             continue

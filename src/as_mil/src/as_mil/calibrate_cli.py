@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from typing import Any
 
 from as_core.argtypes import number, positive, seed
 from as_sim.cli import Parser, mass, name_values
@@ -76,6 +77,14 @@ def parser() -> argparse.ArgumentParser:
                         "default) or the wheel's")
     p.add_argument("--current-scale", type=positive, default=1.0,
                    help="A per unit of the engine data's currents (default 1: A)")
+    p.add_argument("--topic", action="append", default=[], metavar="OURS=THEIRS",
+                   help="a bag that is not ours: the bag's topic of /velDes, /velDesFil or "
+                        "/engine_data (repeatable), e.g. /velDesFil=/cmd_vel_limited")
+    p.add_argument("--field", action="append", default=[], metavar="TOPIC:OURS=PATH",
+                   help="a message type of the bag's own: the field (a dotted path) of one of "
+                        "ours, e.g. /engine_data:current_left=motors.left.current "
+                        "(repeatable; ours: v, w; speed_left, speed_right, current_left, "
+                        "current_right, torque_left, torque_right)")
     p.add_argument("--progress", action="store_true",
                    help="draw the progress bar on stderr even when it is no terminal")
     return p
@@ -128,6 +137,7 @@ def _main(p: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] 
         if "--workers" in (argv if argv is not None else sys.argv[1:]):
             raise UsageError("--workers and --dask: choose one (the cluster has its own "
                              "workers)")
+    mapping = bag_mapping(p, args.topic, args.field)
     for path in [*args.bags, *args.validate]:
         if not os.path.lexists(path):
             raise UsageError(f"{path}: no such file")
@@ -135,10 +145,34 @@ def _main(p: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] 
         bags=args.bags, out=args.out, mass=args.mass, fit=args.fit, known=known,
         units=Units(args.speed_unit, args.speed_at, args.current_scale), max_gap=args.max_gap,
         workers=args.workers, dask=args.dask,
-        progress=args.progress or sys.stderr.isatty(), seed=args.seed, validate=args.validate)
+        progress=args.progress or sys.stderr.isatty(), seed=args.seed, validate=args.validate,
+        mapping=mapping)
     outcome = calibrate(spec, echo=lambda line: print(line, file=sys.stderr)
                         if line.startswith(f"{PROG}:") else print(line))
     return outcome.status
+
+
+def bag_mapping(p: argparse.ArgumentParser, topics: list[str], fields: list[str]) -> Any:
+    """The --topic and --field items as a devkit_analysis.bagio.BagMapping.
+
+    Raises:
+        UsageError: an item that is not OURS=THEIRS or TOPIC:OURS=PATH, or a
+            topic or field that is not one of ours (naming it).
+    """
+    from devkit_analysis.bagio import BagMapping
+    from devkit_analysis.errors import BagError
+    paths: dict[str, dict[str, str]] = {}
+    for item in fields:
+        head, sep, path = item.partition("=")
+        topic, colon, name = head.partition(":")
+        if not (sep and colon and topic and name and path):
+            raise UsageError(f"--field {item!r}: expected TOPIC:OURS=PATH "
+                             "(/engine_data:current_left=motors.left.current)")
+        paths.setdefault(topic.strip(), {})[name.strip()] = path.strip()
+    try:
+        return BagMapping(name_values(p, "--topic", topics), paths)
+    except BagError as error:
+        raise UsageError(str(error)) from None
 
 
 if __name__ == "__main__":  # python -m as_mil.calibrate_cli; its worker processes import it again

@@ -31,7 +31,7 @@ import numpy as np
 from as_sim.params import PlantParams
 
 if TYPE_CHECKING:
-    from devkit_analysis.bagio import BagData
+    from devkit_analysis.bagio import BagData, BagMapping
 
 from .errors import BagUnusable, UsageError
 
@@ -145,9 +145,27 @@ def bag_mass(name_mass: float | None, given: float | None, path: str) -> float:
     return mass
 
 
+def _torques_from_currents(bag: BagData, start: PlantParams, units: Units) -> list[str]:
+    """An engine driver that reports no torques (its fields mapped to none:
+    NaN throughout): the torques taken as K_I times the current, which only
+    the analysis' torque-limit figures use; the note saying so."""
+    from devkit_analysis.bagio import ENGINE
+    e = bag.topics.get(ENGINE)
+    if e is None or not all(np.isnan(e.fields[k]).all() for k in ("torque_left",
+                                                                   "torque_right")):
+        return []
+    for side in ("left", "right"):
+        e.fields[f"torque_{side}"] = e.fields[f"current_{side}"] * units.current_scale * start.K_I
+    return [f"{bag.path}: {ENGINE} reports no torques: taken as K_I = {start.K_I:g} N m/A "
+            "times the current (for the torque limit's figures only)"]
+
+
 def read_run(path: str, start: PlantParams, mass: float | None = None,
-             units: Units | None = None, max_gap: float | None = None) -> MeasuredRun:
-    """One bag file as a MeasuredRun (see `measured_run`).
+             units: Units | None = None, max_gap: float | None = None,
+             mapping: BagMapping | None = None) -> MeasuredRun:
+    """One bag file as a MeasuredRun (see `measured_run`); `mapping` says
+    where a bag that is not ours keeps our topics and fields
+    (devkit_analysis.bagio.BagMapping).
 
     Raises:
         BagUnusable: the bag cannot be read (the analysis' reader's words), or
@@ -157,7 +175,7 @@ def read_run(path: str, start: PlantParams, mass: float | None = None,
     from devkit_analysis.bagio import read_bag
     from devkit_analysis.errors import AnalysisError
     try:
-        bag = read_bag(path)
+        bag = read_bag(path, mapping=mapping)
     except AnalysisError as error:
         raise BagUnusable(str(error)) from None
     return measured_run(bag, start, mass, units, max_gap)
@@ -185,6 +203,7 @@ def measured_run(bag: BagData, start: PlantParams, mass: float | None = None,
     from devkit_analysis.errors import AnalysisError
     units = units or Units()
     path = bag.path
+    torque_notes = _torques_from_currents(bag, start, units)
     try:
         vehicle = Vehicle(gear=start.N_g, wheel_radius=start.r_w, gauge=start.gauge,
                           torque_limit=start.T_max, torque_per_ampere=start.K_I)
@@ -209,7 +228,7 @@ def measured_run(bag: BagData, start: PlantParams, mass: float | None = None,
     period = float(np.median(np.diff(engine.t))) if len(engine.t) > 1 else 0.01
     t0 = float(engine.t[0]) - period
     cmd = bag.topics[received]
-    notes = list(bag.notes)
+    notes = list(bag.notes) + torque_notes
     caster = 0.0
     if TRUTH in bag.topics and len(bag.topics[TRUTH]):
         truth = bag.topics[TRUTH]

@@ -14,11 +14,12 @@ as any bag.
 """
 from __future__ import annotations
 
+import math
 import os
 import pathlib
 import re
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -301,14 +302,93 @@ def _bag_typestore(reader: Reader) -> Typestore:
     return store
 
 
+class MappingError(BagError):
+    """A mapped field that the bag's messages do not have."""
+
+
+@dataclass(frozen=True)
+class BagMapping:
+    """Where a bag that is not ours keeps what the DevKit's bags keep, as the
+    FMU system's message mapping says it for a node: the bag's topic of each
+    of ours, and, for a message type of its own, the field (a dotted path in
+    the message) of each of ours.
+
+    Args:
+        topics: our topic (COMMAND, FILTERED, ENGINE) -> the bag's.
+        fields: our topic -> {our field (FIELD_NAMES) -> the bag's field path}.
+
+    Raises:
+        BagError: a topic that is not one of ours, a field that is not one of
+            the topic's, a topic given twice.
+    """
+
+    topics: Mapping[str, str] = field(default_factory=dict)
+    fields: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        ours = (COMMAND, FILTERED, ENGINE)
+        for topic in (*self.topics, *self.fields):
+            if topic not in ours:
+                raise BagError(f"topic mapping: {topic} is not one of {', '.join(ours)}")
+        theirs = list(self.topics.values())
+        if len(set(theirs)) != len(theirs):
+            raise BagError(f"topic mapping: a bag topic is given for two of ours: {theirs}")
+        for topic, paths in self.fields.items():
+            known = FIELD_NAMES["as_sim/msg/EngineData" if topic == ENGINE
+                                else "geometry_msgs/msg/TwistStamped"]
+            for name in paths:
+                if name not in known:
+                    raise BagError(f"field mapping of {topic}: {name} is not one of its "
+                                   f"fields ({', '.join(known)})")
+
+    def ours(self, bag_topic: str) -> str | None:
+        """Our topic that the bag's `bag_topic` holds, or None."""
+        for mine, theirs in self.topics.items():
+            if theirs == bag_topic:
+                return mine
+        if bag_topic in self.topics:  # ours under another name: its own is not it
+            return None
+        if bag_topic in ENGINE_ALIASES:
+            return ENGINE
+        return bag_topic if bag_topic in TOPICS else None
+
+
+def _mapped_fields(msg: Any, paths: Mapping[str, str], names: tuple[str, ...],
+                   topic: str) -> tuple:
+    """The values of our fields `names` from a message of the bag's own type."""
+    out = []
+    for name in names:
+        path = paths.get(name)
+        if path is None:
+            out.append(math.nan)
+            continue
+        value = msg
+        for part in path.split("."):
+            if not hasattr(value, part):
+                raise MappingError(f"{topic}: its messages have no field {path} (mapped to "
+                                   f"{name})")
+            value = getattr(value, part)
+        out.append(float(value))
+    return tuple(out)
+
+
+def _stamp(msg: Any) -> float:
+    header = getattr(msg, "header", None)
+    if header is None:
+        return 0.0  # no header: the record time (read_bag's rule for unset stamps)
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
 def read_bag(path: str, time_source: str = "header",
-             progress: Callable[[float], None] | None = None) -> BagData:
+             progress: Callable[[float], None] | None = None,
+             mapping: BagMapping | None = None) -> BagData:
     """Read the DevKit topics of one bag.
 
     Args:
         path: the .bag file (or a reindexed .bag.active).
         time_source: "header" (header stamps where set, else record time) or "record".
         progress: called with the fraction read, now and then.
+        mapping: where a bag that is not ours keeps our topics and fields.
 
     Raises:
         BagError: the bag cannot be opened at all (see check_bag_file; a damaged
@@ -318,7 +398,7 @@ def read_bag(path: str, time_source: str = "header",
         raise BagError(f"time source {time_source!r}: use 'header' or 'record'")
     bag = BagData(os.fspath(path))
     check_bag_file(bag.path)
-    wanted = {*TOPICS, *ENGINE_ALIASES}
+    mapping = mapping or BagMapping()
     reader = Reader(pathlib.Path(bag.path))
     try:
         reader.open()
@@ -329,27 +409,38 @@ def read_bag(path: str, time_source: str = "header",
         raise BagError(f"{bag.path}: its index cannot be read ({error}); "
                        + _reindex_hint(bag.path)) from None
     try:
-        conns = [c for c in reader.connections if c.topic in wanted]
+        conns = [c for c in reader.connections if mapping.ours(c.topic) is not None]
         rows: dict[str, list] = {c.topic: [] for c in conns}
         types = {c.topic: c.msgtype for c in conns}
+        paths = {c.topic: mapping.fields.get(mapping.ours(c.topic) or "") for c in conns}
+        for c in conns:
+            if paths[c.topic] is not None:  # our field names, whatever the bag's type
+                types[c.topic] = ("as_sim/msg/EngineData" if mapping.ours(c.topic) == ENGINE
+                                  else "geometry_msgs/msg/TwistStamped")
         total = sum(c.msgcount for c in conns) or 1
         done = 0
-        decoders = {c.id: _fast_decoder(c.msgtype, c.digest) for c in conns}
+        decoders = {c.id: None if paths[c.topic] is not None
+                    else _fast_decoder(c.msgtype, c.digest) for c in conns}
         try:
             for conn, timestamp, raw in reader.messages(connections=conns):
                 decode = decoders[conn.id]
+                mapped = paths[conn.topic]
                 if decode is not None:
                     row = decode(raw)
                 else:
                     msg: Any = store.deserialize_ros1(raw, conn.msgtype)
-                    stamp = msg.header.stamp
-                    row = (stamp.sec + stamp.nanosec * 1e-9, *_fields(conn.msgtype, msg))
+                    got = (_fields(conn.msgtype, msg) if mapped is None else
+                           _mapped_fields(msg, mapped, FIELD_NAMES[types[conn.topic]],
+                                          conn.topic))
+                    row = (_stamp(msg), *got)
                 if time_source == "record" or row[0] == 0.0:
                     row = (timestamp * 1e-9, *row[1:])
                 rows[conn.topic].append(row)
                 done += 1
                 if progress is not None and done % 20000 == 0:
                     progress(done / total)
+        except MappingError:  # a mapped field the messages lack: the mapping is wrong
+            raise
         # a damaged chunk (bad lz4, a short record) stops the reading: what came
         # before stands, and the segments it cuts are marked incomplete
         except Exception as error:  # noqa: BLE001
@@ -363,7 +454,7 @@ def read_bag(path: str, time_source: str = "header",
             continue
         arr = np.array(data, dtype=float)
         t, values = _check_times(bag, topic, arr[:, 0], arr[:, 1:])
-        name = ENGINE if topic in ENGINE_ALIASES else topic
+        name = mapping.ours(topic) or topic
         bag.topics[name] = TopicData(name, t, dict(zip(FIELD_NAMES[types[topic]], values.T, strict=True)))
     if not bag.topics:
         bag.problems.append(f"{bag.path}: holds no message of /velDes, /velDesFil, /engine_data "
