@@ -4,15 +4,24 @@ says the bags determine."""
 from __future__ import annotations
 
 import dataclasses
+import os
 
 import numpy as np
 import pytest
-from milbags import TRUTH, truth_bag, truth_params
+from milbags import TRUTH, drive, truth_bag, truth_params
 
 from as_mil.errors import UsageError
-from as_mil.fit import FITTABLE, Fit, Replayer, SerialPool, check_names, make_pool
+from as_mil.fit import (
+    FITTABLE,
+    Fit,
+    Parametrisation,
+    Replayer,
+    SerialPool,
+    check_names,
+    make_pool,
+)
 from as_mil.measured import Units, bag_mass, measured_run
-from as_mil.replay import ReplayInput, replay
+from as_mil.replay import ArrivalSchedule, ReplayInput, replay
 from as_sim import PlantParams
 
 START = PlantParams()
@@ -148,3 +157,30 @@ def test_three_field_bags_recover_the_truth_vehicle_and_predict_other_runs():
         # within 5 % of the RMS current, or where the noise alone makes more (the
         # truth plant itself with another seed), no worse than the truth plant
         assert errors["calibrated"] <= max(0.05, 1.1 * errors["truth"]), (name, errors)
+
+
+@dataclasses.dataclass(frozen=True)
+class LateSchedule(ArrivalSchedule):
+    """Every command 20 ms later than it was stamped (another schedule)."""
+
+    late: float = 0.02
+    name: str = "late"
+
+    def command(self, replay_input, params):
+        t, v, w = replay_input.command
+        return super().command(dataclasses.replace(replay_input, command=(t + self.late, v, w)),
+                               params)
+
+
+def test_the_schedule_is_the_replays_argument_and_part_of_its_cache_key(tmp_path):
+    run = measured_run(truth_bag(drive(), 200.0, seed=3), START)
+    inp = ReplayInput.of(run)
+    params = START.with_overrides(m=200.0, sigma_rel=0.0)  # no noise: time-invariant
+    now, late = replay(inp, params, 1), replay(inp, params, 1, LateSchedule())
+    # the late schedule's motion starts 20 ms (two reports) later, the same otherwise
+    assert not np.array_equal(now.speed, late.speed)
+    np.testing.assert_allclose(late.speed[2:], now.speed[:-2], atol=1e-9)
+    par = Parametrisation((), START)
+    for schedule in (ArrivalSchedule(), LateSchedule()):
+        Replayer([run], par, SerialPool(), str(tmp_path), 1, schedule).models([np.zeros(0)])
+    assert len(os.listdir(tmp_path)) == 2
