@@ -188,13 +188,14 @@ def plot_segments(folder: str, run: MeasuredRun, before: ModelSeries,
                                   label=f"model {name}")
                 axes[1, col].plot(t[sel], speed[sel, side], f"C{side}", lw=1.2)
                 axes[1, col].plot(t[sel], model.speed[sel, side], f"C{side}--", lw=1.0)
-            axes[0, col].set_title(f"{run.name}, segment {i} ({label}): {title}", fontsize=9)
+            axes[0, col].set_title(title, fontsize=9)
             axes[0, col].set_ylabel("motor current, A")
             axes[1, col].set_ylabel("wheel speed, rad/s")
             axes[1, col].set_xlabel("t, s (plant clock)")
             axes[0, col].legend(fontsize=7, loc="best")
         for ax in axes.ravel():
             ax.grid(alpha=0.3)
+        fig.suptitle(f"{run.name}, segment {i} ({label}): measured against model", fontsize=10)
         fig.tight_layout()
         path = os.path.join(folder, f"{_slug(run.name)}_segment{i}_{_slug(label)}.png")
         try:
