@@ -65,7 +65,6 @@ NOISE_SEEDS = 6         # other seeds whose replays show how far the noise moves
 NOISE_SEED_OFFSET = 7919  # ... counted from the replays' seed plus this (none a bag's likely seed)
 MAX_NFEV = 40           # residual evaluations per round of the fit
 MAX_ROUNDS = 4          # fits, each without the parameters the one before found undetermined
-VERBOSE = int(os.environ.get("AS_MIL_VERBOSE", "0"))
 RANGE = math.log(20.0)  # a fitted parameter stays within 1/20 to 20 times its start
 
 
@@ -491,7 +490,7 @@ class Fit:
 
         result = least_squares(fun, x0, jac=jacobian, bounds=(low, high), method="trf",
                                x_scale=1.0, xtol=1e-4, ftol=1e-8, gtol=1e-8,
-                               max_nfev=MAX_NFEV, verbose=VERBOSE)
+                               max_nfev=MAX_NFEV)
         r, J = self._jacobian(rep, runs, scales, result.x, high)
         self._count(rep)
         return result.x, r, J, rep
