@@ -29,8 +29,8 @@ import os
 import sys
 from typing import Any
 
-from as_core.argtypes import number, positive, seed
-from as_sim.cli import Parser, mass, name_values
+from as_core.argtypes import positive, seed
+from as_sim.cli import Parser, add_pool_options, mass, name_values
 
 from .errors import CalibrationError, UsageError
 from .fit import FITTABLE
@@ -59,12 +59,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--validate", action="append", default=[], metavar="BAG",
                    help="a bag not fitted on: the report gives the start and the calibrated "
                         "model's errors on it (repeatable)")
-    p.add_argument("--workers", type=number(lambda n: 1 <= n <= 1024,
-                                            "a whole number from 1 to 1024", int),
-                   default=os.cpu_count() or 1,
-                   help=f"local worker processes (default: the cores, {os.cpu_count() or 1})")
-    p.add_argument("--dask", metavar="tcp://HOST:PORT",
-                   help="replay on this existing Dask cluster's workers instead")
+    add_pool_options(p, "replay")
     p.add_argument("--seed", type=seed, default=1,
                    help="the replays' micro-slip noise seed (default 1)")
     p.add_argument("--max-gap", type=positive,

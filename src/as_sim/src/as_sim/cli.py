@@ -142,6 +142,17 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def add_pool_options(p: argparse.ArgumentParser, what: str) -> None:
+    """--workers and --dask, as the study and the calibration take them:
+    where their runs go (`what`: "run", "replay")."""
+    cores = os.cpu_count() or 1
+    p.add_argument("--workers", type=number(lambda n: 1 <= n <= 1024,
+                                            "a whole number from 1 to 1024", int),
+                   default=cores, help=f"local worker processes (default: the cores, {cores})")
+    p.add_argument("--dask", metavar="tcp://HOST:PORT",
+                   help=f"{what} on this existing Dask cluster's workers instead")
+
+
 def plant_params(p: argparse.ArgumentParser, mass: float, items: list[str],
                  option: str = "--set", **fixed: Any) -> PlantParams:
     """The plant parameters of `--mass` and the `option` NAME=VALUE items

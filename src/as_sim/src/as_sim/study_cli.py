@@ -24,7 +24,7 @@ from typing import Any
 from as_core.argtypes import seed
 from as_core.profiles import SCENARIOS
 
-from .cli import Parser, mass, number, run_command
+from .cli import Parser, add_pool_options, mass, number, run_command
 from .errors import StudyError
 from .params import plant_spec
 from .study import FILTERS, StudySpec, check_dask_address, grid_values, numbers, run_study
@@ -61,12 +61,7 @@ def parser() -> argparse.ArgumentParser:
                    help="N trials of optuna instead of the grid: minimise the worst "
                         "peak-current ratio and the transfer time, the turn's success a "
                         "constraint")
-    p.add_argument("--workers", type=number(lambda n: 1 <= n <= 1024,
-                                            "a whole number from 1 to 1024", int),
-                   default=os.cpu_count() or 1,
-                   help=f"local worker processes (default: the cores, {os.cpu_count() or 1})")
-    p.add_argument("--dask", metavar="tcp://HOST:PORT",
-                   help="run on this existing Dask cluster's workers instead")
+    add_pool_options(p, "run")
     p.add_argument("--plant-params", metavar="YAML",
                    help="the plant's parameters as rosparam YAML (a calibrated vehicle's "
                         "plant.yaml from `calibrate`; default: the design note's plant)")
