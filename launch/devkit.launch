@@ -28,7 +28,7 @@
   <arg name="clock_period" default="0.01" doc="with sim_speed:=fast, the tick of simulated time, s: the commands' and engine data's period"/>
   <arg name="patience" default="10" doc="with sim_speed:=fast, wall s the clock waits for a node's part of a tick before it names the node and ends the run (status 1)"/>
   <arg name="plant_step" default="" doc="plant:=fmu: the plant FMU's communication step, s (empty: 1 ms, the filter's)"/>
-  <arg name="filter_params" default="$(find path_filter)/config/devkit.yaml" doc="rosparam YAML of the Path Filter"/>
+  <arg name="filter_params" default="" doc="a rosparam YAML of Path Filter parameters loaded last, on top of path_filter's config/devkit.yaml (and config/feedback.yaml with path_filter:=feedback): a tuning, such as the study's best.yaml"/>
   <arg name="seed" default="1" doc="seed of the simulated floor's micro-slip"/>
   <arg name="plant_params" default="" doc="a rosparam YAML of scalar plant parameters by name (as_sim.params: sigma_rel, mu_bore, ...), for either plant"/>
   <arg name="compliance" default="0" doc="vehicle model: 0 rigid drive trains, 1 elastic (src/as_sim/doc/compliance.md)"/>
@@ -77,11 +77,13 @@
 
   <!-- The Path Filter is the paper's two-line change: one node added ... -->
   <node if="$(eval filter_on and not fmu)" name="PathFilter" pkg="path_filter" type="path_filter_node" output="screen">
-    <rosparam command="load" file="$(arg filter_params)"/>
+    <rosparam command="load" file="$(find path_filter)/config/devkit.yaml"/>
     <!-- the feedback filter: estimator measured, on top of the same tuning;
          it subscribes measured_velocity, which engine_sim publishes -->
     <rosparam if="$(eval filter_tag == 'feedback')" command="load"
               file="$(find path_filter)/config/feedback.yaml"/>
+    <!-- a tuning last: it is what the user asked for -->
+    <rosparam if="$(eval filter_params != '')" command="load" file="$(arg filter_params)"/>
   </node>
 
   <!-- the vehicle, and in sim_speed:=fast the clock: without it the rest waits for /clock -->
@@ -107,11 +109,12 @@
   <node if="$(arg fmu)" name="devkit_fmus" pkg="fmi_adapter" type="fmi_adapter_node" output="screen" required="true">
     <rosparam if="$(arg filter_on)" param="system" command="load" file="$(find as_sim)/config/devkit_system.yaml"/>
     <rosparam if="$(arg filter_on)" command="load" file="$(find as_sim)/config/devkit_fmu_io.yaml"/>
-    <rosparam if="$(arg filter_on)" ns="system/components/filter/parameters" command="load" file="$(arg filter_params)"/>
+    <rosparam if="$(arg filter_on)" ns="system/components/filter/parameters" command="load" file="$(find path_filter)/config/devkit.yaml"/>
     <!-- the feedback filter: the system connects plant.v_meas, w_meas to the
          filter's inputs (every plant step, not at 100 Hz one sample late as
          over /measured_velocity); estimator measured is the FMU's Integer 1 -->
     <rosparam if="$(eval filter_tag == 'feedback')" ns="system/components/filter/parameters" command="load" file="$(find path_filter)/config/feedback.yaml"/>
+    <rosparam if="$(eval filter_on and filter_params != '')" ns="system/components/filter/parameters" command="load" file="$(arg filter_params)"/>
     <param if="$(eval filter_tag == 'feedback')" name="system/components/filter/parameters/estimator" value="1" type="int"/>
     <rosparam unless="$(arg filter_on)" command="load" file="$(find as_sim)/config/devkit_fmu_io_no_filter.yaml"/>
     <rosparam command="load" file="$(find as_sim)/config/devkit_fmu_plant_outputs.yaml"/>
