@@ -91,6 +91,7 @@ def test_the_bag_has_the_topics_at_their_rates(turn_bags, topic):
     assert t[-1] - t[0] >= 13.0 - 0.5
 
 
+@pytest.mark.ros
 def test_two_launches_started_at_once_on_one_port_leave_one_run_whole(tmp_path):
     # both saw no master and started one: the launch whose master lost ended
     # with a run_id message and took the winning master, the other launch's,
