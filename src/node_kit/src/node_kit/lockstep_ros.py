@@ -597,17 +597,7 @@ class LockstepClock:
                 before = dict(self.kit.sent)
                 self.ticks += 1
                 t = self.start + self.ticks * self.period  # by multiplication: no drift
-                # When no participant that publishes into the chain hears the
-                # master, the next tick's /clock goes out before the model
-                # steps there: the chain works on it meanwhile, and its
-                # messages wait for the node's lock, which the step holds, so
-                # they still meet the model at t. Otherwise the model's
-                # messages of t come first (see must_settle).
-                overlap = self.lockstep and not self.barrier.must_settle(list(self.kit.sent))
                 with self.kit.batch():  # the tick's publications in one report
-                    if overlap:
-                        self.time = t
-                        self.publish()
                     going_on = self.advance(t)
                 if not going_on:
                     break
@@ -619,8 +609,7 @@ class LockstepClock:
                                self.patience, f"t = {t:.3f} s, the master's messages")
                 if self.lockstep:
                     floor = over
-                if not overlap:
-                    self.publish()
+                self.publish()
                 pacer.pace(t)
         finally:
             self.end()
