@@ -475,7 +475,10 @@ class LockstepClock:
         self._cond = threading.Condition()
         self.start_ns = int(round(start * 1e9))
         self.kit = Lockstep(report=self._update, start_ns=self.start_ns)
-        self.pub = _synchronous_publisher("/clock", Clock)
+        # latched: a node whose /clock subscriber connects after the start's
+        # last /clock (the start waits for the chain's topics, not for that
+        # connection) still hears the time, and does its part of the tick
+        self.pub = _synchronous_publisher("/clock", Clock, latch=True)
         self._end_pub = _synchronous_publisher(END_TOPIC, Clock, latch=True) \
             if self.lockstep else None
         self.time = start
@@ -513,8 +516,9 @@ class LockstepClock:
         while True:
             if look:
                 self.kit.changed()  # outside the condition: it takes the node's lock
-                if stage == "start":
-                    self.publish()
+                # the time again (the same tick: a node's timers fire once a
+                # tick), for a node that may have missed it
+                self.pub.publish(Clock(rospy.Time(0, self.kit.tick_ns)))
             with self._cond:
                 try:
                     waits = what()
