@@ -45,20 +45,16 @@ NODE_PARAMS: tuple[Param, ...] = (
 )
 
 
-def clock_awaits(command_topic: str, command_publishers: int,
-                 subscribers: Mapping[str, int]) -> str | None:
-    """What a clock master still waits for before it lets time run, in words,
-    or None when nothing.
+def clock_awaits(command_topic: str, command_publishers: int) -> str | None:
+    """What a clock master outside lockstep still waits for before it lets
+    time run, in words, or None when nothing (in lockstep the start waits
+    for the run's nodes instead).
 
     Args:
         command_topic: the command topic (resolved name).
         command_publishers: publishers connected to it.
-        subscribers: for each topic that must be heard from the start (the
-            recorded ones; empty when none must), its connected subscribers.
     """
-    missing = [f"publisher on {command_topic}"] if command_publishers <= 0 else []
-    missing += [f"subscriber of {topic}" for topic, n in subscribers.items() if n <= 0]
-    return ", ".join(missing) or None
+    return f"publisher on {command_topic}" if command_publishers <= 0 else None
 
 
 def known_param_names() -> list[str]:

@@ -163,7 +163,7 @@ class EngineSimNode:
         shutdown; otherwise: a timer at ~rate on ROS time. Until shutdown."""
         if self.clock is not None:
             self.clock.run(hold=lambda: clock_awaits(self.sub.resolved_name,
-                                                     self.sub.get_num_connections(), {}),
+                                                     self.sub.get_num_connections()),
                            hold_for=self.config.wait_for_command_publisher)
             rospy.spin()  # time has ended: the run ends with the launch
             return

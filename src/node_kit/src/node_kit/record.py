@@ -61,12 +61,17 @@ def bag_name(prefix: str, wall: float | None = None) -> str:
     return f"{prefix}_{time.strftime('%Y-%m-%d-%H-%M-%S', time.localtime(wall))}.bag"
 
 
-def header_stamp_ns(definition: str, data: bytes) -> int | None:
-    """The header stamp of a serialised message whose definition begins with
-    a std_msgs/Header (uint32 seq, then time stamp), in ns; else None."""
+def begins_with_header(definition: str) -> bool:
+    """Whether a message definition's first field is a std_msgs/Header."""
     first = next((line.split() for line in definition.splitlines()
                   if line.strip() and not line.lstrip().startswith("#")), [])
-    if first[:1] not in (["Header"], ["std_msgs/Header"]) or len(data) < 12:
+    return first[:1] in (["Header"], ["std_msgs/Header"])
+
+
+def header_stamp_ns(data: bytes) -> int | None:
+    """The header stamp of a serialised message that begins with a
+    std_msgs/Header (uint32 seq, then time stamp), in ns; None if too short."""
+    if len(data) < 12:
         return None
     secs, nsecs = struct.unpack_from("<II", data, 4)
     return secs * 1_000_000_000 + nsecs
@@ -100,7 +105,11 @@ class Recorder:
         data = msg._buff
         t_ns = now_ns
         if self.use_stamps:
-            stamp = header_stamp_ns(header.get("message_definition", ""), data)
+            stamped = self._stamped.get(header["type"])
+            if stamped is None:  # the definition read once per type, not per message
+                stamped = self._stamped[header["type"]] = begins_with_header(
+                    header.get("message_definition", ""))
+            stamp = header_stamp_ns(data) if stamped else None
             if stamp is not None:
                 t_ns = stamp
         self.bag.write(topic, (header["type"], data, header["md5sum"], None, None),
