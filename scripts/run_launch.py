@@ -51,7 +51,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 try:
-    from as_core.argtypes import number
+    from node_kit.argtypes import number
 except ImportError:  # the workspace not sourced: nothing of the launch would be found
     sys.exit("run_launch: the catkin workspace is not set up here: run `make build` and "
              "`source devel/setup.bash` first")
@@ -413,7 +413,7 @@ def parse(argv: list[str]) -> argparse.Namespace:
         p.error(f"launch arguments are name:=value, got {' '.join(bad)}")
     if args.done_by is not None and not re.fullmatch(r"[A-Za-z_][\w/]*", args.done_by):
         p.error(f"--done-by {args.done_by!r} is not a node name")
-    from fmi_adapter.params import master_uri_problem
+    from node_kit.params import master_uri_problem
     bad_uri = master_uri_problem(master_uri(None))
     if bad_uri:  # rosgraph would die on it in a traceback
         p.error(bad_uri)

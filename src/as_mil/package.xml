@@ -12,6 +12,7 @@
   <license>Apache-2.0</license>
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>as_core</exec_depend>
+  <exec_depend>node_kit</exec_depend>
   <exec_depend>as_sim</exec_depend>
   <exec_depend>devkit_analysis</exec_depend>
 </package>

@@ -3,4 +3,4 @@ from setuptools import setup
 
 setup(**generate_distutils_setup(
     packages=["as_mil"], package_dir={"": "src"},
-    entry_points={"console_scripts": ["as_mil_calibrate = as_core.entry:as_mil_calibrate"]}))
+    entry_points={"console_scripts": ["as_mil_calibrate = as_mil.entry_points:calibrate"]}))

@@ -11,5 +11,6 @@
   <license>Apache-2.0</license>
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>as_core</exec_depend>
+  <exec_depend>node_kit</exec_depend>
   <exec_depend>as_sim</exec_depend>
 </package>

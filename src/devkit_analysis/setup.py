@@ -3,4 +3,4 @@ from setuptools import setup
 
 setup(**generate_distutils_setup(
     packages=["devkit_analysis"], package_dir={"": "src"},
-    entry_points={"console_scripts": ["analyze_bags = as_core.entry:analyze_bags"]}))
+    entry_points={"console_scripts": ["analyze_bags = devkit_analysis.entry_points:analyze_bags"]}))

@@ -8,7 +8,7 @@ import pytest
 
 from as_sim import CommandError, PlantParameterError, PlantParams, SettingError
 from as_sim.engine_sim import NODE_PARAMS, EngineSimConfig, EngineSimulator, known_param_names
-from fmi_adapter.params import ParameterError, check_params
+from node_kit.params import ParameterError, check_params
 
 
 def test_a_command_drives_the_wheels_and_reports_rpm_and_current():

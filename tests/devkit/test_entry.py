@@ -1,4 +1,4 @@
-"""as_core.entry.run, the entry points' start, without ROS."""
+"""node_kit.entry.run, the entry points' start, without ROS."""
 from __future__ import annotations
 
 import signal
@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from as_core.entry import run
+from node_kit.entry import run
 
 
 @pytest.fixture

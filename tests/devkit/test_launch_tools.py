@@ -246,7 +246,7 @@ def test_the_launch_check_and_the_profile_player_agree_on_a_profile(name, tmp_pa
     # one it would refuse: the same rule, not two
     from as_core.profiles import ProfileError
     from as_sim.manual_input_node import PARAMS, profile_to_play
-    from fmi_adapter.params import ParameterError, check_params
+    from node_kit.params import ParameterError, check_params
     launch_ok = check.main([a for a in VALID if not a.startswith("--profile")]
                            + [f"--profile={name}", f"--bag_dir={tmp_path}"]) == 0
     try:

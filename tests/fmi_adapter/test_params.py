@@ -8,9 +8,9 @@ import threading
 from typing import Any
 
 import pytest
-from node_kit.pacing import Pacer
 
-from fmi_adapter.params import Param, ParameterError, check_params, check_value, unknown_names
+from node_kit.pacing import Pacer
+from node_kit.params import Param, ParameterError, check_params, check_value, unknown_names
 
 RATE = Param("rate", 100.0, float, "Hz", low=0.0, low_open=True)
 TIMEOUT = Param("timeout", 0.5, float, "s", low=0.0, low_open=True, high=3600.0)
@@ -131,18 +131,18 @@ def test_a_number_in_exponent_form_from_rosparam_text_is_a_number():
     ("", ""), ("0x10", "0x10"), (3, 3), (True, True), (None, None), ([1], [1]),
 ])
 def test_numeric_text_is_its_number_and_anything_else_stays(given, read):
-    from fmi_adapter.params import from_text
+    from node_kit.params import from_text
     assert from_text(given) == read and type(from_text(given)) is type(read)
 
 
 def test_the_private_parameters_of_a_command_line_are_its_underscore_names():
-    from fmi_adapter.params import command_line_params
+    from node_kit.params import command_line_params
     assert command_line_params(["_mu:=1e6", "__name:=pf2", "x:=/y", "_:=1", "_a:=", "b"]) == \
         ["~mu", "~a"]
 
 
 def test_an_integer_no_ros_parameter_can_hold_is_named_before_init_node():
-    from fmi_adapter.params import oversized_int_params
+    from node_kit.params import oversized_int_params
     assert oversized_int_params(["_seed:=7", "_w_max:=1e2", "__name:=x", "x:=y"]) is None
     message = oversized_int_params(["_rate:=5", "_seed:=99999999999999999999"])
     assert message == ("parameter ~seed = 99999999999999999999 is invalid: a ROS parameter "
@@ -157,7 +157,7 @@ def test_an_integer_no_ros_parameter_can_hold_is_named_before_init_node():
     ("http://127.0.0.1:99999", " (Port out of range 0-65535)"), ("http://:11311", ""),
     ("http://127.0.0.1:0", " (port 0)")])
 def test_a_master_uri_rospy_cannot_use_is_named(uri, why):
-    from fmi_adapter.params import master_uri_problem
+    from node_kit.params import master_uri_problem
     assert master_uri_problem(uri) == (f"ROS_MASTER_URI {uri!r} is no master's address{why}: "
                                        "it must be http://HOST:PORT (as http://localhost:11311)")
 
@@ -165,7 +165,7 @@ def test_a_master_uri_rospy_cannot_use_is_named(uri, why):
 @pytest.mark.parametrize("uri", ["http://localhost:11311", "http://127.0.0.2:5/",
                                  "https://[::1]:11311", "http://127.0.0.1"])
 def test_a_master_uri_rospy_can_use_passes(uri):
-    from fmi_adapter.params import master_uri_problem
+    from node_kit.params import master_uri_problem
     assert master_uri_problem(uri) is None
 
 
@@ -224,7 +224,7 @@ def test_a_node_whose_master_goes_while_it_starts_says_so_in_one_line(tmp_path):
 
 
 def test_a_refused_publisher_of_another_type_is_worded_from_rospys_log():
-    from fmi_adapter.params import type_mismatch_warning
+    from node_kit.params import type_mismatch_warning
     said = type_mismatch_warning(
         "unable to create subscriber transport: remote error reported: topic types do not "
         "match: [geometry_msgs/TwistStamped] vs. [geometry_msgs/Twist].  Will try again in 0.5s",

@@ -11,7 +11,7 @@ import rospy
 
 from conftest import built_fmu
 from fmi_adapter import FMIAdapter, VariableUsageError
-from fmi_adapter.keep_up import CatchUp
+from node_kit.keep_up import CatchUp
 
 DELAY = {v: built_fmu("fmi_adapter", f"fmus/fmi{v}/TransportDelay.fmu") for v in (2, 3)}
 T0 = rospy.Time(1_700_000_000, 0)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 
 import pytest
+
 from node_kit.lockstep import Barrier, LockstepError, Report
 
 MS = 1_000_000

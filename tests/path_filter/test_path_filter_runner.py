@@ -7,7 +7,7 @@ import math
 import pytest
 
 from conftest import built_fmu
-from fmi_adapter.params import ParameterError
+from node_kit.params import ParameterError
 from path_filter import PathFilter, PathFilterError
 from path_filter.parameters import defaults
 from path_filter.runner import NS, PathFilterRunner, RunnerSettings

@@ -29,8 +29,8 @@ import os
 import sys
 from typing import Any
 
-from as_core.argtypes import positive, seed
 from as_sim.cli import Parser, add_pool_options, mass, name_values
+from node_kit.argtypes import positive, seed
 
 from .errors import CalibrationError, UsageError
 from .fit import FITTABLE

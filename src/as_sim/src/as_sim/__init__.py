@@ -1,15 +1,34 @@
 """The ActiveShuttle DevKit stand-in: vehicle model, MiL runs, and the ROS nodes."""
-from .errors import (
-                     AsSimError,
-                     CommandError,
-                     JoystickError,
-                     MilError,
-                     PlantError,
-                     PlantParameterError,
-                     SettingError,
-)
-from .params import ParameterError, PlantParams
-from .plant import Plant
+from __future__ import annotations
 
-__all__ = ["AsSimError", "CommandError", "JoystickError", "MilError", "ParameterError", "Plant",
-           "PlantError", "PlantParameterError", "PlantParams", "SettingError"]
+from typing import TYPE_CHECKING
+
+from node_kit.lazy import lazy_exports
+
+if TYPE_CHECKING:  # the names for type checkers; at run time each is imported on first use
+    from .errors import (
+                         AsSimError,
+                         CommandError,
+                         JoystickError,
+                         MilError,
+                         PlantError,
+                         PlantParameterError,
+                         SettingError,
+    )
+    from .params import ParameterError, PlantParams
+    from .plant import Plant
+
+_HOMES = {  # each name the package exports: the module that defines it
+    "AsSimError": "errors",
+    "CommandError": "errors",
+    "JoystickError": "errors",
+    "MilError": "errors",
+    "PlantError": "errors",
+    "PlantParameterError": "errors",
+    "SettingError": "errors",
+    "ParameterError": "params",
+    "PlantParams": "params",
+    "Plant": "plant",
+}
+__all__ = list(_HOMES)
+__getattr__, __dir__ = lazy_exports(__name__, _HOMES)

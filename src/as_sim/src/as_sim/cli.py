@@ -14,8 +14,8 @@ import sys
 from collections.abc import Callable
 from typing import Any, NoReturn
 
-from as_core.argtypes import number, seed
 from as_core.profiles import SCENARIOS, ProfileError, scenario
+from node_kit.argtypes import number, seed
 
 from .errors import AsSimError
 from .mil import (
@@ -44,8 +44,8 @@ class Parser(argparse.ArgumentParser):
 
 
 def mass(text: str) -> float:
-    """`--mass`: a mass the plant accepts (argparse type, in as_core.argtypes' words)."""
-    from fmi_adapter.params import ParameterError, check_value
+    """`--mass`: a mass the plant accepts (argparse type, in node_kit.argtypes' words)."""
+    from node_kit.params import ParameterError, check_value
     spec = plant_spec("m")
 
     def accepted(value: float) -> bool:

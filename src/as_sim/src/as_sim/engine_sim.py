@@ -15,8 +15,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from fmi_adapter.params import Param, ParameterError
-from fmi_adapter.ros_time import CLOCK_RESET_NS
+from node_kit.params import Param, ParameterError
+from node_kit.ros_time import CLOCK_RESET_NS
 
 from .errors import CommandError, SettingError
 from .params import PlantParams, plant_spec
@@ -88,7 +88,7 @@ class EngineSimConfig:
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any], prefix: str = "~") -> EngineSimConfig:
-        """The config from checked parameter values (`fmi_adapter.params.check_params`
+        """The config from checked parameter values (`node_kit.params.check_params`
         or `read_params` over :data:`NODE_PARAMS` and `PlantParams.specs()`), plus
         the list-valued plant parameters as given.
 

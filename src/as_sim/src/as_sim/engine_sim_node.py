@@ -38,13 +38,13 @@ import time
 import rospy
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
+
+from as_sim.msg import CasterTruth, EngineData
 from node_kit.lockstep import LockstepError
 from node_kit.lockstep_ros import FreeRunning, LockstepClock
 from node_kit.pacing import Pacer
-
-from as_sim.msg import CasterTruth, EngineData
-from fmi_adapter.params import read_params, run_node, warn_unknown
-from fmi_adapter.ros_time import shutting_down, wait_for_ros_time
+from node_kit.params import read_params, run_node, warn_unknown
+from node_kit.ros_time import shutting_down, wait_for_ros_time
 
 from .engine_sim import (
     NODE_PARAMS,

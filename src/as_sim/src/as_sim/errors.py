@@ -1,7 +1,7 @@
 """The one error base of as_sim, so that a caller (the MiL CLI, the nodes)
 catches every refusal of the package with one clause.
 
-Node parameters read through ``fmi_adapter.params`` raise that package's
+Node parameters read through ``node_kit.params`` raise that package's
 ``ParameterError``; everything as_sim itself refuses derives from
 :class:`AsSimError`.
 """

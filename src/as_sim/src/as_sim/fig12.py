@@ -19,8 +19,8 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
-from as_core.argtypes import seed
 from as_core.profiles import scenario
+from node_kit.argtypes import seed
 
 from .cli import Parser, distinct_outputs, mass, output, plant_params, run_command
 from .compliance import Oscillation, current_oscillation, decay, yaw_mode

@@ -26,12 +26,12 @@ import time
 
 import rospy
 from geometry_msgs.msg import TwistStamped
-from node_kit.lockstep import LockstepError
-from node_kit.lockstep_ros import join
 
 from as_core.profiles import SCENARIOS, Profile, ProfileError, ProfilePlayer, scenario
-from fmi_adapter.params import Param, read_params, run_node, warn_unknown
-from fmi_adapter.ros_time import CLOCK_RESET_NS, wait_for_ros_time
+from node_kit.lockstep import LockstepError
+from node_kit.lockstep_ros import join
+from node_kit.params import Param, read_params, run_node, warn_unknown
+from node_kit.ros_time import CLOCK_RESET_NS, wait_for_ros_time
 
 from .errors import AsSimError
 from .joystick import JoystickTeleop, KeyboardTeleop, TeleopMapping

@@ -1,7 +1,7 @@
 """Every parameter of the vehicle model in one place (design note §5).
 
 Values are SI. Each field carries its unit and its physically sane range
-(a :class:`fmi_adapter.params.Param` spec), so the MiL CLI, the YAML reader
+(a :class:`node_kit.params.Param` spec), so the MiL CLI, the YAML reader
 and the simulator node refuse the same values with the same words. Every
 ``PlantParams`` is valid: construction checks each field and the
 combinations (the centre of gravity inside the supports, the adhesion/
@@ -20,8 +20,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any
 
-from fmi_adapter.params import Param, check_value
-from fmi_adapter.params import ParameterError as _NodeParameterError
+from node_kit.params import Param, check_value
+from node_kit.params import ParameterError as _NodeParameterError
 
 from .errors import PlantParameterError
 

@@ -113,7 +113,7 @@ def numbers(text: str, what: str, kind: Callable[[str], Any] = float) -> list[An
     Args:
         text: the list.
         what: the option, for the messages.
-        kind: float, int, or an argparse type of as_core.argtypes (whose words
+        kind: float, int, or an argparse type of node_kit.argtypes (whose words
             the messages then are).
 
     Raises:

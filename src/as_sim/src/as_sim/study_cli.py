@@ -21,8 +21,8 @@ import os
 import sys
 from typing import Any
 
-from as_core.argtypes import seed
 from as_core.profiles import SCENARIOS
+from node_kit.argtypes import seed
 
 from .cli import Parser, add_pool_options, mass, number, run_command
 from .errors import StudyError

@@ -35,7 +35,7 @@ from rosbags.rosbag1 import Reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
-from fmi_adapter.ros_time import CLOCK_RESET_NS
+from node_kit.ros_time import CLOCK_RESET_NS
 
 from .errors import BagError
 

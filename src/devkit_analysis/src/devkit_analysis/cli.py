@@ -28,7 +28,7 @@ import sys
 from dataclasses import fields
 from typing import NoReturn
 
-from as_core.argtypes import number, positive
+from node_kit.argtypes import number, positive
 
 from .analysis import (
     FILTER_KINDS,

@@ -36,7 +36,11 @@ from collections.abc import Callable
 from typing import Any
 
 import rospy
+
+from node_kit.keep_up import CHUNK_STEPS, CatchUp
 from node_kit.lockstep import LockstepError
+from node_kit.params import Param, read_params, run_node, warn_unknown
+from node_kit.ros_time import shutting_down, wait_for_ros_time
 
 from .adapter import FMIAdapter
 from .errors import (
@@ -46,10 +50,7 @@ from .errors import (
     FMUErrorState,
     VariableUsageError,
 )
-from .keep_up import CHUNK_STEPS, CatchUp
 from .messages import std_message
-from .params import Param, read_params, run_node, warn_unknown
-from .ros_time import shutting_down, wait_for_ros_time
 from .timebase import checked_step
 
 PARAMS = (

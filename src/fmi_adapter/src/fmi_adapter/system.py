@@ -6,7 +6,7 @@ the same ROS time, stepped on one grid, with each connection's value moved
 from its output to its input between the steps. Times are ROS times (a
 rospy.Time or Duration, or seconds) as for FMIAdapter, so that a node drives
 a system the way it drives one FMU (``do_steps_until``, ``input_setter``,
-``output_reader``; :class:`fmi_adapter.keep_up.CatchUp` takes either).
+``output_reader``; :class:`node_kit.keep_up.CatchUp` takes either).
 
 **Step sizes.** The master steps by the system's ``step_size``, or else by
 the smallest of the components' steps (a component's own ``step_size``,

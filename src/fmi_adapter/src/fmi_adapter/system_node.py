@@ -35,13 +35,14 @@ from __future__ import annotations
 from typing import Any
 
 import rospy
+
 from node_kit.lockstep_ros import FreeRunning, LockstepClock
+from node_kit.params import Param
+from node_kit.ros_time import shutting_down, wait_for_ros_time
 
 from .errors import AdapterStateError, FMIAdapterError, FMUCallError
 from .messages import check_distinct_topics, read_inputs, read_outputs, std_message
 from .node import RunFailure, stop_timer, timer_tick, warn_left_out
-from .params import Param
-from .ros_time import shutting_down, wait_for_ros_time
 from .system import FMISystem
 from .system_description import read_system
 from .system_runner import SystemRunner

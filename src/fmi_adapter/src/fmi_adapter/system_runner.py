@@ -12,7 +12,7 @@ times in nanoseconds of ROS time.
   outputs, are published once at the end of each advance.
 
 A system that cannot keep up steps as far as one update's budget of wall
-time allows (:class:`fmi_adapter.keep_up.CatchUp`) and says so; the node's
+time allows (:class:`node_kit.keep_up.CatchUp`) and says so; the node's
 thread never vanishes into one long call. A ROS time more than
 ``CLOCK_RESET_NS`` behind the system (a clock set back) restarts it there
 (CatchUp's rule, as for one FMU): every FMU instantiated again and
@@ -30,10 +30,11 @@ from typing import Any
 
 import rospy
 
+from node_kit.keep_up import CHUNK_STEPS, CatchUp
+from node_kit.ros_time import feed_time_ns
+
 from .errors import FMIAdapterError, VariableUsageError
-from .keep_up import CHUNK_STEPS, CatchUp
 from .messages import InputMapping, MessageMappingError, OutputMapping
-from .ros_time import FUTURE_STAMP_NS
 from .system import FMISystem
 
 Publish = Callable[[Any, Any], None]  # publish(key, message): the node's publisher of `key`
@@ -164,19 +165,8 @@ class SystemRunner:
         """
         m = self.inputs[index]
         stamp = msg.header.stamp.to_nsec() if m.use_header_stamp else 0
-        warning = None
-        if stamp and not -FUTURE_STAMP_NS <= stamp - now_ns <= FUTURE_STAMP_NS:
-            # another clock's: a past stamp would land in a stretch run already
-            # (and a newer sample hides it), a future one would wait there;
-            # either was lost without a word
-            ahead = stamp - now_ns
-            warning = (f"{m.topic}: stamped {abs(ahead) / 1e9:.3f} s "
-                       f"{'after' if ahead > 0 else 'before'} ROS time (use_header_stamp "
-                       f"allows {FUTURE_STAMP_NS / 1e9:g} s either way): fed at its arrival "
-                       "instead (is it stamped with another clock? with /use_sim_time its "
-                       "publisher must stamp in /clock's time)")
-            stamp = 0
-        at = rospy.Time(nsecs=stamp or now_ns)
+        at_ns, warning = feed_time_ns(m.topic, stamp, now_ns)
+        at = rospy.Time(nsecs=at_ns)
         values = m.values(msg)
         try:
             setter = self._setters[index]

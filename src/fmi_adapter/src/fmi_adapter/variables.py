@@ -15,9 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from node_kit.params import from_text
+
 from .errors import VariableUsageError
 from .fmu_instance import BOOLEAN, INTEGER, REAL, FMUInstance, ValueType, value_type
-from .params import from_text
 
 _TRUE_WORDS = ("true", "1")
 _FALSE_WORDS = ("false", "0")

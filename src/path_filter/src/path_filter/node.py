@@ -19,12 +19,12 @@ import gc
 
 import rospy
 from geometry_msgs.msg import TwistStamped
-from node_kit.lockstep import LockstepError
-from node_kit.lockstep_ros import join
 
 from fmi_adapter import FMIAdapterError
-from fmi_adapter.params import read_params, run_node, warn_unknown
-from fmi_adapter.ros_time import shutting_down, wait_for_ros_time
+from node_kit.lockstep import LockstepError
+from node_kit.lockstep_ros import join
+from node_kit.params import read_params, run_node, warn_unknown
+from node_kit.ros_time import shutting_down, wait_for_ros_time
 
 from .parameters import ESTIMATORS, TUNING, PathFilterError
 from .paths import default_fmu_path

@@ -37,8 +37,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from fmi_adapter import FMIAdapter, FMIAdapterError
-from fmi_adapter.params import Param, ParameterError, check_value
-from fmi_adapter.ros_time import CLOCK_RESET_NS, FUTURE_STAMP_NS
+from node_kit.params import Param, ParameterError, check_value
+from node_kit.ros_time import CLOCK_RESET_NS, FUTURE_STAMP_NS
 
 from .parameters import (
     ESTIMATORS,
@@ -62,7 +62,7 @@ MIN_STEP_SIZE = 1e-6   # s: a communication step ROS time (1 ns) represents well
 V_BOUND = 10.0         # m/s, |twist.linear.x|
 W_BOUND = 10.0         # rad/s, |twist.angular.z|
 # ~use_header_stamp: a stamp more than ~timeout behind ROS time or more than
-# FUTURE_STAMP_NS (fmi_adapter.ros_time) ahead is no latency but another clock:
+# FUTURE_STAMP_NS (node_kit.ros_time) ahead is no latency but another clock:
 # the message is fed at its arrival instead, with a warning. Fed at such a
 # stamp, a past one would land in a stretch the filter has run already and a
 # future one would wait there: the node published zero as long as it ran and

@@ -24,7 +24,13 @@ from collections.abc import Callable
 from typing import Any
 
 from .ros_time import CLOCK_RESET_NS
-from .timebase import nsec
+
+
+def _ns(t: Any) -> int:
+    """Nanoseconds of a rospy Time (what nodes pass) or of seconds (what tests pass);
+    the adapter has checked the times it returns, the node's clock gives finite ones."""
+    return int(t.to_nsec()) if hasattr(t, "to_nsec") else int(round(float(t) * 1e9))
+
 
 CHUNK_STEPS = 2000  # steps between two looks at the clock (and two chances to close)
 
@@ -70,7 +76,7 @@ class CatchUp:
             closed), and what `restart` raises.
         """
         if self.restart is not None:
-            self._restart_if_set_back(nsec(target))
+            self._restart_if_set_back(_ns(target))
         adapter = self.adapter
         start = self._clock()
         deadline = start + self.budget
@@ -98,7 +104,7 @@ class CatchUp:
         return False
 
     def _restart_if_set_back(self, target_ns: int) -> None:
-        model_ns = nsec(self.adapter.get_simulation_time())
+        model_ns = _ns(self.adapter.get_simulation_time())
         if model_ns - target_ns <= CLOCK_RESET_NS:
             return  # a little behind: a race between callbacks, nothing to step
         assert self.restart is not None

@@ -11,7 +11,10 @@ applies from there on); a KeyboardInterrupt ``main`` does not catch itself
 ends the process with 130, quietly.
 
 Light on purpose: it imports nothing but the standard library, so that the
-window before its handler is Python's own start-up.
+window before its handler is Python's own start-up. A package's console
+scripts (``entry_points.py`` beside its modules) and node scripts call
+:func:`run` with their module's name; a node script catches a Ctrl-C that
+lands while it imports this module itself (its first lines, in a ``try``).
 """
 from __future__ import annotations
 
@@ -46,31 +49,3 @@ def run(module: str, function: str = "main") -> NoReturn:
     except KeyboardInterrupt:
         status = EXIT_INTERRUPTED
     sys.exit(status)
-
-
-# The console scripts of setup.py. They are here, by their modules' names,
-# and not in their own packages: importing as_sim or devkit_analysis runs
-# its __init__, which imports the heavy parts before any handler could help.
-def as_sim_mil() -> NoReturn:
-    """``as_sim_mil``: as_sim.cli (``rosrun as_sim mil``)."""
-    run("as_sim.cli")
-
-
-def as_sim_fig12() -> NoReturn:
-    """``as_sim_fig12``: as_sim.fig12 (``rosrun as_sim fig12``)."""
-    run("as_sim.fig12")
-
-
-def as_sim_study() -> NoReturn:
-    """``as_sim_study``: as_sim.study_cli (``rosrun as_sim study``)."""
-    run("as_sim.study_cli")
-
-
-def analyze_bags() -> NoReturn:
-    """``analyze_bags``: devkit_analysis.cli (``rosrun devkit_analysis analyze_bags``)."""
-    run("devkit_analysis.cli")
-
-
-def as_mil_calibrate() -> NoReturn:
-    """``as_mil_calibrate``: as_mil.calibrate_cli (``rosrun as_mil calibrate``)."""
-    run("as_mil.calibrate_cli")

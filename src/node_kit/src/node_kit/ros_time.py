@@ -1,4 +1,5 @@
-"""ROS time for the nodes of the stack: waiting for a clock.
+"""ROS time for the nodes of the stack: waiting for a clock, and what a
+header stamp means (:func:`feed_time_ns`).
 
 * :func:`wait_for_ros_time`: under simulated time ROS time is zero until the
   first ``/clock`` arrives, and a model must not start at zero then. A node
@@ -21,6 +22,36 @@ CLOCK_RESET_NS = 1_000_000_000
 # clock's (a publisher on wall time while the node runs on /clock, a machine
 # whose clock is off): fed at such a stamp a message would wait there.
 FUTURE_STAMP_NS = 1_000_000_000
+
+
+def feed_time_ns(topic: str, stamp_ns: int, now_ns: int) -> tuple[int, str | None]:
+    """When a message stamped `stamp_ns` that arrived at ROS time `now_ns`
+    meets the model: at its stamp, or at its arrival with a warning.
+
+    A stamp within FUTURE_STAMP_NS of ROS time either way is the sample's
+    time (the latency of the message undone). One further off is another
+    clock's: a past stamp would land in a stretch stepped already (and a
+    newer sample hides it), a future one would wait there; either would be
+    lost without a word. A zero stamp (not stamped) is fed at its arrival.
+
+    Args:
+        topic: the message's topic, for the warning.
+        stamp_ns: its header stamp (0: not stamped).
+        now_ns: ROS time at its arrival.
+
+    Returns:
+        the feed time in ns, and None or the warning to give.
+    """
+    if not stamp_ns:
+        return now_ns, None
+    ahead = stamp_ns - now_ns
+    if -FUTURE_STAMP_NS <= ahead <= FUTURE_STAMP_NS:
+        return stamp_ns, None
+    return now_ns, (f"{topic}: stamped {abs(ahead) / 1e9:.3f} s "
+                    f"{'after' if ahead > 0 else 'before'} ROS time (use_header_stamp "
+                    f"allows {FUTURE_STAMP_NS / 1e9:g} s either way): fed at its arrival "
+                    "instead (is it stamped with another clock? with /use_sim_time its "
+                    "publisher must stamp in /clock's time)")
 
 
 def shutting_down() -> bool:
