@@ -46,7 +46,7 @@ import contextlib
 import math
 import threading
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import rospy
@@ -87,6 +87,13 @@ def qualified(name: str | tuple[str, str]) -> tuple[str, str]:
     raise SystemDescriptionError(f"{name!r} is not <component>.<variable>")
 
 
+def _named(component: str, named: bool) -> str:
+    """How an FMU error's message names its component: by name (a system of
+    components), or not at all (one FMU run as a node: its messages are the
+    FMU's, as the C++ adapter's are)."""
+    return f"component {component!r}: " if named else ""
+
+
 @dataclass
 class _Member:
     """One component while the system runs."""
@@ -109,6 +116,8 @@ class FMISystem:
         interface: as FMIAdapter's, for every component.
         honour_stop_time: stop at the first component's stop time.
         instance_prefix: put before each component's name as its FMI instance name.
+        name_components: whether an FMU's errors name their component (False
+            for one FMU run as a node: fmi_adapter_node with ~fmu_path).
 
     Raises:
         SystemDescriptionError: a connection, connector, parameter or step
@@ -120,10 +129,12 @@ class FMISystem:
 
     def __init__(self, description: SystemDescription, interpolate_input: bool = True,
                  tmp_path: str | None = None, *, interface: str | None = None,
-                 honour_stop_time: bool = False, instance_prefix: str = ""):
+                 honour_stop_time: bool = False, instance_prefix: str = "",
+                 name_components: bool = True):
         self.description = description
         self._options = (interpolate_input, tmp_path, interface, honour_stop_time,
-                         instance_prefix)  # for fresh()
+                         instance_prefix, name_components)  # for fresh()
+        self._named = name_components
         self._lock = threading.Lock()
         self._closed = False
         self._members: dict[str, _Member] = {}
@@ -131,7 +142,8 @@ class FMISystem:
         try:
             for c in description.components:
                 self._members[c.name] = self._load(c, description, interpolate_input, tmp_path,
-                                                   interface, honour_stop_time, instance_prefix)
+                                                   interface, honour_stop_time, instance_prefix,
+                                                   name_components)
             self._base_ns = self._master_step_ns()
             self._check_connections()
             self._check_connectors()
@@ -168,16 +180,16 @@ class FMISystem:
     @staticmethod
     def _load(c: Component, d: SystemDescription, interpolate_input: bool,
               tmp_path: str | None, interface: str | None, honour_stop_time: bool,
-              prefix: str) -> _Member:
+              prefix: str, named: bool) -> _Member:
         step = c.step_size if c.step_size is not None else d.step_size
         try:
             adapter = FMIAdapter(c.path, step, interpolate_input, tmp_path, interface=interface,
                                  honour_stop_time=honour_stop_time, instance_name=prefix + c.name)
         except FMUCallError as error:
-            raise FMUCallError(f"component {c.name!r}: {error.function}", error.status,
+            raise FMUCallError(f"{_named(c.name, named)}{error.function}", error.status,
                                error.fmu_messages, c.path) from error
         except FMIAdapterError as error:
-            raise type(error)(f"{d.origin}: component {c.name!r}: {error}") from error
+            raise type(error)(f"{d.origin}: {_named(c.name, named)}{error}") from error
         try:
             return _Member(c.name, adapter, 1, adapter.get_input_variable_names(),
                            adapter.get_output_variable_names(), adapter.get_parameter_names())
@@ -379,6 +391,24 @@ class FMISystem:
         """The master step."""
         return rospy.Duration(nsecs=self._base_ns)
 
+    def initialize_from_ros_parameters(self, name: str, namespace: str = "~") -> dict[str, object]:
+        """FMIAdapter.initialize_from_ros_parameters for component `name`;
+        the values become the component's parameters, so that a
+        :meth:`fresh` system (a restart) starts from them too.
+
+        Returns:
+            The values set, by variable name.
+
+        Raises:
+            VariableUsageError: a parameter whose value cannot set its variable.
+        """
+        applied = self._member(name, "initialize_from_ros_parameters").adapter \
+            .initialize_from_ros_parameters(namespace)
+        self.description = replace(self.description, components=tuple(
+            replace(c, parameters={**c.parameters, **applied}) if c.name == name
+            else c for c in self.description.components))
+        return applied
+
     def fresh(self) -> FMISystem:
         """A new system of the same description and options: every FMU
         instantiated again with its parameters, in initialisation mode (a
@@ -387,9 +417,10 @@ class FMISystem:
         Raises:
             as the constructor (an FMU that can no longer be loaded).
         """
-        interpolate_input, tmp_path, interface, honour_stop_time, prefix = self._options
+        interpolate_input, tmp_path, interface, honour_stop_time, prefix, named = self._options
         return FMISystem(self.description, interpolate_input, tmp_path, interface=interface,
-                         honour_stop_time=honour_stop_time, instance_prefix=prefix)
+                         honour_stop_time=honour_stop_time, instance_prefix=prefix,
+                         name_components=named)
 
     # ---------------------------------------------------------------- start
     def exit_initialization_mode(self, ros_time: TimeLike) -> None:
@@ -407,8 +438,9 @@ class FMISystem:
                 try:
                     m.adapter.exit_initialization_mode(ros_time)
                 except FMUCallError as error:
-                    raise FMUCallError(f"component {name!r}: {error.function}", error.status,
-                                       error.fmu_messages, m.adapter.fmu_path) from error
+                    raise FMUCallError(f"{_named(name, self._named)}{error.function}",
+                                       error.status, error.fmu_messages,
+                                       m.adapter.fmu_path) from error
             self._start_ns = nsec(ros_time)
             self._build_calls()
             self._started = True
@@ -570,8 +602,9 @@ class FMISystem:
         prefix = self._options[4]
         for name in self._members:
             if error.instance == prefix + name:
-                return FMUCallError(f"component {name!r}: {error.function}", error.status,
-                                    error.fmu_messages, error.fmu_path, error.instance)
+                return FMUCallError(f"{_named(name, self._named)}{error.function}",
+                                    error.status, error.fmu_messages, error.fmu_path,
+                                    error.instance)
         return error
 
     def get_fmu_time(self) -> float:

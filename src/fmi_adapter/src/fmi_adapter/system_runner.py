@@ -63,6 +63,8 @@ class SystemRunner:
         budget: wall seconds one advance may step for (the node's update period).
         report: called with a message when the system lags behind real time.
         clock: the wall clock (tests inject their own).
+        restarted: how a restart's warning ends (default: every FMU of the
+            system, named, restarted from its parameters).
 
     Raises:
         MessageMappingError: an output rate faster than the system steps.
@@ -71,7 +73,7 @@ class SystemRunner:
     def __init__(self, system: FMISystem, inputs: list[InputMapping],
                  outputs: list[OutputMapping], budget: float,
                  report: Callable[[str], None] | None = None,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic, restarted: str | None = None):
         self.system = system
         self.inputs = inputs
         base = system.get_step_size().to_nsec()
@@ -91,8 +93,8 @@ class SystemRunner:
         names = ", ".join(c.name for c in system.description.components)
         self.catch_up = CatchUp(system, budget, report=report, clock=clock,
                                 restart=self._restart,
-                                restarted=f"every FMU of the system ({names}) restarted there "
-                                          "from its parameters")
+                                restarted=restarted or f"every FMU of the system ({names}) "
+                                                       "restarted there from its parameters")
         self.start_ns = 0
 
     def _bind(self) -> None:
