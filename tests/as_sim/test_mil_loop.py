@@ -13,6 +13,7 @@ from as_sim.mil import _ReferenceFilter, filter_values, run_mil
 from as_sim.plant import STATE_DTYPE
 from conftest import built_fmu
 from fmi_adapter import AdapterStateError, FMIAdapter
+from fmi_adapter.master import hand_over_stepping
 
 FMU = built_fmu("path_filter", "PathFilter.fmu")
 
@@ -74,16 +75,16 @@ def test_the_feedback_filter_gets_the_measured_motion_one_sample_late(monkeypatc
 def test_a_handed_over_adapter_steps_and_feeds_no_more():
     with FMIAdapter(FMU, 0.001) as a:
         a.exit_initialization_mode(0.0)
-        raw = a.hand_over_stepping()
+        raw = hand_over_stepping(a)
         assert raw.component and raw.set_real and raw.do_step and raw.start_time == 0.0
         assert raw.value_references["v_meas"] == 22 and raw.value_references["v_des"] == 0
         for call in (lambda: a.do_step(), lambda: a.do_steps_until(0.1),
-                     lambda: a.set_input_value("v_des", 0.0, 0.1), a.hand_over_stepping):
+                     lambda: a.set_input_value("v_des", 0.0, 0.1), lambda: hand_over_stepping(a)):
             with pytest.raises(AdapterStateError, match="handed over"):
                 call()
         assert a.get_value("v_fil") == 0.0            # reading still works
     with FMIAdapter(FMU, 0.001) as b, pytest.raises(AdapterStateError, match="initialization"):
-        b.hand_over_stepping()
+        hand_over_stepping(b)
 
 
 def test_an_fmu_refusing_a_value_in_the_c_loop_is_a_mil_error_naming_the_call():

@@ -156,7 +156,8 @@ class _FmuFilter(_NoFilter):
 
     def hand_over(self, measured_every: int) -> MilFilter:
         """The FMU for the C loop (the adapter steps it no more)."""
-        raw = self.adapter.hand_over_stepping()
+        from fmi_adapter.master import hand_over_stepping
+        raw = hand_over_stepping(self.adapter)
         vr = raw.value_references
         mf = MilFilter()
         mf.component, mf.set_real, mf.get_real, mf.do_step = \

@@ -6,21 +6,22 @@ from typing import TYPE_CHECKING
 from node_kit.lazy import lazy_exports
 
 if TYPE_CHECKING:  # the names for type checkers; at run time each is imported on first use
-    from .adapter import FMIAdapter, RawStepping
+    from .adapter import FMIAdapter
     from .errors import (
-                         AdapterStateError,
-                         FMIAdapterError,
-                         FMUCallError,
-                         FMUFileError,
-                         FMUValidationWarning,
-                         StopTimeReached,
-                         UnknownVariableError,
-                         VariableUsageError,
+        AdapterStateError,
+        FMIAdapterError,
+        FMUCallError,
+        FMUFileError,
+        FMUValidationWarning,
+        StopTimeReached,
+        UnknownVariableError,
+        VariableUsageError,
     )
+    from .master import RawStepping
 
 _HOMES = {  # each name the package exports: the module that defines it
     "FMIAdapter": "adapter",
-    "RawStepping": "adapter",
+    "RawStepping": "master",
     "AdapterStateError": "errors",
     "FMIAdapterError": "errors",
     "FMUCallError": "errors",

@@ -24,8 +24,7 @@ import functools
 import math
 import re
 import threading
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable
 from typing import Any, TypeVar
 
 import rospy
@@ -41,9 +40,9 @@ from .errors import (
 from .fmu_instance import BOOLEAN, REAL, FMUInstance
 from .input_series import InputSeries
 from .timebase import SAME_INSTANT, TimeLike, checked_step, nsec
-from .variables import Variable, carries
+from .variables import Variable
 
-__all__ = ["FMIAdapter", "RawStepping", "TimeLike", "SAME_INSTANT", "DEFAULT_MAX_STEPS"]
+__all__ = ["FMIAdapter", "TimeLike", "SAME_INSTANT", "DEFAULT_MAX_STEPS"]
 
 _NON_ROS_CHARS = re.compile(r"[^A-Za-z0-9_]")
 # More steps than this in one do_steps_until is a mistake (a step far too
@@ -65,27 +64,6 @@ def _open_only(method: F) -> F:
                 raise self._closed_error(name)
             return method(self, *args, **kwargs)
     return guarded  # type: ignore[return-value]
-
-
-@dataclass(frozen=True)
-class RawStepping:
-    """An FMI 2.0 co-simulation FMU handed over to a caller that steps it
-    itself, from C (see :meth:`FMIAdapter.hand_over_stepping`).
-
-    Attributes:
-        component: the fmi2Component (an address).
-        set_real, get_real, do_step: the addresses of the FMU's fmi2SetReal,
-            fmi2GetReal and fmi2DoStep.
-        start_time: the FMU time the caller's first step starts at.
-        value_references: the value reference of each Real variable, by name.
-    """
-
-    component: int
-    set_real: int
-    get_real: int
-    do_step: int
-    start_time: float
-    value_references: dict[str, int]
 
 
 class FMIAdapter:
@@ -494,42 +472,6 @@ class FMIAdapter:
         return list(self._instance.messages)
 
     @_open_only
-    def hand_over_stepping(self) -> RawStepping:
-        """Hand the FMU's stepping to the caller, for a loop in C that calls
-        fmi2SetReal, fmi2GetReal and fmi2DoStep itself (as_sim.mil's MiL
-        loop): the adapter's per-call cost is what such a loop saves.
-
-        The inputs are set to their values at the current FMU time first.
-        Afterwards the adapter steps and feeds nothing (AdapterStateError);
-        get_value and the parameters' values still read the FMU, and close()
-        frees it as always. The caller must not use the addresses after close().
-
-        Raises:
-            AdapterStateError: before exit_initialization_mode, or handed over already.
-            FMIAdapterError: the FMU is not FMI 2.0 co-simulation.
-        """
-        if self._in_initialization:
-            raise AdapterStateError("hand_over_stepping in initialization mode: call "
-                                    "exit_initialization_mode first")
-        if self._handed_over:
-            raise self._handed_over_error("hand_over_stepping")
-        instance = self._instance
-        if instance.fmi3 or instance.model_exchange:
-            raise FMIAdapterError(f"hand_over_stepping needs an FMI 2.0 co-simulation FMU; "
-                                  f"{self.fmu_path} runs as FMI {self.fmi_version} "
-                                  f"{self.interface}")
-        self._apply_inputs_at(self._fmu_time)
-        self._handed_over = True
-        from ctypes import c_void_p, cast
-        dll = instance.fmu.dll
-
-        def address(function: str) -> int:
-            return int(cast(getattr(dll, function), c_void_p).value or 0)
-        vrs = {name: var.vr for name, var in self._variables.items() if var.kind == REAL}
-        return RawStepping(int(instance.component), address("fmi2SetReal"),
-                           address("fmi2GetReal"), address("fmi2DoStep"), self._fmu_time, vrs)
-
-    @_open_only
     def set_input_value(self, name: str, time: TimeLike, value: Any) -> None:
         """Add a sample of input `name` at ROS `time` (may be in the future).
 
@@ -665,18 +607,7 @@ class FMIAdapter:
             raise VariableUsageError(f"input {name!r} of {self.fmu_path} is driven by a "
                                      "connection (another FMU's output); it takes no samples")
 
-    # ---------------------------------------------------- for a master of FMUs
-    @_open_only
-    def lockstep(self) -> Lockstep:
-        """This adapter's per-step calls for a master that steps several FMUs
-        and moves values between them (FMISystem); see :class:`Lockstep`.
-
-        Raises:
-            AdapterStateError: in initialisation mode or after close().
-        """
-        self._require_stepping("lockstep")
-        return Lockstep(self)
-
+    # ------------------------------------ inputs as a master of FMUs steps them
     def _series(self, name: str) -> InputSeries:
         """The samples of input `name`, made on first use with the value it
         has at the start (its initial or start value) as its sample there:
@@ -932,93 +863,3 @@ class FMIAdapter:
                 raise self._closed_error("get_output_value")
             read = self._output_readers.get(name) or self._output_read(name)
             return read()
-
-
-class Lockstep:
-    """An FMIAdapter's per-step calls for a master of several FMUs (FMISystem).
-
-    None of them takes the adapter's lock, which costs as much as the call
-    itself at a step every millisecond: the master holds :attr:`lock` around
-    a run of them and checks :attr:`closed` first (a freed FMU must never be
-    called). They keep the adapter's own time and grid, so that its other
-    methods go on as if it had stepped itself.
-
-    Attributes:
-        lock: the adapter's lock.
-        apply_inputs: ``apply_inputs()`` sets the sampled inputs to their
-            values at the adapter's current time (before reading outputs
-            with direct feedthrough).
-        step: ``step()`` makes one step at the step size, the samples taken
-            at its start (do_step without the checks and the rospy.Time).
-            Raises StopTimeReached (when honoured) or FMUCallError.
-    """
-
-    def __init__(self, adapter: FMIAdapter):
-        self._adapter = a = adapter
-        self.lock = a._lock
-        apply_at, do_step, h, stop = a._apply_inputs_at, a._instance.do_step, a._step, a._stop_limit
-
-        def apply_inputs() -> None:
-            apply_at(a._fmu_time)
-
-        def step() -> None:
-            t = a._fmu_time
-            if t + h > stop:
-                a.reached_stop_time = True
-                raise StopTimeReached(f"{a.fmu_path}: a step to t = {t + h:.9g} s would pass "
-                                      f"the stop time {a._stop_time:g} s")
-            apply_at(t)
-            do_step(t, h)
-            a._steps += 1
-            a._fmu_time = a._anchor + a._steps * h
-        self.apply_inputs = apply_inputs
-        self.step = step
-
-    @property
-    def closed(self) -> bool:
-        """Whether the adapter is closed (its FMU freed)."""
-        return self._adapter._closed
-
-    def connection(self, outputs: Sequence[str], target: Lockstep,
-                   inputs: Sequence[str]) -> Callable[[], None]:
-        """A function ``move()`` putting the current values of this adapter's
-        `outputs` into `target`'s `inputs`, one FMI call each way. Those
-        inputs take no samples afterwards (set_input_value refuses them).
-
-        Raises:
-            UnknownVariableError: no such variable.
-            VariableUsageError: not as many outputs as inputs, outputs of
-                one type, inputs of one type, each input holding every value
-                of its output (variables.carries); or an input that has
-                samples already.
-        """
-        src, dst = self._adapter, target._adapter
-        with dst._lock:
-            out_vars = [src._variable(name) for name in outputs]
-            in_vars = [dst._variable(name) for name in inputs]
-            if len(out_vars) != len(in_vars) or len({v.vtype for v in out_vars}) != 1 \
-                    or len({v.vtype for v in in_vars}) != 1:
-                raise VariableUsageError(f"connection {list(outputs)} -> {list(inputs)}: "
-                                         "outputs of one type and inputs of one type, as many "
-                                         "of each")
-            for out_var, in_var in zip(out_vars, in_vars, strict=True):
-                problem = carries(out_var, in_var)
-                if problem:
-                    raise VariableUsageError(f"connection {out_var.name} -> {in_var.name}: "
-                                             f"{problem}")
-            for var in out_vars:
-                if var.causality != "output":
-                    raise VariableUsageError(f"{var.name!r} is not an output of {src.fmu_path}")
-            for var in in_vars:
-                if var.causality != "input":
-                    raise VariableUsageError(f"{var.name!r} is not an input of {dst.fmu_path}")
-                if var.name in dst._inputs:
-                    raise VariableUsageError(f"input {var.name!r} of {dst.fmu_path} has samples "
-                                             "already; a connection cannot drive it too")
-            source_type, target_type = out_vars[0].vtype, in_vars[0].vtype
-            assert source_type is not None and target_type is not None  # carries() said so
-            move = src._instance.make_transfer(source_type, [v.vr for v in out_vars],
-                                               dst._instance, target_type,
-                                               [v.vr for v in in_vars])
-            dst._direct.update(inputs)
-        return move

@@ -62,6 +62,7 @@ from .errors import (
     close_names,
 )
 from .fmu_instance import BOOLEAN, INTEGER, REAL
+from .master import lockstep
 from .system_description import Component, SystemDescription, SystemDescriptionError
 from .timebase import TimeLike, checked_step, nsec
 from .variables import Variable, carries
@@ -452,7 +453,7 @@ class FMISystem:
         """The per-step calls: each component's Lockstep, and one move per
         run of connections between the same two components (one FMI get and
         one set for all of them)."""
-        self._locksteps = {name: m.adapter.lockstep() for name, m in self._members.items()}
+        self._locksteps = {name: lockstep(m.adapter) for name, m in self._members.items()}
         groups: list[tuple[str, str, list]] = []
         for conn in self._transfers:
             src, dst = conn.source[0], conn.target[0]
