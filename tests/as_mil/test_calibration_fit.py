@@ -18,10 +18,11 @@ from as_mil.fit import (
     Replayer,
     SerialPool,
     check_names,
+    draw_spread,
     make_pool,
 )
 from as_mil.measured import Units, bag_mass, measured_run
-from as_mil.replay import ArrivalSchedule, ReplayInput, replay
+from as_mil.replay import ArrivalSchedule, ModelSeries, ReplayInput, replay
 from as_sim import PlantParams
 
 START = PlantParams()
@@ -184,3 +185,18 @@ def test_the_schedule_is_the_replays_argument_and_part_of_its_cache_key(tmp_path
     for schedule in (ArrivalSchedule(), LateSchedule()):
         Replayer([run], par, SerialPool(), str(tmp_path), 1, schedule).models([np.zeros(0)])
     assert len(os.listdir(tmp_path)) == 2
+
+
+def test_the_floor_is_two_draws_apart_over_the_rms_measured_current():
+    run = measured_run(truth_bag(drive(), 200.0, seed=3), START)
+    n = int(run.used.sum())
+    measured_rms = np.sqrt(np.mean(run.current[run.used] ** 2))
+    speed = np.zeros((n, 2))
+    a = ModelSeries(speed, np.full((n, 2), 2.0))
+    b = ModelSeries(speed, np.full((n, 2), 2.0) + np.array([0.3, -0.3]))  # 0.3 A apart, each
+    assert draw_spread(a, b, run) == pytest.approx(0.3 / measured_rms, rel=1e-12)
+    assert draw_spread(a, a, run) == 0.0
+    # two draws of one plant on a straight drive (trailing casters: the micro-slip barely acts)
+    inp, params = ReplayInput.of(run), truth_params(200.0)
+    spread = draw_spread(replay(inp, params, seed=1), replay(inp, params, seed=2), run)
+    assert 0.0 < spread < 0.05

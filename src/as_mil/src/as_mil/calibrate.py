@@ -20,7 +20,16 @@ from typing import Any
 from as_sim.params import PlantParams
 
 from .errors import BagUnusable, CalibrationError, UsageError
-from .fit import FITTABLE, Fit, Parametrisation, Replayer, check_names, error_figures, make_pool
+from .fit import (
+    FITTABLE,
+    Fit,
+    Parametrisation,
+    Replayer,
+    check_names,
+    draw_spread,
+    error_figures,
+    make_pool,
+)
 from .measured import MeasuredRun, Units, read_run
 from .replay import ArrivalSchedule, Schedule
 from .report import PLANT_YAML, PLOTS, REPORT_MD, plot_segments, write_plant_yaml, write_report
@@ -215,12 +224,16 @@ def _calibrate(spec: CalibrationSpec, start: PlantParams, names: tuple[str, ...]
                                     spec.schedule).models([x[:0]])[0]
                 a_models = Replayer(checks, calibrated, pool, cache, spec.seed,
                                     spec.schedule).models([x])[0]
-                for run, b, a in zip(checks, b_models, a_models, strict=True):
+                other_draw = Replayer(checks, calibrated, pool, cache, spec.seed + 1,
+                                      spec.schedule).models([x])[0]
+                for run, b, a, a2 in zip(checks, b_models, a_models, other_draw, strict=True):
                     eb, ea = error_figures(b, run), error_figures(a, run)
                     validation.append({
                         "bag": run.name, "mass_kg": f"{run.mass:g}",
                         "current RMS error, start": f"{100 * eb['current_rms_error']:.2f} %",
                         "current RMS error, calibrated": f"{100 * ea['current_rms_error']:.2f} %",
+                        "floor (another micro-slip draw)":
+                            f"{100 * draw_spread(a, a2, run):.2f} %",
                         "speed RMS error, start": f"{100 * eb['speed_rms_error']:.2f} %",
                         "speed RMS error, calibrated": f"{100 * ea['speed_rms_error']:.2f} %"})
                     plots += plot_segments(os.path.join(spec.out, PLOTS), run, b, a)

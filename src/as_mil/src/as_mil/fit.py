@@ -360,6 +360,21 @@ def error_figures(model: ModelSeries, run: MeasuredRun) -> dict[str, float]:
             / max(rms(run.speed[used]), 1e-12)}
 
 
+def draw_spread(model: ModelSeries, other_draw: ModelSeries, run: MeasuredRun) -> float:
+    """The floor under a replay's current error: how far two replays of one
+    model apart, which differ only in the draw of the floor's micro-slip,
+    are from each other, over the RMS measured current (a fraction).
+
+    A bag's own draw is never known, so a perfect model scores about this
+    against it. Where casters flip (a reversal), the micro-slip sets when
+    (physics §3.5) and the currents' spikes land at other instants in the
+    two replays: the floor is large, and no model predicts those currents
+    sample by sample better than it.
+    """
+    used = run.used
+    return rms(model.current - other_draw.current) / max(rms(run.current[used]), 1e-12)
+
+
 # ------------------------------------------------------------------ the fit
 
 

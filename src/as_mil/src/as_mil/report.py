@@ -147,7 +147,12 @@ def write_report(path: str, result: FitResult, runs: Sequence[MeasuredRun],
     text += ["## Errors of the replays (RMS error over the RMS measured value)", "",
              markdown(error_rows(runs, result.start_errors, result.fitted_errors))]
     if validation:
-        text += ["## Bags not fitted on (prediction)", "", markdown(validation)]
+        text += ["## Bags not fitted on (prediction)", "",
+                 "The floor: how far two replays of the calibrated model that differ only in "
+                 "the draw of the floor's micro-slip are apart. A bag's own draw is unknown, so "
+                 "even the true model scores about the floor against it; where the casters flip "
+                 "(reversals), when they flip is that draw's, and an error near the floor is all "
+                 "any model can do sample by sample.", "", markdown(validation)]
     if left_out:
         text += ["## Left out of the fit", ""] + [f"- {line}" for line in left_out] + [""]
     if plots:
