@@ -16,6 +16,8 @@
   <build_depend>message_generation</build_depend>
   <build_depend>std_msgs</build_depend>
   <build_depend>geometry_msgs</build_depend>
+  <!-- fmu/generate.py imports as_sim.params, which reads parameters through node_kit.params -->
+  <build_depend>node_kit</build_depend>
   <!-- add_fmu() for DevKitPlant.fmu; PathFilter.fmu for DevKitMiL.fmu -->
   <build_depend>fmi_adapter</build_depend>
   <build_depend>path_filter</build_depend>
