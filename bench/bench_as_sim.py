@@ -22,8 +22,8 @@ GOAL = 100.0  # issue 10: MiL with the FMU filter in the loop, times real time, 
 def rtf(name: str, mass: float, filter_kind: str, repeats: int, loop: str = "c",
         **model: Any) -> float:
     from as_core.profiles import scenario
+    from as_mil.mil import run_mil
     from as_sim import PlantParams
-    from as_sim.mil import run_mil
     best = 0.0
     for _ in range(repeats):
         run = run_mil(scenario(name), PlantParams(m=mass, **model), filter_kind, loop=loop)

@@ -2,7 +2,7 @@
 
 1. CPU share of one core, from /proc over the same wall-time window, of
    (a) fmi_adapter_node running PathFilter.fmu -> DevKitPlant.fmu as one
-       system at 1 ms steps (as_sim/config/devkit_system.yaml), /velDes in,
+       system at 1 ms steps (as_mil/config/devkit_system.yaml), /velDes in,
        /velDesFil, /engine_data, /measured_velocity and /sim_truth out at
        100 Hz (devkit_fmu_*.yaml), and
    (b) path_filter_node (PathFilter.fmu, /velDesFil per command) plus
@@ -21,13 +21,14 @@ import sys
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "src/as_sim/config"
+CONFIG = ROOT / "src/as_mil/config"  # the system of the two FMUs (as_mil)
+PLANT_CONFIG = ROOT / "src/as_sim/config"  # the plant's topics (as_sim)
 TOPICS = ("velDesFil", "engine_data", "measured_velocity", "sim_truth")
 
 
-def _yaml(name: str) -> dict:
+def _yaml(name: str, folder: pathlib.Path = CONFIG) -> dict:
     import yaml
-    return yaml.safe_load((CONFIG / name).read_text())
+    return yaml.safe_load((folder / name).read_text())
 
 
 def _feed(pubs: list, seconds: float, rate: float = 100.0) -> None:
@@ -60,8 +61,9 @@ def cpu_shares(seconds: float, settle: float = 5.0) -> dict:
         os.environ.update(master.env)
         rospy.init_node("bench_fmi_system", anonymous=True, disable_signals=True)
         rospy.set_param("/fmus/system", _yaml("devkit_system.yaml"))
-        for name in ("devkit_fmu_io.yaml", "devkit_fmu_plant_outputs.yaml"):
-            for key, value in _yaml(name).items():
+        for name, folder in (("devkit_fmu_io.yaml", CONFIG),
+                             ("devkit_fmu_plant_outputs.yaml", PLANT_CONFIG)):
+            for key, value in _yaml(name, folder).items():
                 rospy.set_param(f"/fmus/{key}", {**rospy.get_param(f"/fmus/{key}", {}), **value})
         a = [f"{t}:=/a/{t}" for t in ("velDes",) + TOPICS]
         commands = {

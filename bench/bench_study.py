@@ -24,7 +24,7 @@ def grid(points: int) -> dict[str, list[float]]:
 
 
 def study(seeds: tuple[int, ...], points: int, **where) -> tuple[int, float]:
-    from as_sim.study import StudySpec, run_study
+    from as_mil.study import StudySpec, run_study
     with tempfile.TemporaryDirectory(prefix="bench_study_") as out:
         spec = StudySpec(out=out, masses=MASSES, seeds=seeds, filter="feedback",
                          grid=grid(points), **where)

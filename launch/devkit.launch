@@ -17,7 +17,7 @@
        whether the profile was played (1: a node died, 130: Ctrl-C):
        scripts/run_launch.py with done-by manual_input (see the README) -->
   <arg name="path_filter" default="true" doc="insert the Path Filter between /velDes and the engine driver: true (the paper's filter), feedback (the feedback filter, fed /measured_velocity) or false"/>
-  <arg name="plant" default="sim" doc="sim: engine_sim_node (and path_filter_node); fmu: PathFilter.fmu and DevKitPlant.fmu connected in one fmi_adapter_node (as_sim/config/devkit_system.yaml)"/>
+  <arg name="plant" default="sim" doc="sim: engine_sim_node (and path_filter_node); fmu: PathFilter.fmu and DevKitPlant.fmu connected in one fmi_adapter_node (as_mil/config/devkit_system.yaml)"/>
   <arg name="mass" default="200" doc="vehicle mass, kg (150, 200, 250 or any the plant accepts)"/>
   <arg name="input" default="profile" doc="manual-mode input: profile, joystick or keyboard"/>
   <arg name="profile" default="S_FIELD" doc="the profile played in input:=profile (S_FIELD, S_TURN, S_REV, S_BF)"/>
@@ -31,7 +31,7 @@
   <arg name="filter_params" default="" doc="a rosparam YAML of Path Filter parameters loaded last, on top of path_filter's config/devkit.yaml (and config/feedback.yaml with path_filter:=feedback): a tuning, such as the study's best.yaml"/>
   <arg name="seed" default="1" doc="seed of the simulated floor's micro-slip"/>
   <arg name="plant_params" default="" doc="a rosparam YAML of scalar plant parameters by name (as_sim.params: sigma_rel, mu_bore, ...), for either plant"/>
-  <arg name="compliance" default="0" doc="vehicle model: 0 rigid drive trains, 1 elastic (src/as_sim/doc/compliance.md)"/>
+  <arg name="compliance" default="0" doc="vehicle model: 0 rigid drive trains, 1 elastic (src/as_mil/doc/compliance.md)"/>
   <arg name="load_transfer" default="0" doc="vehicle model: 0 static normal forces, 1 shifted by the body's acceleration"/>
   <arg name="device" default="/dev/input/js0" doc="joystick device for input:=joystick"/>
 
@@ -104,11 +104,11 @@
        description (filter.v_fil -> plant.v_cmd ...) and stepped in lockstep at
        1 ms in one generic node; /velDes in, /velDesFil, /engine_data,
        /measured_velocity and /sim_truth out with the message types of the nodes
-       above (as_sim/config/devkit_fmu_*.yaml map their fields); in
-       sim_speed:=fast the node is the clock master. -->
+       above (as_mil/config/devkit_fmu_io.yaml, as_sim/config/devkit_fmu_*.yaml map
+       their fields); in sim_speed:=fast the node is the clock master. -->
   <node if="$(arg fmu)" name="devkit_fmus" pkg="fmi_adapter" type="fmi_adapter_node" output="screen" required="true">
-    <rosparam if="$(arg filter_on)" param="system" command="load" file="$(find as_sim)/config/devkit_system.yaml"/>
-    <rosparam if="$(arg filter_on)" command="load" file="$(find as_sim)/config/devkit_fmu_io.yaml"/>
+    <rosparam if="$(arg filter_on)" param="system" command="load" file="$(find as_mil)/config/devkit_system.yaml"/>
+    <rosparam if="$(arg filter_on)" command="load" file="$(find as_mil)/config/devkit_fmu_io.yaml"/>
     <rosparam if="$(arg filter_on)" ns="system/components/filter/parameters" command="load" file="$(find path_filter)/config/devkit.yaml"/>
     <!-- the feedback filter: the system connects plant.v_meas, w_meas to the
          filter's inputs (every plant step, not at 100 Hz one sample late as

@@ -3,4 +3,7 @@ from setuptools import setup
 
 setup(**generate_distutils_setup(
     packages=["as_mil"], package_dir={"": "src"},
-    entry_points={"console_scripts": ["as_mil_calibrate = as_mil.entry_points:calibrate"]}))
+    entry_points={"console_scripts": ["devkit_mil = as_mil.entry_points:mil",
+                                       "devkit_fig12 = as_mil.entry_points:fig12",
+                                       "devkit_study = as_mil.entry_points:study",
+                                       "devkit_calibrate = as_mil.entry_points:calibrate"]}))

@@ -9,8 +9,9 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
 # The vehicle model's time step and its run (noise, start state), loaded by
-# as_sim.plant through ctypes, and the MiL loop of as_sim.mil that runs it with
-# the Path Filter FMU in C; DevKitPlant.fmu below compiles the first two files.
+# as_sim.plant through ctypes, and the MiL loop that runs it with a filter FMU
+# handed over to C (Plant.run_commands; as_mil.mil hands it the Path Filter);
+# DevKitPlant.fmu below compiles the first two files.
 add_library(as_plant SHARED csrc/plant.c csrc/plant_run.c csrc/mil_loop.c)
 target_compile_options(as_plant PRIVATE -std=c99 -O2 -Wall -Wextra)
 # as_core/caster_kinematics.h, the kinematics the Path Filter FMU uses too
@@ -70,48 +71,10 @@ foreach(version 2 3)
     "${CMAKE_CURRENT_SOURCE_DIR}/csrc" "${AS_SIM_CASTER_KINEMATICS_DIR}")
 endforeach()
 
-# DevKitMiL.fmu: the model-in-the-loop, PathFilter.fmu into DevKitPlant.fmu as
-# config/devkit_system.ssd connects them, in fmpy's FMU container (FMI 3.0);
-# and the scenarios' command profiles as its input files (profiles/<NAME>.csv).
-set(MIL_FMU "${AS_SIM_SHARE}/DevKitMiL.fmu")
-set(_mil_pythonpath "${_plant_pythonpath}")
-if(as_core_SOURCE_DIR)
-  set(_mil_pythonpath "${_mil_pythonpath}:${as_core_SOURCE_DIR}/src")
-endif()
-set(_mil_depends DevKitPlant_fmi2 "${CMAKE_CURRENT_SOURCE_DIR}/config/devkit_system.ssd"
-    "${CMAKE_CURRENT_SOURCE_DIR}/fmu/make_container.py")
-if(TARGET PathFilter_fmu)
-  list(APPEND _mil_depends PathFilter_fmu)
-endif()
-add_custom_command(OUTPUT "${MIL_FMU}"
-  COMMAND ${CMAKE_COMMAND} -E env "PYTHONPATH=${_mil_pythonpath}"
-          ${PYTHON_EXECUTABLE} "${CMAKE_CURRENT_SOURCE_DIR}/fmu/make_container.py"
-          "${CMAKE_CURRENT_SOURCE_DIR}/config/devkit_system.ssd" "${MIL_FMU}"
-          --share "${CATKIN_DEVEL_PREFIX}/share" --profiles "${AS_SIM_SHARE}/profiles"
-  DEPENDS ${_mil_depends}
-  COMMENT "Packing ${MIL_FMU} and the profiles"
-  VERBATIM)
-add_custom_target(DevKitMiL_fmu ALL DEPENDS "${MIL_FMU}")
-
-# `as_sim_mil` and `as_sim_study` on PATH in the devel space (rosrun as_sim mil
-# and rosrun as_sim study are the same programs)
-foreach(relay "as_sim_mil;as_sim.cli;The MiL runner" "as_sim_study;as_sim.study_cli;The tuning study")
-  list(GET relay 0 RELAY_NAME)
-  list(GET relay 1 RELAY_MODULE)
-  list(GET relay 2 RELAY_WHAT)
-  configure_file(cmake_relay.in "${CATKIN_DEVEL_PREFIX}/bin/${RELAY_NAME}" @ONLY
-    FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
-    WORLD_READ WORLD_EXECUTE)
-  install(PROGRAMS "${CATKIN_DEVEL_PREFIX}/bin/${RELAY_NAME}"
-    DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-endforeach()
-
-catkin_install_python(PROGRAMS nodes/mil nodes/fig12 nodes/study nodes/engine_sim_node
-  nodes/manual_input_node DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS nodes/engine_sim_node nodes/manual_input_node
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS as_plant LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(FILES "${AS_SIM_SHARE}/DevKitPlant.fmu" DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(FILES "${AS_SIM_SHARE}/fmi3/DevKitPlant.fmu"
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/fmi3)
-install(FILES "${MIL_FMU}" DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-install(DIRECTORY "${AS_SIM_SHARE}/profiles" DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

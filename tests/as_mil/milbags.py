@@ -12,9 +12,9 @@ import numpy as np
 from rosbags.rosbag1 import Writer
 
 from as_core.profiles import Profile, Segment, scenario
+from as_mil.mil import RecordedCommand, motor_speeds, reported_currents, run_mil
 from as_sim import PlantParams
 from as_sim.engine_sim import RPM_PER_RAD_S
-from as_sim.mil import RecordedCommand, motor_speeds, reported_currents, run_mil
 from devkit_analysis.bagio import COMMAND, ENGINE, FILTERED, BagData, TopicData, typestore
 
 RATE = 100.0

@@ -3,7 +3,7 @@ the bags' contents to compare with it.
 
 * :func:`messages`: a bag's messages by topic, each as its bytes with the
   header's sequence number zeroed (rosbag keeps what the publisher sent).
-* :func:`mil_reports`: as_sim.mil's launch schedule, sampled as the engine
+* :func:`mil_reports`: as_mil.mil's launch schedule, sampled as the engine
   driver reports (every 10 ms, stamped with ROS time = 1 s + plant time).
 * :func:`system_messages`: the ``plant:=fmu`` node's FMU system, driven
   by the launch schedule's commands tick by tick through fmi_adapter's own
@@ -62,12 +62,12 @@ def filter_params(path_filter: str) -> dict | None:
 
 
 def mil_reports(profile: str, path_filter: str, mass: float, seed: int = 1) -> dict:
-    """The engine driver's reports of as_sim.mil's launch schedule: stamps
+    """The engine driver's reports of as_mil.mil's launch schedule: stamps
     (ns), currents (A) and speeds (rpm) of each, as the bag's /engine_data
     has them."""
     from as_core.profiles import scenario
+    from as_mil.mil import run_mil
     from as_sim.engine_sim import RPM_PER_RAD_S
-    from as_sim.mil import run_mil
     from as_sim.params import PlantParams
     params = PlantParams().with_overrides(m=mass)
     kind = {"false": "off", "true": "fmu", "feedback": "feedback"}[path_filter]
@@ -103,7 +103,7 @@ def system_messages(profile: str, *args: str) -> dict[str, list[bytes]]:
     from geometry_msgs.msg import TwistStamped
 
     from as_core.profiles import scenario
-    from as_sim.mil import LaunchSchedule
+    from as_mil.mil import LaunchSchedule
     from fmi_adapter.messages import read_inputs, read_outputs
     from fmi_adapter.system import FMISystem
     from fmi_adapter.system_description import read_system

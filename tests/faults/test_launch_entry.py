@@ -104,7 +104,7 @@ def test_ctrl_c_while_the_launch_starts_is_status_130_without_traceback(delay, t
 
 
 ENTRY_POINTS = [["rosrun", "as_sim", "engine_sim_node"], ["rosrun", "as_sim", "manual_input_node"],
-                ["rosrun", "as_sim", "mil", "--help"], [PY, str(ROOT / "launch/devkit_check.py"),
+                ["rosrun", "as_mil", "mil", "--help"], [PY, str(ROOT / "launch/devkit_check.py"),
                                                         "--help"]]
 
 

@@ -66,7 +66,7 @@ def test_the_install_space_holds_each_fmu_and_fmpy_runs_it(workspace, fmu):
 
 def test_the_install_space_holds_the_mil_container_and_its_input_files(workspace):
     import fmpy
-    share = workspace / "install" / "share" / "as_sim"
+    share = workspace / "install" / "share" / "as_mil"
     result = fmpy.simulate_fmu(str(share / "DevKitMiL.fmu"), stop_time=2.0, output_interval=0.001,
                                input=fmpy.util.read_csv(str(share / "profiles" / "S_TURN.csv")))
     assert result["v"][-1] > 0.25  # driving forward on the profile's first segment

@@ -24,7 +24,7 @@ def module_from(source: str) -> Iterator[types.ModuleType]:
 
 
 def test_ros_tool_command_lines_and_the_harness_count_as_ros():
-    assert conftest._starts_ros('subprocess.run(["rosrun", "as_sim", "mil"])')
+    assert conftest._starts_ros('subprocess.run(["rosrun", "as_mil", "mil"])')
     assert conftest._starts_ros('subprocess.run("roslaunch launch/devkit.launch", shell=True)')
     assert conftest._starts_ros("with Node(master, cmd) as node: pass")
     assert conftest._starts_ros("with rosharness.RosMaster() as m: pass")

@@ -4,7 +4,8 @@
 # of FMU time. The currents are those the engine driver reports (I_rep_L,
 # I_rep_R: the controller's I_L, I_R through its low-pass tau_I), as
 # engine_sim_node's. Loaded by launch/devkit.launch plant:=fmu with either
-# devkit_fmu_io.yaml (with the Path Filter) or devkit_fmu_io_no_filter.yaml.
+# as_mil's config/devkit_fmu_io.yaml (with the Path Filter) or
+# devkit_fmu_io_no_filter.yaml.
 outputs:
   engine_data:
     type: as_sim/EngineData

@@ -1,10 +1,10 @@
 /*
- * mil_loop.h: the model-in-the-loop co-simulation of as_sim.mil in one C
+ * mil_loop.h: the model-in-the-loop co-simulation of as_mil.mil in one C
  * loop: the command, the Path Filter FMU (its own FMI 2.0 functions, called
  * through pointers the importer hands over), the engine driver and the
  * vehicle, step after step, recording every state.
  *
- * The per-step order is that of design note §7.5, and of as_sim.mil's Python
+ * The per-step order is that of design note §7.5, and of as_mil.mil's Python
  * loop, which the tests hold this one equal to bit for bit:
  *   every `measured_every` steps: the filter gets the measured motion of the
  *   last sample (one sample late, as a DevKit's engine data arrive), and this
@@ -16,7 +16,7 @@
  *   plant step; filter doStep(t_k, h).
  * The vehicle steps as a PlantRun (plant_run.h), whose own generator draws
  * the micro-slip noise, as it does under as_sim.Plant.step and in
- * DevKitPlant.fmu. The Python side (as_sim.mil) loads and initialises the
+ * DevKitPlant.fmu. The Python side (as_mil.mil) loads and initialises the
  * FMU and reports what failed.
  */
 #ifndef AS_SIM_MIL_LOOP_H

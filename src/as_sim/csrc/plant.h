@@ -17,7 +17,7 @@
  * Called from Python (as_sim.plant) through ctypes: the structs below are
  * mirrored there field by field, in this order. Fields are only ever
  * appended, so that a library built from an older plant.h reads the same
- * prefix (tests/as_sim/test_compliance.py runs the rigid baseline so).
+ * prefix (tests/as_mil/test_compliance.py runs the rigid baseline so).
  * Plain C99, no global state.
  */
 #ifndef AS_SIM_PLANT_H

@@ -86,7 +86,7 @@ INPUTS = [
 ]
 
 # The outputs, after each step; fmu/model.c computes each (VR_<name>), as
-# as_sim.engine_sim reports them (EngineData, CasterTruth) and as_sim.mil
+# as_sim.engine_sim reports them (EngineData, CasterTruth) and as_mil.mil
 # records them. None depends directly on an input: a command acts in the
 # next step.
 CASTER_NAMES = ("LF", "RF", "LB", "RB")

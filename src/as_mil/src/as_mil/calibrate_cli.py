@@ -29,12 +29,12 @@ import os
 import sys
 from typing import Any
 
-from as_sim.cli import Parser, add_pool_options, mass, name_values
 from node_kit.argtypes import positive, seed
 
 from .errors import CalibrationError, UsageError
 from .fit import FITTABLE
 from .measured import SPEED_SIDES, SPEED_UNITS, Units
+from .mil_cli import Parser, add_pool_options, mass, name_values
 
 PROG = "calibrate"
 EXIT_USAGE, EXIT_FAILED, EXIT_INTERRUPTED = 2, 1, 130
@@ -112,11 +112,12 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(p: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] | None) -> int:
-    from as_sim.errors import PlantParameterError, StudyError
+    from as_sim.errors import PlantParameterError
     from as_sim.params import PlantParams
-    from as_sim.study import check_dask_address
 
     from .calibrate import CalibrationSpec, calibrate
+    from .errors import StudyError
+    from .study import check_dask_address
     known: dict[str, object] = {}
     if args.plant_params:
         try:

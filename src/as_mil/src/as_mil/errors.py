@@ -1,6 +1,25 @@
-"""The errors of the calibration: one base, so that the command catches every
-refusal with one clause and prints its one line."""
+"""The errors of as_mil's experiments.
+
+The MiL runs and the study refuse with :class:`MilError` and
+:class:`StudyError`, which are as_sim's :class:`~as_sim.errors.AsSimError`
+too: a command catches the vehicle's refusals (a plant parameter out of
+range) and the experiment's with one clause and prints its one line. The
+calibration has its own base, :class:`CalibrationError`.
+"""
 from __future__ import annotations
+
+from as_sim.errors import AsSimError
+
+
+class MilError(AsSimError, ValueError):
+    """A model-in-the-loop run that cannot be made as asked (unknown filter,
+    missing FMU, a duration too long to record)."""
+
+
+class StudyError(AsSimError, ValueError):
+    """A tuning study that cannot go on as asked (a bad grid or list, a
+    study table of another study, an unreachable or lost Dask cluster); the
+    message names the option, file or address and what is allowed."""
 
 
 class CalibrationError(Exception):

@@ -195,13 +195,13 @@ class SerialPool:
 
 def make_pool(workers: int, dask: str | None) -> Any:
     """Where the replays run: the study's local processes or Dask cluster
-    (as_sim.study's LocalPool and DaskPool), or this process for one worker.
+    (as_mil.study's LocalPool and DaskPool), or this process for one worker.
 
     Raises:
         CalibrationError: the Dask scheduler cannot be reached.
     """
-    from as_sim.errors import StudyError
-    from as_sim.study import DaskPool, LocalPool
+    from .errors import StudyError
+    from .study import DaskPool, LocalPool
     if dask is not None:
         try:
             return DaskPool(dask)
@@ -262,7 +262,7 @@ class Replayer:
         self.memory[key] = value
         if self.cache is None:
             return
-        from as_sim.mil import written_atomically
+        from .mil import written_atomically
         with written_atomically(os.path.join(self.cache, key + ".npz")) as tmp, \
                 open(tmp, "wb") as f:
             np.savez(f, speed=value[0], current=value[1])

@@ -9,7 +9,7 @@ the engine driver's command hold and timeout) and makes the MiL run.
 :class:`ArrivalSchedule` is the DevKit launch's schedule as it is today: a
 command acts from the plant step in which it arrives (engine_sim's
 set_command) and is held until the next, for at most the engine driver's
-cmd_timeout, and the run is as_sim.mil.run_mil's. The launch's deterministic
+cmd_timeout, and the run is as_mil.mil.run_mil's. The launch's deterministic
 schedule (issue 16: commands at the commander's 100 Hz held between samples,
 a lead-in of standstill before the profile, the filter's output held per
 command) is another Schedule with the same two methods.
@@ -22,10 +22,10 @@ from typing import Protocol
 
 import numpy as np
 
-from as_sim.mil import MilRun, RecordedCommand, motor_speeds, reported_currents, run_mil
 from as_sim.params import PlantParams
 
 from .measured import MeasuredRun
+from .mil import MilRun, RecordedCommand, motor_speeds, reported_currents, run_mil
 
 CMD_TIMEOUT = 0.5  # s: engine_sim_node's default ~cmd_timeout, as the DevKit launch runs it
 
@@ -94,7 +94,7 @@ class ArrivalSchedule:
                                caster_angle=replay.caster_angle, timeout=self.cmd_timeout)
 
     def run(self, command: RecordedCommand, params: PlantParams, seed: int) -> MilRun:
-        """as_sim.mil.run_mil without a filter: the commands are the engine driver's."""
+        """as_mil.mil.run_mil without a filter: the commands are the engine driver's."""
         return run_mil(command, params, "off", seed)
 
 

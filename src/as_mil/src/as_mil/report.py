@@ -1,6 +1,6 @@
 """What a calibration writes: the calibrated plant as rosparam YAML, the
 report, and the plots of measured against model engine data per segment,
-before and after. Every file is written atomically (as_sim.mil)."""
+before and after. Every file is written atomically (as_mil.mil)."""
 from __future__ import annotations
 
 import os
@@ -8,13 +8,13 @@ import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from as_sim.mil import written_atomically
 from as_sim.params import plant_spec
-from as_sim.study import yaml_float
 
 from .fit import MAX_HALF_WIDTH, FitResult
 from .measured import MeasuredRun
+from .mil import written_atomically
 from .replay import ModelSeries
+from .study import yaml_float
 
 PLANT_YAML, REPORT_MD, PLOTS = "plant.yaml", "report.md", "plots"
 

@@ -1,4 +1,4 @@
-"""The ActiveShuttle DevKit stand-in: vehicle model, MiL runs, and the ROS nodes."""
+"""The ActiveShuttle DevKit stand-in: the vehicle model (its C and FMUs) and its ROS nodes."""
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
@@ -10,7 +10,6 @@ if TYPE_CHECKING:  # the names for type checkers; at run time each is imported o
                          AsSimError,
                          CommandError,
                          JoystickError,
-                         MilError,
                          PlantError,
                          PlantParameterError,
                          SettingError,
@@ -22,7 +21,6 @@ _HOMES = {  # each name the package exports: the module that defines it
     "AsSimError": "errors",
     "CommandError": "errors",
     "JoystickError": "errors",
-    "MilError": "errors",
     "PlantError": "errors",
     "PlantParameterError": "errors",
     "SettingError": "errors",

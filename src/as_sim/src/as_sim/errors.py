@@ -1,5 +1,5 @@
-"""The one error base of as_sim, so that a caller (the MiL CLI, the nodes)
-catches every refusal of the package with one clause.
+"""The one error base of as_sim, so that a caller (the nodes, as_mil's
+commands) catches every refusal of the package with one clause.
 
 Node parameters read through ``node_kit.params`` raise that package's
 ``ParameterError``; everything as_sim itself refuses derives from
@@ -29,11 +29,6 @@ class CommandError(AsSimError, ValueError):
     """A velocity command the simulator refuses (NaN or infinite)."""
 
 
-class MilError(AsSimError, ValueError):
-    """A model-in-the-loop run that cannot be made as asked (unknown filter,
-    missing FMU, a duration too long to record)."""
-
-
 class JoystickError(AsSimError, OSError):
     """The joystick device is missing, unplugged or not a joystick; the message names it.
 
@@ -43,9 +38,3 @@ class JoystickError(AsSimError, OSError):
 
     def __str__(self) -> str:
         return self.strerror or super().__str__()  # without OSError's "[Errno n]" prefix
-
-
-class StudyError(AsSimError, ValueError):
-    """A tuning study that cannot go on as asked (a bad grid or list, a
-    study table of another study, an unreachable or lost Dask cluster); the
-    message names the option, file or address and what is allowed."""

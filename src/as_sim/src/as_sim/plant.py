@@ -289,7 +289,7 @@ class Plant:
         """Steps with the commands `command` (n x 2: v, w per step), in C: the
         MiL loop of mil_loop.h, through the handed-over Path Filter FMU
         `mil_filter` if given. The same states, bit for bit, as `step` per
-        command with the filter called in between (as_sim.mil's Python loop).
+        command with the filter called in between (as_mil.mil's Python loop).
 
         Args:
             command: float64, C-contiguous, (n, 2).

@@ -5,7 +5,7 @@
   moves values between them (:class:`Lockstep`).
 * :func:`hand_over_stepping`: an FMI 2.0 co-simulation FMU handed over to a
   loop in C that calls fmi2SetReal, fmi2GetReal and fmi2DoStep itself (the
-  MiL loop, as_sim.mil; :class:`RawStepping`).
+  MiL loop, as_mil.mil; :class:`RawStepping`).
 
 Both work on the adapter's own state: this module is its friend, and the
 adapter's methods go on as if it had stepped itself (lockstep) or refuse to
@@ -150,7 +150,7 @@ class Lockstep:
 
 def hand_over_stepping(adapter: FMIAdapter) -> RawStepping:
     """Hand the stepping of `adapter`'s FMU to the caller, for a loop in C that calls
-    fmi2SetReal, fmi2GetReal and fmi2DoStep itself (as_sim.mil's MiL
+    fmi2SetReal, fmi2GetReal and fmi2DoStep itself (as_mil.mil's MiL
     loop): the adapter's per-call cost is what such a loop saves.
 
     The inputs are set to their values at the current FMU time first.

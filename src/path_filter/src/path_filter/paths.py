@@ -9,7 +9,7 @@ class FMUNotFoundError(FMUFileError):
     """PathFilter.fmu is in no workspace; the message says how to get one.
 
     An FMUFileError, so that whoever catches the FMI-Adapter's errors (the
-    node's start, ``as_sim mil --filter fmu``) reports it in one line.
+    node's start, ``as_mil mil --filter fmu``) reports it in one line.
     """
 
 

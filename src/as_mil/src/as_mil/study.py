@@ -1,5 +1,5 @@
 """The tuning study of the Path Filter (issue 10), in plain Python: MiL cases
-(as_sim.case) over a grid of parameter sets or an optimiser's trials, on
+(as_mil.case) over a grid of parameter sets or an optimiser's trials, on
 local processes or a Dask cluster, into one table.
 
 A study is a scenario, a filter, masses and seeds, and the parameter sets
@@ -13,7 +13,7 @@ every mass and seed; the unfiltered runs of each mass and seed run first,
 since every ratio is against them.
 
 Into ``out``: ``study.csv``, one row per run (the parameters in force, mass,
-seed, the target figures, every measure of as_sim.case.measures flat, and
+seed, the target figures, every measure of as_mil.case.measures flat, and
 the measures as JSON, from which the summaries are made), appended one whole
 line per finished run, so that an interrupted or killed study keeps what it
 finished and the same call resumes it (the runs already there are not run
@@ -23,7 +23,7 @@ chosen set as rosparam YAML for path_filter_node; ``targets.md``, issue
 10's target table for no filter, the filter's own settings and the chosen
 set, the worst over the seeds per mass.
 
-The best set: the fewest targets missed (as_sim.case.TARGETS and the
+The best set: the fewest targets missed (as_mil.case.TARGETS and the
 casters flipping alike, judged over every mass and seed), then the shortest
 transfer time, then the lowest effort.
 """
@@ -47,6 +47,8 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from as_sim.errors import AsSimError
+
 from .case import (
     CASE_FILTERS,
     TARGETS,
@@ -57,7 +59,7 @@ from .case import (
     target_measures,
     worst_of,
 )
-from .errors import AsSimError, StudyError
+from .errors import StudyError
 from .mil import filter_values, written_atomically
 
 STUDY_CSV, PARETO_PNG, BEST_YAML, TARGETS_MD = "study.csv", "pareto.png", "best.yaml", "targets.md"
@@ -77,7 +79,7 @@ SEARCH: dict[str, dict[str, tuple[float, float, bool]]] = {
 TURN_TARGETS = ("turn_yaw_fraction", "turn_centre_travel_m")
 CONNECT_TIMEOUT = 5.0      # s to reach a Dask scheduler before giving up
 NO_WORKERS_TIMEOUT = 30.0  # s a Dask cluster may go without workers (or scheduler) mid-study
-WORKER_PROBE = "as_sim.study:__name__"  # what a Dask worker must import to run the study
+WORKER_PROBE = "as_mil.study:__name__"  # what a Dask worker must import to run the study
 MAX_ATTEMPTS = 2           # times a run may kill its local worker process, alone, before it fails
 SAMPLER_SEED = 10          # the optimiser's seed: the same call proposes the same first trials
 MAX_RUNS = 100_000         # runs of one study (each a task held in memory): split a larger one
@@ -288,7 +290,7 @@ class StudySpec:
             raise StudyError("--plant-params: m is the study's --mass, not a plant parameter "
                              "to give")
         try:
-            from .params import PlantParams
+            from as_sim.params import PlantParams
             PlantParams().with_overrides(**dict(self.plant))
         except AsSimError as error:
             raise StudyError(f"--plant-params: {error}") from None
@@ -559,7 +561,7 @@ class LocalPool:
         import multiprocessing
         self.workers = self.slots = workers
         self.context = multiprocessing.get_context("forkserver")
-        self.context.set_forkserver_preload(["as_sim.study"])
+        self.context.set_forkserver_preload(["as_mil.study"])
         self.pool = self._new()
 
     def _new(self) -> cf.ProcessPoolExecutor:

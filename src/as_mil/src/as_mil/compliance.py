@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import PlantParams
+from as_sim.params import PlantParams
 
 __all__ = ["DriveMode", "Extremum", "Oscillation", "caster_yaw_damping", "current_oscillation",
            "decay", "yaw_load_inertia", "yaw_mode"]
@@ -63,8 +63,7 @@ def caster_yaw_damping(params: PlantParams, w: float = 0.5) -> float:
     with the caster loads of the steady state.
     """
     from as_core.kinematics import caster_steady_state
-
-    from .plant import normal_forces
+    from as_sim.plant import normal_forces
     phi, rates = [], []
     for x, y in zip(params.caster_x, params.caster_y, strict=True):
         angle, rate = caster_steady_state(0.0, w, x, y, params.r_c, params.trail)

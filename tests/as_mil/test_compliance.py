@@ -1,6 +1,6 @@
 """Issue 12: the compliant vehicle model (elastic drive trains) and the inertial
 load transfer, against the rigid baseline, the linearised model of
-src/as_sim/doc/compliance.md and hand calculations.
+src/as_mil/doc/compliance.md and hand calculations.
 
 The rigid acceptance tests run for the compliant model too (test_physics.py,
 the `model` fixture); this file holds what is new."""
@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 from as_core.profiles import Profile, Segment, scenario
+from as_mil.compliance import current_oscillation, decay, yaw_load_inertia, yaw_mode
+from as_mil.fig12 import main as fig12_main
+from as_mil.mil import run_mil
+from as_mil.mil_cli import main as mil_main
 from as_sim import Plant, PlantError, PlantParameterError, PlantParams
-from as_sim.cli import main as mil_main
-from as_sim.compliance import current_oscillation, decay, yaw_load_inertia, yaw_mode
-from as_sim.fig12 import main as fig12_main
-from as_sim.mil import run_mil
 from as_sim.plant import CState, normal_forces, typed
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -53,7 +53,7 @@ def baseline_lib(tmp_path_factory):
     """The vehicle-model library with the rigid baseline's plant.c, compiled
     from git as CMake compiles it, with today's run (plant_run.c: the noise,
     the start state) and MiL loop (mil_loop.c) around it: so both of
-    as_sim.mil's loops step the baseline."""
+    as_mil.mil's loops step the baseline."""
     if shutil.which("git") is None or shutil.which("cc") is None:
         pytest.skip("needs git and a C compiler to rebuild the rigid baseline")
     folder = tmp_path_factory.mktemp("baseline")

@@ -1,4 +1,4 @@
-"""as_sim.mil's RecordedCommand (a recorded command series as the profile of
+"""as_mil.mil's RecordedCommand (a recorded command series as the profile of
 a MiL run, held between its samples as the engine driver holds them) and the
 engine driver's readings of a run (reported currents, motor speeds), which a
 calibration compares with a bag's engine data."""
@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from as_core.profiles import scenario
-from as_sim import MilError, Plant, PlantParams
-from as_sim.mil import RecordedCommand, motor_speeds, reported_currents, run_mil
+from as_mil.errors import MilError
+from as_mil.mil import RecordedCommand, motor_speeds, reported_currents, run_mil
+from as_sim import Plant, PlantParams
 
 
 def test_a_command_recorded_at_every_step_replays_the_profiles_run_bit_for_bit():

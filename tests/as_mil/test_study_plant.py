@@ -7,8 +7,8 @@ import csv
 import json
 import os
 
-from as_sim.case import Case, run_case
-from as_sim.study_cli import main
+from as_mil.case import Case, run_case
+from as_mil.study_cli import main
 
 PLANT = {"mu_bore": 0.78, "K_p": 18.75}
 ONE = ["--mass", "250", "--seed", "1", "--workers", "1"]

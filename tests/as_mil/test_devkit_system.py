@@ -1,5 +1,5 @@
 """The DevKit as a system of FMUs: devkit_system.ssd and .yaml describe the
-same system, FMISystem runs it as `as_sim mil --filter fmu` does (bit for
+same system, FMISystem runs it as `as_mil mil --filter fmu` does (bit for
 bit), and the container DevKitMiL.fmu that the build makes from the SSD runs
 under `fmpy simulate`: the 250 kg turn on the spot locks without the filter
 and turns with it."""
@@ -15,17 +15,17 @@ import yaml
 from geometry_msgs.msg import TwistStamped
 
 from as_core.profiles import scenario
-from as_sim.mil import run_mil
+from as_mil.mil import run_mil
 from conftest import ROOT, built_fmu
 from fmi_adapter.messages import read_inputs, read_outputs
 from fmi_adapter.system import FMISystem
 from fmi_adapter.system_description import read_system
 from fmi_adapter.system_runner import SystemRunner
 
-CONFIG = ROOT / "src/as_sim/config"
-MIL = built_fmu("as_sim", "DevKitMiL.fmu")
+CONFIG = ROOT / "src/as_mil/config"
+MIL = built_fmu("as_mil", "DevKitMiL.fmu")
 PLANT = built_fmu("as_sim", "DevKitPlant.fmu")
-S_TURN_CSV = built_fmu("as_sim", "profiles/S_TURN.csv")
+S_TURN_CSV = built_fmu("as_mil", "profiles/S_TURN.csv")
 
 
 def test_the_ssd_and_the_yaml_are_one_system():

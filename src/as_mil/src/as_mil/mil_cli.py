@@ -15,9 +15,10 @@ from collections.abc import Callable
 from typing import Any, NoReturn
 
 from as_core.profiles import SCENARIOS, ProfileError, scenario
+from as_sim.errors import AsSimError
+from as_sim.params import PlantParams, plant_spec
 from node_kit.argtypes import number, seed
 
-from .errors import AsSimError
 from .mil import (
     FILTERS,
     FMU_FILTERS,
@@ -29,7 +30,6 @@ from .mil import (
     write_csv,
     write_json,
 )
-from .params import PlantParams, plant_spec
 
 EXIT_USAGE, EXIT_RUN, EXIT_INTERRUPTED = 2, 1, 130
 MIL_OUTPUTS = ("--csv", "--plot", "--json")

@@ -1,7 +1,7 @@
 # The DevKit with the Path Filter, as fmi_adapter_node runs it with ~system =
 # devkit_system.yaml: /velDes (the manual-mode command) into the filter, the
 # filtered command out on /velDesFil at 100 Hz, as path_filter_node's topics.
-# (The plant's topics: devkit_fmu_plant_outputs.yaml.)
+# (The plant's topics: as_sim's config/devkit_fmu_plant_outputs.yaml.)
 inputs:
   velDes:
     type: geometry_msgs/TwistStamped

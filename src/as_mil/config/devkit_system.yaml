@@ -1,5 +1,5 @@
 # The DevKit in the loop as rosparam YAML: the same system as devkit_system.ssd
-# (fmi_adapter.system_description's mapping form; tests/as_sim/test_devkit_system.py
+# (fmi_adapter.system_description's mapping form; tests/as_mil/test_devkit_system.py
 # holds the two equal). fmi_adapter_node loads it as ~system; launch/devkit.launch
 # plant:=fmu adds the filter's and the plant's parameters under
 # system/components/<name>/parameters.

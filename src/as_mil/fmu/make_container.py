@@ -11,12 +11,12 @@ container's variables (the command in, the parameters that set a run up,
 what the engine driver and the ground truth report out). Any FMI 3.0
 importer runs it, ``fmpy simulate`` among them; with --profiles, the
 scenarios' command profiles are written there as its input files
-(as_sim.mil.write_profile_csv), one CSV per scenario.
+(as_mil.mil.write_profile_csv), one CSV per scenario.
 
 fmpy's container steps its FMUs in lockstep at the system's step and moves
 the connections' values before each step, as FMISystem does for a chain
-with feedthrough: a run of the container is the run of `as_sim mil
---filter fmu` (tests/as_sim/test_devkit_system.py). Run by
+with feedthrough: a run of the container is the run of `as_mil mil
+--filter fmu` (tests/as_mil/test_devkit_system.py). Run by
 src/as_sim/CMakeLists.txt after both FMUs are built; package:// sources
 resolve in the --share folders first (the build's devel space).
 """
@@ -85,7 +85,7 @@ def configuration(description, step: float):
                                                 f"devkit:{description.name}")) + "}",
         description=f"{description.name}: the FMUs of {os.path.basename(description.origin)} "
                     "in an fmpy FMU container",
-        generationTool="as_sim/fmu/make_container.py (fmpy container_fmu)",
+        generationTool="as_mil/fmu/make_container.py (fmpy container_fmu)",
         coSimulation=CoSimulation(modelIdentifier="container_fmu", fixedInternalStepSize=step),
         defaultExperiment=experiment)
     # the independent variable first: the container counts its variables from 1
@@ -161,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if args.profiles:
         from as_core.profiles import SCENARIOS, scenario
-        from as_sim.mil import write_profile_csv
+        from as_mil.mil import write_profile_csv
         os.makedirs(args.profiles, exist_ok=True)
         for name in SCENARIOS:
             write_profile_csv(scenario(name), os.path.join(args.profiles, f"{name}.csv"))

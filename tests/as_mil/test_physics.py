@@ -1,7 +1,7 @@
 """The vehicle model against the design note's acceptance criteria (§8) and
 hand-computed cases (§2.6, §4.4, §6), plus properties every run must keep,
 for the rigid model and for the compliant one (compliance = 1,
-src/as_sim/doc/compliance.md): every test takes the `model` fixture, whose
+src/as_mil/doc/compliance.md): every test takes the `model` fixture, whose
 overrides every parameter set of the test carries. Where the compliant model
 differs on purpose (its drive mode rings), the test says so and asserts what
 the doc's §4 says instead."""
@@ -14,8 +14,8 @@ import pytest
 
 from as_core.kinematics import caster_steady_state, wrap_angle
 from as_core.profiles import Profile, Segment, scenario
+from as_mil.mil import run_mil, summary
 from as_sim import Plant, PlantParams
-from as_sim.mil import run_mil, summary
 from as_sim.plant import normal_forces
 
 CW_FINAL = [-0.9273, -2.0445, 1.0971, 2.2143]   # §2.6, exact steady state, d = 0.04

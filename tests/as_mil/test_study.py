@@ -1,4 +1,4 @@
-"""The tuning study (as_sim.study, `as_sim_study`) as a user runs it: its
+"""The tuning study (as_mil.study, `devkit_study`) as a user runs it: its
 table against the cases it ran, resuming, Ctrl-C and kill -9, dead workers
 local and on a real Dask cluster, bad input, and best.yaml through
 path_filter_node."""
@@ -18,10 +18,10 @@ import sys
 import pytest
 import yaml
 
-from as_sim import study as study_module
-from as_sim.case import TARGETS, Case, run_case, target_measures
-from as_sim.study import SEARCH, StudyError, StudySpec, grid_values, yaml_float
-from as_sim.study_cli import main
+from as_mil import study as study_module
+from as_mil.case import TARGETS, Case, run_case, target_measures
+from as_mil.study import SEARCH, StudyError, StudySpec, grid_values, yaml_float
+from as_mil.study_cli import main
 from conftest import ROOT
 from daskharness import DaskCluster
 from rosharness import Node, drain, free_port, wait_for
@@ -38,7 +38,7 @@ def rows(out) -> list[dict[str, str]]:
 
 
 def study_cmd(out, *args) -> list[str]:
-    return [sys.executable, "-m", "as_sim.study_cli", "--out", str(out), *args]
+    return [sys.executable, "-m", "as_mil.study_cli", "--out", str(out), *args]
 
 
 # ------------------------------------------------------------ the table and what it says
@@ -59,7 +59,7 @@ def test_a_row_per_run_holds_the_parameters_and_the_figures_of_that_case(small):
     assert all(r["status"] == "ok" and r["seed"] == "1" for r in table)
     # the filter's other settings in force are columns too (config/feedback.yaml)
     assert {r["w_max"] for r in table if r["filter"] == "feedback"} == {"1.0"}
-    # one row, recomputed here through as_sim.case alone
+    # one row, recomputed here through as_mil.case alone
     row = next(r for r in table if r["mass_kg"] == "250.0" and r["torque_share"] == "0.3")
     case = run_case(Case("S_FIELD", 250.0, 1, "feedback", {"torque_share": 0.3}))
     base = run_case(Case("S_FIELD", 250.0, 1, "off"))
@@ -364,7 +364,7 @@ def test_a_dask_worker_that_cannot_import_the_workspace_is_named_with_the_fix(tm
                               capture_output=True, text=True, timeout=120)
         assert done.returncode == 1, done.stderr
         assert re.match(rf"study: the Dask worker tcp://127\.0\.0\.1:\d+ of {c.address} cannot "
-                        r"import the workspace \(ModuleNotFoundError: No module named 'as_sim'\), "
+                        r"import the workspace \(ModuleNotFoundError: No module named 'as_mil'\), "
                         r"so it would die on its first run: start every worker from a shell "
                         r"where the workspace is sourced, on this interpreter \(.*\): `source "
                         rf"devel/setup.bash && .*dask worker {c.address}`$", done.stderr), \
@@ -485,7 +485,7 @@ def test_yaml_floats_read_back_as_the_same_floats():
 # ------------------------------------------------------------ the programs and best.yaml
 
 def test_rosrun_study_and_the_console_script_run_the_same_command():
-    for argv in (["rosrun", "as_sim", "study", "--help"], ["as_sim_study", "--help"]):
+    for argv in (["rosrun", "as_mil", "study", "--help"], ["devkit_study", "--help"]):
         out = subprocess.run(argv, capture_output=True, text=True, check=True).stdout
         assert "--optimize" in out and "--dask" in out and "Exit status" in out
 

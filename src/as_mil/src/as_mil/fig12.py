@@ -20,12 +20,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from as_core.profiles import scenario
+from as_sim.params import PlantParams
 from node_kit.argtypes import seed
 
-from .cli import Parser, distinct_outputs, mass, output, plant_params, run_command
 from .compliance import Oscillation, current_oscillation, decay, yaw_mode
 from .mil import FILTERS, MilRun, run_mil, write_json, written_atomically
-from .params import PlantParams
+from .mil_cli import Parser, distinct_outputs, mass, output, plant_params, run_command
 
 MODELS = ("rigid", "compliant")
 MOTORS = ("left", "right")

@@ -11,8 +11,8 @@ import subprocess
 
 import pytest
 
-from as_sim.cli import main
-from as_sim.mil import CSV_COLUMNS, written_atomically
+from as_mil.mil import CSV_COLUMNS, written_atomically
+from as_mil.mil_cli import main
 from rosharness import drain, wait_for
 
 
@@ -54,13 +54,13 @@ def test_cli_names_a_bad_parameter(capsys):
 
 
 def test_rosrun_mil_lists_the_parameters():
-    out = subprocess.run(["rosrun", "as_sim", "mil", "--help"], capture_output=True, text=True,
+    out = subprocess.run(["rosrun", "as_mil", "mil", "--help"], capture_output=True, text=True,
                          check=True).stdout
     assert "k_stic" in out and "sigma_rel" in out and "--filter" in out
 
 
 def test_the_console_script_is_on_path():
-    out = subprocess.run(["as_sim_mil", "--scenario", "S_BF", "--mass", "200", "--filter",
+    out = subprocess.run(["devkit_mil", "--scenario", "S_BF", "--mass", "200", "--filter",
                           "reference"], capture_output=True, text=True, check=True).stdout
     assert out.startswith("S_BF 200 kg filter=reference seed=1: no turn commanded")
 
@@ -155,7 +155,7 @@ def test_a_missing_fmu_is_a_run_error(capsys, tmp_path):
 def test_without_a_built_fmu_rosrun_mil_says_so(tmp_path):
     # a workspace without the build: nothing on CMAKE_PREFIX_PATH has PathFilter.fmu
     env = dict(os.environ, CMAKE_PREFIX_PATH=str(tmp_path))
-    done = subprocess.run(["as_sim_mil", "--filter", "fmu", "--duration", "0.1"], env=env,
+    done = subprocess.run(["devkit_mil", "--filter", "fmu", "--duration", "0.1"], env=env,
                           capture_output=True, text=True, check=False)
     assert done.returncode == 1
     assert done.stderr.startswith("mil: --filter fmu: the Path Filter FMU cannot be used: "
@@ -164,11 +164,11 @@ def test_without_a_built_fmu_rosrun_mil_says_so(tmp_path):
 
 
 def test_an_unwritable_output_is_a_run_error(tmp_path, capsys, monkeypatch):
-    from as_sim import cli
+    from as_mil import mil_cli
 
     def refuse(run, path):
         raise PermissionError(13, "Permission denied", path)
-    monkeypatch.setattr(cli, "write_csv", refuse)
+    monkeypatch.setattr(mil_cli, "write_csv", refuse)
     assert main(["--duration", "0.1", "--csv", str(tmp_path / "run.csv")]) == 1
     assert capsys.readouterr().err == f"mil: cannot write {tmp_path / 'run.csv'}: " \
                                       "Permission denied\n"
@@ -195,7 +195,7 @@ def test_outputs_write_through_a_link_and_never_replace_a_device(tmp_path, capsy
 
 def test_ctrl_c_mid_run_is_one_line_exit_130_and_no_output(tmp_path):
     master, slave = pty.openpty()          # a terminal, so the progress bar shows the run began
-    argv = ["as_sim_mil", "--duration", "200", "--set", "pgs_tolerance=0", "--set",
+    argv = ["devkit_mil", "--duration", "200", "--set", "pgs_tolerance=0", "--set",
             "pgs_sweeps=1000", "--csv", str(tmp_path / "run.csv"), "--json",
             str(tmp_path / "run.json"), "--plot", str(tmp_path / "run.png")]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=slave, start_new_session=True)

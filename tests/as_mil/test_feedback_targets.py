@@ -8,7 +8,7 @@ import functools
 
 import pytest
 
-from as_sim.case import TARGETS, Case, run_case, target_failures, target_measures
+from as_mil.case import TARGETS, Case, run_case, target_failures, target_measures
 
 MASSES = (150.0, 200.0, 250.0)
 SEEDS = (1, 2, 3)
@@ -71,7 +71,8 @@ def test_the_papers_filter_is_still_what_the_issue_measured_at_200_kg():
 
 
 def test_a_case_refuses_what_it_cannot_run_naming_it():
-    from as_sim.errors import MilError, PlantParameterError
+    from as_mil.errors import MilError
+    from as_sim.errors import PlantParameterError
     with pytest.raises(MilError, match="unknown filter 'fmu'; use one of off, paper, feedback"):
         run_case(Case(filter="fmu"))
     with pytest.raises(MilError, match="seed -1 is invalid: it must be an integer >= 0"):

@@ -38,10 +38,10 @@ import numpy as np
 
 from as_core.motion import flip_times
 from as_core.profiles import Profile
+from as_sim.params import CASTERS, PlantParams
+from as_sim.plant import STATE_DTYPE, MilFilter, MilFilterFailure, Plant
 
 from .errors import MilError
-from .params import CASTERS, PlantParams
-from .plant import STATE_DTYPE, MilFilter, MilFilterFailure, Plant
 
 # The filters of a run: none, the paper's (PathFilter.fmu with its defaults,
 # or the Python reference), the feedback filter (the same FMU or reference

@@ -1,4 +1,4 @@
-"""as_sim.mil's C loop (csrc/mil_loop.c, the FMU handed over by FMIAdapter)
+"""as_mil.mil's C loop (csrc/mil_loop.c, the FMU handed over by FMIAdapter)
 against its Python loop, bit for bit; the feedback filter fed the measured
 motion one sample late; an FMU that fails inside the C loop."""
 from __future__ import annotations
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from as_core.profiles import Profile, Segment, scenario
+from as_mil.errors import MilError
+from as_mil.mil import _ReferenceFilter, filter_values, run_mil
 from as_sim import PlantParams
-from as_sim.errors import MilError
-from as_sim.mil import _ReferenceFilter, filter_values, run_mil
 from as_sim.plant import STATE_DTYPE
 from conftest import built_fmu
 from fmi_adapter import AdapterStateError, FMIAdapter

@@ -1,5 +1,5 @@
 """`study`: the tuning study of the Path Filter, model-in-the-loop, without a
-ROS master (as_sim.study: what it runs, what it writes, which set is best).
+ROS master (as_mil.study: what it runs, what it writes, which set is best).
 
     study --out DIR [--scenario S_FIELD] [--mass 150,200,250] [--seed 1,2,3]
           [--filter feedback] [--grid NAME=V1,V2,...]... [--optimize N]
@@ -22,11 +22,11 @@ import sys
 from typing import Any
 
 from as_core.profiles import SCENARIOS
+from as_sim.params import plant_spec
 from node_kit.argtypes import seed
 
-from .cli import Parser, add_pool_options, mass, number, run_command
 from .errors import StudyError
-from .params import plant_spec
+from .mil_cli import Parser, add_pool_options, mass, number, run_command
 from .study import FILTERS, StudySpec, check_dask_address, grid_values, numbers, run_study
 
 SHOWN_FAILURES = 10  # failed runs listed on stderr (study.csv has them all)
@@ -77,8 +77,8 @@ def plant_from_yaml(path: str) -> dict[str, Any]:
         StudyError: an unreadable file, bad YAML, a parameter that does not
             exist or a value out of range (naming the file).
     """
-    from .errors import PlantParameterError
-    from .params import PlantParams
+    from as_sim.errors import PlantParameterError
+    from as_sim.params import PlantParams
     try:
         return PlantParams.given_in_yaml(path)
     except PlantParameterError as error:
@@ -126,5 +126,5 @@ def _main(argv: list[str] | None) -> int:
     return 0
 
 
-if __name__ == "__main__":  # python -m as_sim.study_cli; its worker processes import it again
+if __name__ == "__main__":  # python -m as_mil.study_cli; its worker processes import it again
     sys.exit(main())

@@ -28,10 +28,10 @@ import numpy as np
 from as_core.motion import command_segments, current_metrics, flip_directions, flip_times
 from as_core.motion import turn_metrics as _turn_metrics
 from as_core.profiles import ProfileError, scenario
+from as_sim.params import CASTERS, PlantParams
 
 from .errors import MilError
 from .mil import MilRun, run_mil
-from .params import CASTERS, PlantParams
 
 # The filters of a case, by the names of a study, and the MiL runner's for them.
 CASE_FILTERS = {"off": "off", "paper": "fmu", "feedback": "feedback"}
@@ -319,14 +319,14 @@ def markdown_table(rows: Sequence[Mapping[str, Any]], keys: list[str]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """`python -m as_sim.case`: issue 10's target table as Markdown.
+    """`python -m as_mil.case`: issue 10's target table as Markdown.
 
     Returns:
         0; 2 for a bad command line; 130 interrupted.
     """
     import argparse
     import sys
-    p = argparse.ArgumentParser(prog="python -m as_sim.case", description=target_table.__doc__)
+    p = argparse.ArgumentParser(prog="python -m as_mil.case", description=target_table.__doc__)
     p.add_argument("--mass", default="150,200,250", help="kg, comma-separated")
     p.add_argument("--seed", default="1,2,3", help="comma-separated")
     args = p.parse_args(argv)
@@ -340,7 +340,7 @@ def main(argv: list[str] | None = None) -> int:
     except (MilError, ValueError) as error:
         p.error(str(error))
     except KeyboardInterrupt:
-        print("python -m as_sim.case: interrupted", file=sys.stderr)
+        print("python -m as_mil.case: interrupted", file=sys.stderr)
         return 130
     print(markdown_table(rows, ["filter", "mass_kg", *TARGETS, "flips_agree", "misses"]), end="")
     return 0
