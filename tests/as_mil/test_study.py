@@ -18,9 +18,11 @@ import sys
 import pytest
 import yaml
 
-from as_mil import study as study_module
 from as_mil.case import TARGETS, Case, run_case, target_measures
-from as_mil.study import SEARCH, StudyError, StudySpec, grid_values, yaml_float
+from as_mil.errors import StudyError
+from as_mil.study import executors
+from as_mil.study.results import yaml_float
+from as_mil.study.spec import SEARCH, StudySpec, grid_values
 from as_mil.study_cli import main
 from conftest import ROOT
 from daskharness import DaskCluster
@@ -236,7 +238,7 @@ def test_a_local_worker_killed_mid_study_costs_no_run(tmp_path):
     assert len(table) == 36 and all(r["status"] == "ok" for r in table)
 
 
-class _ThreadPool(study_module.LocalPool):
+class _ThreadPool(executors.LocalPool):
     """The local pool's bookkeeping on threads, where a test can make a run fail."""
 
     def __init__(self, workers: int):
@@ -253,7 +255,7 @@ class _ThreadPool(study_module.LocalPool):
 def test_a_run_that_kills_its_worker_each_time_fails_alone_and_the_rest_finish(
         tmp_path, monkeypatch, capsys):
     from concurrent.futures.process import BrokenProcessPool
-    real = study_module.run_task
+    real = executors.run_task
     crashes = []
 
     def task(case):
@@ -261,8 +263,8 @@ def test_a_run_that_kills_its_worker_each_time_fails_alone_and_the_rest_finish(
             crashes.append(case)
             raise BrokenProcessPool("a worker died")   # what the pool says then
         return real(case)
-    monkeypatch.setattr(study_module, "run_task", task)
-    monkeypatch.setattr(study_module, "LocalPool", _ThreadPool)
+    monkeypatch.setattr(executors, "run_task", task)
+    monkeypatch.setattr(executors, "LocalPool", _ThreadPool)
     assert main(["--out", str(tmp_path), *SMALL]) == 1
     err = capsys.readouterr().err
     assert "study: 1 of 6 runs failed" in err
@@ -275,14 +277,14 @@ def test_a_run_that_kills_its_worker_each_time_fails_alone_and_the_rest_finish(
 
 
 def test_a_failed_unfiltered_run_stops_the_study_naming_it(tmp_path, monkeypatch, capsys):
-    real = study_module.run_task
+    real = executors.run_task
 
     def task(case):
         if case.filter == "off" and case.mass == 150.0:
             return {"status": "failed", "error": "the model refused a step"}
         return real(case)
-    monkeypatch.setattr(study_module, "run_task", task)
-    monkeypatch.setattr(study_module, "LocalPool", _ThreadPool)
+    monkeypatch.setattr(executors, "run_task", task)
+    monkeypatch.setattr(executors, "LocalPool", _ThreadPool)
     assert main(["--out", str(tmp_path), *SMALL]) == 1
     err = capsys.readouterr().err
     assert err.startswith("study: the unfiltered runs failed, against which every run is "

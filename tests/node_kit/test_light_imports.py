@@ -32,7 +32,8 @@ def test_importing_the_analysis_cli_loads_no_ros_fmpy_or_plant():
     assert heavy_among(loaded_by("import devkit_analysis.cli")) == []
 
 
-@pytest.mark.parametrize("package", ["fmi_adapter", "as_sim", "path_filter"])
+@pytest.mark.parametrize("package", ["fmi_adapter", "as_sim", "path_filter", "as_mil",
+                                     "as_mil.study"])
 def test_a_package_import_loads_none_of_its_modules(package):
     modules = loaded_by(f"import {package}")
     assert heavy_among(modules) == []
@@ -43,6 +44,7 @@ def test_a_package_import_loads_none_of_its_modules(package):
     ("fmi_adapter", "FMIAdapter", "fmi_adapter.adapter"),
     ("as_sim", "Plant", "as_sim.plant"),
     ("path_filter", "PathFilter", "path_filter.reference"),
+    ("as_mil.study", "run_study", "as_mil.study.runner"),
 ])
 def test_an_exported_name_is_its_modules_own_on_first_use(package, name, home):
     modules_and_same = subprocess.run(

@@ -117,7 +117,7 @@ def _main(p: argparse.ArgumentParser, args: argparse.Namespace, argv: list[str] 
 
     from .calibrate import CalibrationSpec, calibrate
     from .errors import StudyError
-    from .study import check_dask_address
+    from .study.spec import check_dask_address
     known: dict[str, object] = {}
     if args.plant_params:
         try:

@@ -201,7 +201,7 @@ def make_pool(workers: int, dask: str | None) -> Any:
         CalibrationError: the Dask scheduler cannot be reached.
     """
     from .errors import StudyError
-    from .study import DaskPool, LocalPool
+    from .study.executors import DaskPool, LocalPool
     if dask is not None:
         try:
             return DaskPool(dask)

@@ -14,7 +14,7 @@ from .fit import MAX_HALF_WIDTH, FitResult
 from .measured import MeasuredRun
 from .mil import written_atomically
 from .replay import ModelSeries
-from .study import yaml_float
+from .study.results import yaml_float
 
 PLANT_YAML, REPORT_MD, PLOTS = "plant.yaml", "report.md", "plots"
 

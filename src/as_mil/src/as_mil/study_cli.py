@@ -27,7 +27,8 @@ from node_kit.argtypes import seed
 
 from .errors import StudyError
 from .mil_cli import Parser, add_pool_options, mass, number, run_command
-from .study import FILTERS, StudySpec, check_dask_address, grid_values, numbers, run_study
+from .study.runner import run_study
+from .study.spec import FILTERS, StudySpec, check_dask_address, grid_values, numbers
 
 SHOWN_FAILURES = 10  # failed runs listed on stderr (study.csv has them all)
 
