@@ -9,7 +9,7 @@ set(AS_MIL_SHARE "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_SHARE_DESTINATION}")
 # DevKitMiL.fmu: the model-in-the-loop, PathFilter.fmu (path_filter) into
 # DevKitPlant.fmu (as_sim) as config/devkit_system.ssd connects them, in
 # fmpy's FMU container (FMI 3.0); and the scenarios' command profiles as its
-# input files (profiles/<NAME>.csv). make_container.py imports as_mil.mil and
+# input files (profiles/<NAME>.csv). make_container.py imports as_mil.outputs and
 # fmi_adapter's system description: the packages' sources, as in the devel space.
 set(MIL_FMU "${AS_MIL_SHARE}/DevKitMiL.fmu")
 set(_mil_pythonpath "${CMAKE_CURRENT_SOURCE_DIR}/src")

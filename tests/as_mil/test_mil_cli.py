@@ -11,8 +11,8 @@ import subprocess
 
 import pytest
 
-from as_mil.mil import CSV_COLUMNS, written_atomically
 from as_mil.mil_cli import main
+from as_mil.outputs import CSV_COLUMNS, written_atomically
 from rosharness import drain, wait_for
 
 

@@ -8,7 +8,8 @@ import pytest
 
 from as_core.profiles import Profile, Segment, scenario
 from as_mil.errors import MilError
-from as_mil.mil import _ReferenceFilter, filter_values, run_mil
+from as_mil.filters import ReferenceFilter, filter_values
+from as_mil.mil import run_mil
 from as_sim import PlantParams
 from as_sim.plant import STATE_DTYPE
 from conftest import built_fmu
@@ -52,12 +53,12 @@ def test_the_feedback_fmu_in_the_loop_equals_the_reference_in_the_loop():
 
 def test_the_feedback_filter_gets_the_measured_motion_one_sample_late(monkeypatch):
     got = []
-    original = _ReferenceFilter.measure
+    original = ReferenceFilter.measure
 
     def measure(self, t, v, w):
         got.append((t, v, w))
         original(self, t, v, w)
-    monkeypatch.setattr(_ReferenceFilter, "measure", measure)
+    monkeypatch.setattr(ReferenceFilter, "measure", measure)
     run = run_mil(scenario("S_TURN"), PlantParams(m=200.0), "feedback-reference",
                   duration=2.0)
     s = run.state

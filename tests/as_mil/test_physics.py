@@ -14,7 +14,8 @@ import pytest
 
 from as_core.kinematics import caster_steady_state, wrap_angle
 from as_core.profiles import Profile, Segment, scenario
-from as_mil.mil import run_mil, summary
+from as_mil.mil import run_mil
+from as_mil.outputs import summary
 from as_sim import Plant, PlantParams
 from as_sim.plant import normal_forces
 

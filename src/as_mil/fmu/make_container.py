@@ -11,7 +11,7 @@ container's variables (the command in, the parameters that set a run up,
 what the engine driver and the ground truth report out). Any FMI 3.0
 importer runs it, ``fmpy simulate`` among them; with --profiles, the
 scenarios' command profiles are written there as its input files
-(as_mil.mil.write_profile_csv), one CSV per scenario.
+(as_mil.outputs.write_profile_csv), one CSV per scenario.
 
 fmpy's container steps its FMUs in lockstep at the system's step and moves
 the connections' values before each step, as FMISystem does for a chain
@@ -161,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if args.profiles:
         from as_core.profiles import SCENARIOS, scenario
-        from as_mil.mil import write_profile_csv
+        from as_mil.outputs import write_profile_csv
         os.makedirs(args.profiles, exist_ok=True)
         for name in SCENARIOS:
             write_profile_csv(scenario(name), os.path.join(args.profiles, f"{name}.csv"))

@@ -16,8 +16,8 @@
  *   plant step; filter doStep(t_k, h).
  * The vehicle steps as a PlantRun (plant_run.h), whose own generator draws
  * the micro-slip noise, as it does under as_sim.Plant.step and in
- * DevKitPlant.fmu. The Python side (as_mil.mil) loads and initialises the
- * FMU and reports what failed.
+ * DevKitPlant.fmu. The Python side (as_mil.mil, as_mil.filters) loads and
+ * initialises the FMU and reports what failed.
  */
 #ifndef AS_SIM_MIL_LOOP_H
 #define AS_SIM_MIL_LOOP_H

@@ -24,8 +24,10 @@ from as_sim.params import PlantParams
 from node_kit.argtypes import seed
 
 from .compliance import Oscillation, current_oscillation, decay, yaw_mode
-from .mil import FILTERS, MilRun, run_mil, write_json, written_atomically
+from .filters import FILTERS
+from .mil import MilRun, run_mil
 from .mil_cli import Parser, distinct_outputs, mass, output, plant_params, run_command
+from .outputs import write_json, written_atomically
 
 MODELS = ("rigid", "compliant")
 MOTORS = ("left", "right")

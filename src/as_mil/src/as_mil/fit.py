@@ -262,7 +262,7 @@ class Replayer:
         self.memory[key] = value
         if self.cache is None:
             return
-        from .mil import written_atomically
+        from .outputs import written_atomically
         with written_atomically(os.path.join(self.cache, key + ".npz")) as tmp, \
                 open(tmp, "wb") as f:
             np.savez(f, speed=value[0], current=value[1])

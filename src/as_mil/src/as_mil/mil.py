@@ -19,182 +19,32 @@ Without a filter or with the FMU the steps run in C (csrc/mil_loop.c, the
 FMU's own functions handed over by FMIAdapter), at a few hundred times real
 time; with the Python reference in Python. ``loop="python"`` runs the FMU in
 the Python loop too: the tests hold the two equal bit for bit.
+
+The filters are as_mil.filters'; what a run writes (its summary, CSV, JSON,
+plot) is as_mil.outputs'.
 """
 from __future__ import annotations
 
-import contextlib
-import errno
-import json
 import math
-import os
 import sys
-import tempfile
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from as_core.motion import flip_times
 from as_core.profiles import Profile
-from as_sim.params import CASTERS, PlantParams
-from as_sim.plant import STATE_DTYPE, MilFilter, MilFilterFailure, Plant
+from as_sim.params import PlantParams
+from as_sim.plant import STATE_DTYPE, MilFilterFailure, Plant
 
 from .errors import MilError
+from .filters import FMU_FILTERS, FmuFilter, NoFilter, make_filter
 
-# The filters of a run: none, the paper's (PathFilter.fmu with its defaults,
-# or the Python reference), the feedback filter (the same FMU or reference
-# with path_filter's config/feedback.yaml).
-FILTERS = ("off", "fmu", "feedback", "reference", "feedback-reference")
-FMU_FILTERS = ("fmu", "feedback")
-FEEDBACK_FILTERS = ("feedback", "feedback-reference")
 MEASURED_RATE = 100.0  # Hz: the DevKit's engine data, whose motor speeds give the measured motion
 SCHEDULES = ("mil", "launch")
 MAX_STEPS = 2_000_000  # a run records every step (~0.45 kB each): about 0.9 GB at most
 CHUNK = 5000           # steps per call of the C loop: the progress bar and Ctrl-C get a look in
-
-
-def filter_values(kind: str, overrides: Mapping[str, Any] | None = None) -> dict[str, float]:
-    """The Path Filter parameters of a run's filter: the FMU's defaults (the
-    paper's filter), the feedback settings for the feedback filter, and
-    `overrides` (a tuning) on top.
-
-    Raises:
-        MilError: an unknown parameter or a value its rules refuse (naming it).
-    """
-    from path_filter.parameters import (
-        BY_NAME,
-        PathFilterError,
-        check,
-        defaults,
-        estimator_code,
-        feedback_settings,
-    )
-    values: dict[str, float] = dict(defaults())
-    try:
-        if kind in FEEDBACK_FILTERS:
-            values.update(feedback_settings())
-        for name, value in (overrides or {}).items():
-            if name not in BY_NAME:
-                import difflib
-                close = difflib.get_close_matches(name, list(BY_NAME), n=3)
-                hint = f"; did you mean {', '.join(close)}?" if close else ""
-                raise PathFilterError(f"unknown Path Filter parameter {name!r}{hint}")
-            if name == "estimator":
-                values[name] = estimator_code(value)
-                continue
-            try:
-                values[name] = float(value)
-            except (TypeError, ValueError):
-                raise PathFilterError(f"parameter {name} = {value!r} is not a number") from None
-        check(values)
-    except PathFilterError as error:
-        raise MilError(f"filter {kind}: {error}") from None
-    return values
-
-
-class _NoFilter:
-    measured = False
-
-    def outputs(self, t: float, v: float, w: float) -> tuple[float, float]:
-        return v, w
-
-    def measure(self, t: float, v: float, w: float) -> None:
-        pass
-
-    def step(self, h: float) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-class _ReferenceFilter(_NoFilter):
-    def __init__(self, values: dict[str, float]):
-        from path_filter import PathFilter
-        from path_filter.parameters import MEASURED
-        self.filter = PathFilter(None, **values)
-        self.measured = values["estimator"] == MEASURED
-
-    def outputs(self, t: float, v: float, w: float) -> tuple[float, float]:
-        self.filter.set_inputs(v, w)
-        return self.filter.outputs()
-
-    def measure(self, t: float, v: float, w: float) -> None:
-        self.filter.set_measured(v, w)
-
-    def step(self, h: float) -> None:
-        self.filter.do_step(h)
-
-
-class _FmuFilter(_NoFilter):
-    def __init__(self, values: dict[str, float], h: float, fmu_path: str | None):
-        from fmi_adapter import FMIAdapter
-        from path_filter.parameters import MEASURED
-        if fmu_path is None:
-            from path_filter.paths import default_fmu_path
-            fmu_path = default_fmu_path()
-        self.adapter = FMIAdapter(fmu_path, h, interpolate_input=False, coalesce_steps=True)
-        try:
-            for name, value in values.items():
-                self.adapter.set_initial_value(name, int(value) if name == "estimator" else value)
-            self.adapter.exit_initialization_mode(0.0)
-        except BaseException:
-            self.adapter.close()
-            raise
-        self.measured = values["estimator"] == MEASURED
-
-    def outputs(self, t: float, v: float, w: float) -> tuple[float, float]:
-        # held inputs from t on; stepping to t applies them: outputs are g(x(t), u(t))
-        self.adapter.set_input_values(t, {"v_des": v, "w_des": w})
-        self.adapter.do_steps_until(t)
-        return self.adapter.get_output_value("v_fil"), self.adapter.get_output_value("w_fil")
-
-    def measure(self, t: float, v: float, w: float) -> None:
-        self.adapter.set_input_values(t, {"v_meas": v, "w_meas": w})
-
-    def hand_over(self, measured_every: int) -> MilFilter:
-        """The FMU for the C loop (the adapter steps it no more)."""
-        from fmi_adapter.master import hand_over_stepping
-        raw = hand_over_stepping(self.adapter)
-        vr = raw.value_references
-        mf = MilFilter()
-        mf.component, mf.set_real, mf.get_real, mf.do_step = \
-            raw.component, raw.set_real, raw.get_real, raw.do_step
-        mf.vr_command[:] = vr["v_des"], vr["w_des"]
-        mf.vr_output[:] = vr["v_fil"], vr["w_fil"]
-        mf.vr_measured[:] = vr["v_meas"], vr["w_meas"]
-        mf.measured_every = measured_every if self.measured else 0
-        mf.start_time = raw.start_time
-        return mf
-
-    def close(self) -> None:
-        self.adapter.close()
-
-
-def make_filter(kind: str, profile: Profile | RecordedCommand, h: float, fmu_path: str | None = None,
-                filter_params: Mapping[str, Any] | None = None) -> _NoFilter:
-    """The filter of a run (one of FILTERS), with `filter_params` on top of its settings.
-
-    Raises:
-        MilError: an unknown kind or parameter, or an FMU that is missing or
-            will not load or start.
-    """
-    if kind not in FILTERS:
-        raise MilError(f"unknown filter {kind!r}; use one of {', '.join(FILTERS)}")
-    if kind == "off":
-        return _NoFilter()
-    values = filter_values(kind, {"phi_hat_init": profile.filter_phi_init,
-                                  **(filter_params or {})})
-    if kind in ("reference", "feedback-reference"):
-        return _ReferenceFilter(values)
-    from fmi_adapter import FMIAdapterError
-    try:
-        return _FmuFilter(values, h, fmu_path)
-    except FMIAdapterError as error:
-        raise MilError(f"--filter {kind}: the Path Filter FMU cannot be used: {error}") \
-            from None
 
 
 @dataclass(frozen=True)
@@ -437,7 +287,7 @@ def run_mil(profile: Profile | RecordedCommand, params: PlantParams | None = Non
     bar = _Progress(n) if progress else None
     started = time.perf_counter()
     try:
-        if loop == "c" and (filter == "off" or isinstance(filt, _FmuFilter)):
+        if loop == "c" and (filter == "off" or isinstance(filt, FmuFilter)):
             _run_in_c(plant, filt, command, state, cmd, reported, every, bar, hold,
                       measured_now=bool(hold))
         else:
@@ -458,10 +308,10 @@ def run_mil(profile: Profile | RecordedCommand, params: PlantParams | None = Non
                       if isinstance(launch, LaunchSchedule) else 0.0})
 
 
-def _run_in_c(plant: Plant, filt: _NoFilter, command: np.ndarray, state: np.ndarray,
+def _run_in_c(plant: Plant, filt: NoFilter, command: np.ndarray, state: np.ndarray,
               cmd: np.ndarray, reported: np.ndarray, every: int, bar: _Progress | None,
               hold: int = 0, measured_now: bool = False) -> None:
-    mf = filt.hand_over(every) if isinstance(filt, _FmuFilter) else None
+    mf = filt.hand_over(every) if isinstance(filt, FmuFilter) else None
     if mf is not None:
         mf.hold_every, mf.measured_now = hold, int(measured_now)
     n = len(command)
@@ -471,7 +321,7 @@ def _run_in_c(plant: Plant, filt: _NoFilter, command: np.ndarray, state: np.ndar
             plant.run_steps(command[first:last], state[first:last], cmd[first:last], mf,
                             reported[first:last])
         except MilFilterFailure as failure:
-            assert isinstance(filt, _FmuFilter)
+            assert isinstance(filt, FmuFilter)
             log = "; ".join(filt.adapter.fmu_log()) or "the FMU logged nothing"
             t = (first + failure.done) * plant.params.h
             raise MilError(f"the Path Filter FMU failed at t = {t:.3f} s: {failure} ({log})") \
@@ -480,7 +330,7 @@ def _run_in_c(plant: Plant, filt: _NoFilter, command: np.ndarray, state: np.ndar
             bar.update(last)
 
 
-def _run_in_python(plant: Plant, filt: _NoFilter, command: np.ndarray, state: np.ndarray,
+def _run_in_python(plant: Plant, filt: NoFilter, command: np.ndarray, state: np.ndarray,
                    cmd: np.ndarray, reported: np.ndarray, every: int, h: float,
                    bar: _Progress | None) -> None:
     view = plant.view
@@ -546,162 +396,3 @@ class _Progress:
         if self.enabled and self.open_line:
             sys.stderr.write("\n")
             self.open_line = False
-
-
-# ----------------------------------------------------------------- summary
-
-def summary(run: MilRun) -> dict:
-    """The one-line facts of a run: did it turn, yaw reached, peak current, flips."""
-    s = run.state
-    h = run.params.h
-    yaw_des = float(np.sum(run.des[:, 1]) * h)
-    theta = float(s["theta"][-1])
-    omega = s["omega"]
-    moving = np.flatnonzero(np.abs(omega) > 0.05)
-    # the turns the run commanded: a run cut short before its profile's turn
-    # (--duration) has none, and did not "turn" by reaching 90 % of no yaw
-    turn_segments = [seg for seg in run.profile.segments
-                     if seg.w != 0.0 and seg.start < float(run.t[-1])]
-    breakaway = None
-    if turn_segments:
-        seg = turn_segments[0]
-        window = np.flatnonzero((run.t >= seg.start + run.extra.get("profile_start_s", 0.0))
-                                & (np.abs(omega) > 0.05))
-        breakaway = float(run.t[window[0]]) if window.size else None
-    current = np.abs(s["I"])
-    return {
-        "scenario": run.profile.name, "mass_kg": run.params.m, "filter": run.filter,
-        "seed": run.seed, "duration_s": round(float(run.t[-1]), 6),
-        # turned: 90 % of the commanded yaw (None where none was commanded)
-        "turned": bool(abs(theta) >= 0.9 * abs(yaw_des)) if turn_segments else None,
-        "yaw_desired_rad": round(yaw_des, 4), "yaw_reached_rad": round(theta, 4),
-        "yaw_ratio": round(theta / yaw_des, 4) if yaw_des else None,
-        "breakaway_s": breakaway,
-        "first_motion_s": float(run.t[moving[0]]) if moving.size else None,
-        "peak_current_A": [round(float(current[:, 0].max()), 3),
-                           round(float(current[:, 1].max()), 3)],
-        "peak_torque_Nm": round(float(np.abs(s["T"]).max()), 3),
-        "time_at_torque_limit_s": round(float(
-            np.any(np.abs(s["T"]) >= run.params.T_max - 1e-6, axis=1).sum() * h), 6),
-        "flip_times_s": dict(zip(CASTERS, flip_times(run.t, run.state["phi"]), strict=True)),
-        "final_caster_angles_rad": [round(float(a), 4) for a in s["phi"][-1]],
-        "real_time_factor": round(run.real_time_factor, 1),
-        "schedule": run.extra.get("schedule", "mil"),
-        "profile_start_s": run.extra.get("profile_start_s", 0.0),
-        "filter_params": run.extra.get("filter_params", {}),
-    }
-
-
-CSV_COLUMNS = ["t", "v_des", "w_des", "v_cmd", "w_cmd", "v", "w", "theta", "T_L", "T_R", "I_L",
-               "I_R", "phi_LF", "phi_RF", "phi_LB", "phi_RB", "mode_LF", "mode_RF", "mode_LB",
-               "mode_RB", "T_bore_sum"]
-
-
-def csv_rows(run: MilRun, every: float = 0.01) -> np.ndarray:
-    """The run in CSV_COLUMNS order, one row per `every` seconds."""
-    stride = max(1, round(every / run.params.h))
-    idx = np.arange(stride - 1, len(run.t), stride)
-    s = run.state[idx]
-    return np.column_stack([
-        run.t[idx], run.des[idx], run.cmd[idx], s["u"], s["omega"], s["theta"], s["T"], s["I"],
-        s["phi"], s["mode"], s["T_bore"].sum(axis=1)])
-
-
-@contextlib.contextmanager
-def written_atomically(path: str) -> Iterator[str]:
-    """A temporary path in `path`'s folder, renamed to `path` when the block
-    ends without an error and removed otherwise: an interrupted write never
-    leaves a partial file that looks complete. A symbolic link is written
-    through (its target replaced, the link kept).
-
-    Raises:
-        OSError: `path` names something other than a regular file (a device
-            such as /dev/full, a pipe): renaming onto it would replace it.
-    """
-    path = os.path.realpath(path)
-    if os.path.exists(path) and not os.path.isfile(path):
-        raise OSError(errno.EINVAL, "it is not a regular file; give a file name", path)
-    folder, name = os.path.split(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".part", dir=folder)
-    os.close(fd)
-    try:
-        yield tmp
-        # mkstemp makes it private (0600); the file gets what open() would give it
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
-def write_csv(run: MilRun, path: str) -> None:
-    """The run as CSV (CSV_COLUMNS, one row per 10 ms), written atomically."""
-    rows = csv_rows(run)
-    fmt = ["%.3f"] + ["%.9g"] * 15 + ["%d"] * 4 + ["%.9g"]
-    with written_atomically(path) as tmp:
-        np.savetxt(tmp, rows, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
-                   fmt=fmt)
-
-
-INPUT_COLUMNS = ["time", "v_des", "w_des", "v_cmd", "w_cmd"]
-
-
-def write_profile_csv(profile: Profile, path: str) -> None:
-    """The command profile as an FMI importer's input file (``fmpy simulate
-    --input-file``), written atomically: one row per knot (the importer
-    interpolates linearly between them, as the profile is), the command under
-    the names of the Path Filter's inputs and of the plant's, so that one file
-    drives DevKitMiL.fmu and DevKitPlant.fmu alike."""
-    with written_atomically(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
-        f.write(",".join(INPUT_COLUMNS) + "\n")
-        for t in profile.knots():
-            v, w = profile.command(t)
-            f.write(f"{t!r},{v!r},{w!r},{v!r},{w!r}\n")
-
-
-def write_json(data: Any, path: str) -> None:
-    """`data` as indented JSON, written atomically."""
-    with written_atomically(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
-        json.dump(data, f, indent=2)
-
-
-def plot(run: MilRun, path: str) -> None:
-    """The Fig. 6/7/10-style plot of the run, written atomically (format from the
-    extension): desired vs simulated motion on top, casters and torques below."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    s = run.state
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
-    ax = axes[0]
-    ax.plot(run.t, run.des[:, 0], "C0--", label="v desired")
-    ax.plot(run.t, s["u"], "C0", label="v simulated")
-    ax.plot(run.t, run.des[:, 1], "C1--", label="ω desired")
-    ax.plot(run.t, s["omega"], "C1", label="ω simulated")
-    if run.filter != "off":
-        ax.plot(run.t, run.cmd[:, 0], "C0:", label="v filtered")
-        ax.plot(run.t, run.cmd[:, 1], "C1:", label="ω filtered")
-    ax.set_ylabel("m/s, rad/s")
-    ax.legend(loc="upper right", fontsize=8, ncol=3)
-    ax.set_title(f"{run.profile.name}, {run.params.m:g} kg, filter {run.filter}, "
-                 f"seed {run.seed}")
-    for i, name in enumerate(CASTERS):
-        axes[1].plot(run.t, s["phi"][:, i], label=name)
-    axes[1].set_ylabel("caster angle, rad")
-    axes[1].legend(loc="upper right", fontsize=8, ncol=4)
-    axes[2].plot(run.t, s["T"][:, 0], label="T left")
-    axes[2].plot(run.t, s["T"][:, 1], label="T right")
-    axes[2].set_ylabel("wheel torque, N m")
-    axes[2].set_xlabel("t, s")
-    axes[2].legend(loc="upper right", fontsize=8)
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    try:
-        with written_atomically(path) as tmp:
-            fig.savefig(tmp, dpi=110, format=os.path.splitext(path)[1][1:] or "png")
-    finally:
-        plt.close(fig)

@@ -19,17 +19,9 @@ from as_sim.errors import AsSimError
 from as_sim.params import PlantParams, plant_spec
 from node_kit.argtypes import number, seed
 
-from .mil import (
-    FILTERS,
-    FMU_FILTERS,
-    SCHEDULES,
-    check_duration,
-    plot,
-    run_mil,
-    summary,
-    write_csv,
-    write_json,
-)
+from .filters import FILTERS, FMU_FILTERS
+from .mil import SCHEDULES, check_duration, run_mil
+from .outputs import plot, summary, write_csv, write_json
 
 EXIT_USAGE, EXIT_RUN, EXIT_INTERRUPTED = 2, 1, 130
 MIL_OUTPUTS = ("--csv", "--plot", "--json")
@@ -184,7 +176,7 @@ def _filter_params(p: argparse.ArgumentParser, args: argparse.Namespace) -> dict
     if values and args.filter == "off":
         p.error("argument --filter-set: --filter off has no parameters; choose a filter")
     if values:
-        from .mil import filter_values
+        from .filters import filter_values
         try:
             filter_values(args.filter, values)
         except AsSimError as error:

@@ -1,6 +1,6 @@
 """What a calibration writes: the calibrated plant as rosparam YAML, the
 report, and the plots of measured against model engine data per segment,
-before and after. Every file is written atomically (as_mil.mil)."""
+before and after. Every file is written atomically (as_mil.outputs)."""
 from __future__ import annotations
 
 import os
@@ -12,7 +12,7 @@ from as_sim.params import plant_spec
 
 from .fit import MAX_HALF_WIDTH, FitResult
 from .measured import MeasuredRun
-from .mil import written_atomically
+from .outputs import written_atomically
 from .replay import ModelSeries
 from .study.results import yaml_float
 

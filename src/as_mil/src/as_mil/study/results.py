@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..case import CASE_FILTERS, TARGETS, markdown_table, worst_of
-from ..mil import filter_values, written_atomically
+from ..filters import filter_values
+from ..outputs import written_atomically
 from .spec import Key, StudySpec, Task, point_key
 from .table import STUDY_CSV
 

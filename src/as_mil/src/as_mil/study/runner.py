@@ -11,7 +11,7 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from ..errors import StudyError
-from ..mil import written_atomically
+from ..outputs import written_atomically
 from . import executors
 from .plans import GridPlan, OptunaPlan, Plan
 from .results import Outcome, shown, write_summaries

@@ -20,7 +20,7 @@ from as_sim.errors import AsSimError
 
 from ..case import CASE_FILTERS, TARGETS, Case, target_failures, target_measures
 from ..errors import StudyError
-from ..mil import filter_values
+from ..filters import filter_values
 
 FILTERS = ("paper", "feedback")
 # Where --optimize searches each tunable parameter: (low, high, log scale).

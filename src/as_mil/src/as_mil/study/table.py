@@ -16,7 +16,7 @@ from typing import Any
 
 from ..case import TARGETS
 from ..errors import StudyError
-from ..mil import written_atomically
+from ..outputs import written_atomically
 from .spec import Key, key_of
 
 STUDY_CSV = "study.csv"
