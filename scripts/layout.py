@@ -73,7 +73,7 @@ def functions(path: Path) -> list[tuple[int, str]]:
     def visit(node: ast.AST, prefix: str) -> None:
         for child in ast.iter_child_nodes(node):
             if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                found.append((child.end_lineno - child.lineno + 1, prefix + child.name))
+                found.append(((child.end_lineno or child.lineno) - child.lineno + 1, prefix + child.name))
                 visit(child, prefix + child.name + ".")
             elif isinstance(child, ast.ClassDef):
                 visit(child, prefix + child.name + ".")
