@@ -15,23 +15,23 @@
 
        roslaunch's exit status is 0 however the run ended; for one that says
        whether the profile was played (1: a node died, 130: Ctrl-C):
-       scripts/run_launch.py with done-by manual_input (see the README) -->
+       scripts/run_launch.py with done-by manual_input (launch/README.md) -->
   <arg name="path_filter" default="true" doc="insert the Path Filter between /velDes and the engine driver: true (the paper's filter), feedback (the feedback filter, fed /measured_velocity) or false"/>
   <arg name="plant" default="sim" doc="sim: engine_sim_node (and path_filter_node); fmu: PathFilter.fmu and DevKitPlant.fmu connected in one fmi_adapter_node (as_mil/config/devkit_system.yaml)"/>
-  <arg name="mass" default="200" doc="vehicle mass, kg (150, 200, 250 or any the plant accepts)"/>
+  <arg name="mass" default="200" doc="vehicle mass, kg (150, 200, 250 or any the plant accepts: (0, 2000])"/>
   <arg name="input" default="profile" doc="manual-mode input: profile, joystick or keyboard"/>
   <arg name="profile" default="S_FIELD" doc="the profile played in input:=profile (S_FIELD, S_TURN, S_REV, S_BF)"/>
-  <arg name="record" default="true" doc="record /velDes, /velDesFil, /engine_data and the ground truth into bag_dir"/>
-  <arg name="bag_dir" default="$(dirname)/../bags/runs" doc="where the bags go (created when missing)"/>
+  <arg name="record" default="true" doc="record /velDes, /velDesFil, /engine_data, /measured_velocity and /sim_truth into bag_dir (true or false), the bag named by mass, filter (filter-on, filter-off, filter-feedback) and date"/>
+  <arg name="bag_dir" default="$(dirname)/../bags/runs" doc="where the bags go, an absolute path (created when missing)"/>
   <arg name="sim_speed" default="fast" doc="realtime, or fast: simulated time in lockstep, as fast as the nodes go (or at real_time_factor), the same bag on any machine at any load"/>
   <arg name="real_time_factor" default="0" doc="with sim_speed:=fast, simulated s per wall s at most (0: as fast as the nodes go); it changes how long a run takes, never what it records"/>
   <arg name="clock_period" default="0.01" doc="with sim_speed:=fast, the tick of simulated time, s: the commands' and engine data's period"/>
   <arg name="patience" default="10" doc="with sim_speed:=fast, wall s the clock waits for a node's part of a tick before it names the node and ends the run (status 1)"/>
-  <arg name="plant_step" default="" doc="plant:=fmu: the plant FMU's communication step, s (empty: 1 ms, the filter's)"/>
+  <arg name="plant_step" default="" doc="plant:=fmu: the plant FMU's communication step, s, a multiple of 1 ms (empty: 1 ms, the filter's)"/>
   <arg name="filter_params" default="" doc="a rosparam YAML of Path Filter parameters loaded last, on top of path_filter's config/devkit.yaml (and config/feedback.yaml with path_filter:=feedback): a tuning, such as the study's best.yaml"/>
   <arg name="seed" default="1" doc="seed of the simulated floor's micro-slip"/>
   <arg name="plant_params" default="" doc="a rosparam YAML of scalar plant parameters by name (as_sim.params: sigma_rel, mu_bore, ...), for either plant"/>
-  <arg name="compliance" default="0" doc="vehicle model: 0 rigid drive trains, 1 elastic (src/as_mil/doc/compliance.md)"/>
+  <arg name="compliance" default="0" doc="vehicle model: 0 rigid drive trains, 1 elastic (docs/compliance.md)"/>
   <arg name="load_transfer" default="0" doc="vehicle model: 0 static normal forces, 1 shifted by the body's acceleration"/>
   <arg name="device" default="/dev/input/js0" doc="joystick device for input:=joystick"/>
 
