@@ -33,6 +33,7 @@ def markdown_files(root: pathlib.Path = ROOT) -> list[pathlib.Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Check or rewrite the generated blocks; the exit status (0 up to date, 1 not)."""
     parser = argparse.ArgumentParser(prog="docs.py", description=__doc__.split("\n")[0])
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--check", action="store_true", help="say which files differ (default)")

@@ -2,7 +2,7 @@
 # file of its source space src/, where catkin_make looks for it. `make build`
 # configures it into build/ and devel/; a ROS user's plain `catkin_make` (and
 # `catkin_make install`) in the repository root does the same
-# (README.md, "Building with catkin_make").
+# (README.md, "Quick start").
 cmake_minimum_required(VERSION 3.14)
 project(activeshuttle_devkit_ws)
 

@@ -65,7 +65,7 @@ def test_a_missing_launch_prefix_program_is_shown_with_its_command(tmp_path):
 # A SIGINT that lands while the interpreter itself starts (importing its site
 # module, before the first line of any script runs) makes CPython print
 # "Fatal Python error: init_import_site" with a traceback of <frozen site>:
-# no code of ours has run yet that could catch it. Known and left (README).
+# no code of ours has run yet that could catch it. Known and left (launch/README.md).
 INTERPRETER_START = "Fatal Python error: init_import_site"
 
 

@@ -1,5 +1,5 @@
-"""catkin_make and catkin_make install, as a ROS user runs them (README,
-"Building with catkin_make"), into a workspace of their own under a temporary
+"""catkin_make and catkin_make install, as a ROS user runs them (README.md,
+"Quick start"), into a workspace of their own under a temporary
 folder: the install space holds the FMUs, add_fmu() works from it for a
 package that depends on fmi_adapter, and the nodes run from it."""
 from __future__ import annotations

@@ -56,17 +56,15 @@ def test_a_table_states_each_parameter_with_its_default_unit_range_and_meaning()
         '| `~frame_id` | `""` | a string |  |']
 
 
-def test_render_rewrites_the_blocks_and_nothing_else(tmp_path):
+def test_render_rewrites_the_blocks_and_nothing_else(tmp_path, monkeypatch):
     launch = tmp_path / "x.launch"
     launch.write_text('<launch><arg name="mass" default="200" doc="kg"/>'
                       '<arg name="tag" value="$(arg mass)"/><arg name="bag"/></launch>')
     text = ("# a node\n\nkept\n<!-- params: node_kit.doc:PROBE -->\nstale\n<!-- /params -->\n"
             "between\n<!-- launch-args: x.launch -->\n<!-- /launch-args -->\nend\n")
-    doc.PROBE = (Param("rate", 10.0, float, "Hz", doc="how often"),)  # type: ignore[attr-defined]
-    try:
-        new = doc.render(text, tmp_path)
-    finally:
-        del doc.PROBE  # type: ignore[attr-defined]
+    monkeypatch.setattr(doc, "PROBE", (Param("rate", 10.0, float, "Hz", doc="how often"),),
+                        raising=False)
+    new = doc.render(text, tmp_path)
     assert new == (
         "# a node\n\nkept\n<!-- params: node_kit.doc:PROBE -->\n"
         "| parameter | default | allowed | meaning |\n| --- | --- | --- | --- |\n"

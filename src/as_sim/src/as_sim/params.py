@@ -36,8 +36,8 @@ DRIVE_STIFFNESS = 500.0 # N m/rad at the wheel
 DRIVE_DAMPING = 0.5     # N m s/rad at the wheel
 # The engine driver's reported-current filter: half the 10 ms period of the
 # 100 Hz engine data, so that the first-order low-pass's equivalent noise
-# bandwidth 1/(4 tau_I) is the reports' Nyquist frequency, 50 Hz (README,
-# "engine_sim_node").
+# bandwidth 1/(4 tau_I) is the reports' Nyquist frequency, 50 Hz (as_sim's
+# README.md, "The plant's parameters").
 REPORTED_CURRENT_TAU = 0.005  # s
 Point = tuple[float, float]  # (x, y) in the AS frame, m
 

@@ -1,6 +1,7 @@
 """Tables for the READMEs, made from the code: one home for every fact.
 
-A README holds generated blocks between marker comments:
+A README holds generated blocks between marker comments, each a line of its
+own:
 
 * ``<!-- params: MODULE:NAME [MODULE:NAME ...] -->`` ... ``<!-- /params -->``:
   a node's private parameters, from the :class:`node_kit.params.Param` specs
@@ -27,10 +28,11 @@ from typing import Any
 
 from .params import Param
 
-BLOCK = re.compile(r"(?P<open><!-- (?P<kind>params|launch-args): (?P<refs>[^>]*?) -->\n)"
-                   r"(?P<body>.*?)(?P<close><!-- /(?P=kind) -->)", re.DOTALL)
+# Markers are lines of their own (a marker quoted in a sentence is text).
+BLOCK = re.compile(r"^(?P<open><!-- (?P<kind>params|launch-args): (?P<refs>[^>\n]*?) -->\n)"
+                   r"(?P<body>.*?)^(?P<close><!-- /(?P=kind) -->)$", re.DOTALL | re.MULTILINE)
 # an opening marker without its closing one, or the other way round
-MARKER = re.compile(r"<!-- /?(params|launch-args)(:[^>]*)? -->")
+MARKER = re.compile(r"^<!-- /?(params|launch-args)(:[^>\n]*)? -->$", re.MULTILINE)
 
 
 class DocError(ValueError):

@@ -2,7 +2,7 @@
 
 Same parameters, same order of operations (``eval`` then ``advance``) and the
 same caster maps (as_core.kinematics) as the FMU's model.c (design note §7);
-``estimator=1`` is the feedback variant (see model.c's header and the README).
+``estimator=1`` is the feedback variant (see model.c's header and docs/feedback_filter.md).
 """
 from __future__ import annotations
 
