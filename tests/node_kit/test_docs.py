@@ -143,6 +143,15 @@ def test_every_nodes_parameters_are_in_its_packages_readme():
                                 f"src/{package}/README.md (<!-- params: {ref} -->)")
 
 
+def test_every_parameter_engine_sim_node_knows_is_in_as_sims_readme():
+    # its own specs and every plant parameter (the list-valued ones in words)
+    from as_sim.engine_sim import TUPLE_PARAMS, known_param_names
+    text = text_of(ROOT / "src/as_sim/README.md")
+    shown = {spec.name for specs in doc.documented(text).values() for spec in specs}
+    assert set(known_param_names()) - set(TUPLE_PARAMS) <= shown
+    assert all(f"`{name}`" in text for name in TUPLE_PARAMS)
+
+
 def test_every_launch_files_arguments_are_in_a_readme():
     shown = {ref for path in MARKDOWN for block in doc.blocks(text_of(path))
              if block.kind == "launch-args" for ref in block.refs}
@@ -180,7 +189,8 @@ def code_blocks(text: str, language: str = "") -> list[str]:
 
 @pytest.mark.parametrize("path", MARKDOWN, ids=name)
 def test_the_rosrun_commands_name_nodes_of_the_package(path):
-    for package, node in re.findall(r"rosrun (\w+) (\w+)", text_of(path)):
+    # (the pattern starts with \b: a string that starts with "rosrun " marks a test ros)
+    for package, node in re.findall(r"\brosrun (\w+) (\w+)", text_of(path)):
         if package in PACKAGES:
             assert (ROOT / "src" / package / "nodes" / node).is_file(), \
                 f"{name(path)}: rosrun {package} {node}: no such node script"
