@@ -183,6 +183,21 @@ def test_the_links_point_at_files_of_the_repository(path):
         assert (path.parent / target).exists(), f"{name(path)}: {target} is not there"
 
 
+# a path of the repository named in a README's text or its examples (not a
+# pattern: no braces, stars or placeholders)
+REPO_PATH = re.compile(r"(?<![\w/.$-])(?:\$PWD/)?((?:src|launch|scripts|docs|bags/reference)/"
+                       r"[\w./-]*[\w/])")
+
+
+@pytest.mark.parametrize("path", MARKDOWN, ids=name)
+def test_the_paths_they_name_are_there(path):
+    for found in REPO_PATH.finditer(text_of(path)):
+        target, after = found[1], text_of(path)[found.end():found.end() + 1]
+        if after in "{<*":
+            continue
+        assert (ROOT / target).exists(), f"{name(path)} names {target}, which is not there"
+
+
 def code_blocks(text: str, language: str = "") -> list[str]:
     return re.findall(rf"```{language}[^\n]*\n(.*?)```", text, re.DOTALL)
 
