@@ -1,6 +1,6 @@
 """Issue 12: the compliant vehicle model (elastic drive trains) and the inertial
 load transfer, against the rigid baseline, the linearised model of
-src/as_mil/doc/compliance.md and hand calculations.
+docs/compliance.md and hand calculations.
 
 The rigid acceptance tests run for the compliant model too (test_physics.py,
 the `model` fixture); this file holds what is new."""

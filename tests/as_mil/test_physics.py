@@ -1,7 +1,7 @@
 """The vehicle model against the design note's acceptance criteria (§8) and
 hand-computed cases (§2.6, §4.4, §6), plus properties every run must keep,
 for the rigid model and for the compliant one (compliance = 1,
-src/as_mil/doc/compliance.md): every test takes the `model` fixture, whose
+docs/compliance.md): every test takes the `model` fixture, whose
 overrides every parameter set of the test carries. Where the compliant model
 differs on purpose (its drive mode rings), the test says so and asserts what
 the doc's §4 says instead."""

@@ -87,7 +87,7 @@ int plant_normal_forces_accelerated(const PlantParams *p, const double phi[N_CAS
                                     double a_x, double a_y, double F_N[N_SUPPORTS]) {
     /* Moment balance about the ground under the CoG: the inertial force
        -m a acts at the height z_G, so sum F_j x_j = m (g0 x_G - a_x z_G) and
-       likewise in y, while sum F_j = m g0 is unchanged (doc/compliance.md §3). */
+       likewise in y, while sum F_j = m g0 is unchanged (docs/compliance.md §3). */
     const double x_eff = p->x_G - a_x * p->z_G / p->g0;
     const double y_eff = p->y_G - a_y * p->z_G / p->g0;
     return normal_forces_for(p, phi, x_eff, y_eff, F_N);

@@ -7,7 +7,7 @@
  * driven wheels. PI engine driver with clamping anti-windup, torque limit at
  * the wheel, static normal forces of a plate on six springs.
  *
- * Two switches add what the rigid model leaves out (doc/compliance.md):
+ * Two switches add what the rigid model leaves out (docs/compliance.md):
  * compliance = 1 puts an elastic drive train (twist spring-damper between
  * the motor's inertia and the wheel's) into every drive, condensed into the
  * wheel's row of the same implicit step; load_transfer = 1 shifts the
@@ -37,7 +37,7 @@ typedef struct {
     double h;
     int pgs_sweeps;
     double pgs_tolerance;
-    /* appended: compliance (doc/compliance.md) */
+    /* appended: compliance (docs/compliance.md) */
     int compliance;                /* 0 rigid drive trains, 1 elastic */
     double J_motor;                /* reflected rotor inertia, part of J_w */
     double k_drive, c_drive;       /* drive-train twist stiffness, damping (at the wheel) */
@@ -61,7 +61,7 @@ typedef struct {
     double F_N[N_SUPPORTS];        /* normal forces L, R, LF, RF, LB, RB */
     double slip[2];                /* driven-wheel combined slip speed */
     int sweeps;                    /* PGS sweeps used */
-    /* appended: compliance (doc/compliance.md) */
+    /* appended: compliance (docs/compliance.md) */
     double Omega_m[2];             /* motor speeds, referred to the wheel (= Omega if rigid) */
     double twist[2];               /* drive-train twist motor - wheel, at the wheel */
     double T_drive[2];             /* torque the drive train passes to the wheel */
@@ -91,7 +91,7 @@ int plant_normal_forces(const PlantParams *p, const double phi[N_CASTERS],
 
 /* The same under the body acceleration (a_x, a_y) (body frame, at the CoG):
    the inertial force -m a at the CoG height z_G moves the effective CoG by
-   -a z_G / g0 (doc/compliance.md §3); the sum stays m g0. */
+   -a z_G / g0 (docs/compliance.md §3); the sum stays m g0. */
 int plant_normal_forces_accelerated(const PlantParams *p, const double phi[N_CASTERS],
                                     double a_x, double a_y, double F_N[N_SUPPORTS]);
 

@@ -1,4 +1,4 @@
-"""The elastic drive train's oscillation (doc/compliance.md): the linearised
+"""The elastic drive train's oscillation (docs/compliance.md): the linearised
 model that predicts it from the parameters, and the measurement of it in a
 run's motor currents.
 

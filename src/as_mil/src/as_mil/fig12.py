@@ -1,6 +1,6 @@
 """`fig12`: the paper's Fig. 12 from the model: the motor currents of a CW
 turn on the spot after driving forward (S_TURN), without and with the Path
-Filter, for the rigid model beside the compliant one (doc/compliance.md).
+Filter, for the rigid model beside the compliant one (docs/compliance.md).
 
 It prints, per model, the break-away peak, the current's oscillation after
 it (frequency and damping measured from its extrema, and as the linearised

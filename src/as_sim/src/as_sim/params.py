@@ -31,7 +31,7 @@ ParameterError = PlantParameterError
 CASTERS = ("LF", "RF", "LB", "RB")
 SUPPORTS = ("L", "R", "LF", "RF", "LB", "RB")
 CASTER_RANGE = 2.0  # m: a swivel axis further than this from the reference point is a typo
-# The elastic drive train's defaults, chosen in doc/compliance.md §2.4.
+# The elastic drive train's defaults, chosen in docs/compliance.md §2.4.
 DRIVE_STIFFNESS = 500.0 # N m/rad at the wheel
 DRIVE_DAMPING = 0.5     # N m s/rad at the wheel
 # The engine driver's reported-current filter: half the 10 ms period of the
@@ -116,7 +116,7 @@ class PlantParams:
     pgs_tolerance: float = _non_negative(1e-12, "N s", 1.0, "Gauss-Seidel tolerance")
     sigma_rel: float = _non_negative(1e-4, "", 0.1, "micro-slip noise (§3.5)")
     tau_xi: float = _positive(0.01, "s", 10.0, "micro-slip noise hold time")
-    # compliance and load transfer (doc/compliance.md); 0, 0 is the rigid model
+    # compliance and load transfer (docs/compliance.md); 0, 0 is the rigid model
     compliance: int = _p(0, "", 0, 1, kind=int,
                          doc="0 rigid drive trains (bit for bit the design note's model), "
                              "1 elastic: motor and wheel tied by k_drive, c_drive")
