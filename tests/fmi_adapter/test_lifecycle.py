@@ -4,6 +4,7 @@ counts that cannot be done."""
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -13,7 +14,13 @@ import pytest
 import rospy
 
 from conftest import built_fmu
-from fmi_adapter import AdapterStateError, FMIAdapter, FMIAdapterError, FMUFileError
+from fmi_adapter import (
+    AdapterStateError,
+    FMIAdapter,
+    FMIAdapterError,
+    FMUFileError,
+    VariableUsageError,
+)
 
 DELAY = {v: built_fmu("fmi_adapter", f"fmus/fmi{v}/TransportDelay.fmu") for v in (2, 3)}
 PENDULUM = {v: built_fmu("fmi_adapter", f"fmus/fmi{v}/DampedPendulum.fmu") for v in (2, 3)}
@@ -198,6 +205,40 @@ def test_step_sizes_ros_time_cannot_represent_are_refused(step, message, tmp_pat
     assert os.listdir(tmp_path) == []
 
 
+@pytest.mark.parametrize("step", [None, 0, 0.0, rospy.Duration(0)])
+def test_no_step_or_a_zero_step_is_the_fmus_default_step(step):
+    # The C++ adapter's contract (FMIAdapter.h: "If the step-size argument is
+    # zero, the default experiment step-size given in the FMU is used").
+    with FMIAdapter(DELAY[2], step) as a:
+        assert a.get_step_size() == rospy.Duration.from_sec(0.001)
+
+
+@pytest.mark.parametrize("attribute, problem", [
+    ("", "gives no DefaultExperiment stepSize"),
+    ('stepSize="0"', 'gives DefaultExperiment stepSize="0", which is not > 0'),
+])
+def test_a_zero_step_without_a_default_step_names_the_fmu_and_the_fix(attribute, problem,
+                                                                      tmp_path):
+    path = tmp_path / "NoStep.fmu"
+    with zipfile.ZipFile(DELAY[2]) as zin, zipfile.ZipFile(path, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'stepSize="0.001"', attribute.encode())
+            zout.writestr(item, data)
+    unpack = tmp_path / "unpack"
+    unpack.mkdir()
+    for step, given in ((rospy.Duration(0), r"step size rospy.Duration\[0\]"),
+                        (None, "no step size")):
+        with pytest.raises(FMIAdapterError,
+                           match=rf"^{given} means the FMU's default experiment step, but "
+                                 rf".*NoStep\.fmu {re.escape(problem)}: pass a step size > 0"):
+            FMIAdapter(str(path), step, tmp_path=str(unpack))
+    assert os.listdir(unpack) == []
+    with FMIAdapter(str(path), rospy.Duration.from_sec(0.002)) as a:  # the fix
+        assert a.get_step_size() == rospy.Duration.from_sec(0.002)
+
+
 def test_the_smallest_step_ros_time_has_is_accepted():
     with FMIAdapter(DELAY[2], 1e-9) as a:
         assert a.get_step_size() == rospy.Duration(0, 1)
@@ -249,14 +290,39 @@ def test_bad_constructor_arguments(kwargs, message, tmp_path):
     assert os.listdir(tmp_path) == []
 
 
-def test_samples_before_initialisation_are_refused():
-    # ROS time starts at exit_initialization_mode: a sample before it has no FMU time.
+def test_samples_before_initialisation_wait_for_the_start_as_in_the_cpp_adapter():
+    # The C++ adapter keeps samples by ROS time and takes them at
+    # exitInitializationMode: a sample set before it is a sample all the same.
+    # With d = 0 the output is x now.
     with FMIAdapter(DELAY[2], 0.001) as a:
-        with pytest.raises(AdapterStateError, match="set_input_value in initialization mode"):
-            a.set_input_value("x", T0, 1.0)
+        a.set_initial_value("d", 0.0)
+        a.set_input_value("x", at(1.0), 4.0)
+        a.exit_initialization_mode(T0)
+        a.do_steps_until(at(0.5))   # from x's start value 0 at T0 toward 4.0 at T0 + 1 s
+        assert a.get_output_value("y") == pytest.approx(2.0, abs=1e-9)
+    # A sample at or before the start replaces the start value there (C++:
+    # the FMU's value becomes a sample only when every sample is later).
+    with FMIAdapter(DELAY[2], 0.001) as a:
+        a.set_initial_value("d", 0.0)
+        a.set_initial_value("x", 100.0)
+        a.set_input_values(at(-1.0), {"x": 6.0})
+        a.set_input_value("x", at(1.0), 8.0)
+        a.exit_initialization_mode(T0)
+        assert a.get_output_value("y") == pytest.approx(100.0)  # the FMU's own, not stepped
+        a.do_steps_until(at(0.5))   # between (T0 - 1, 6) and (T0 + 1, 8)
+        assert a.get_output_value("y") == pytest.approx(7.5, abs=1e-9)
+    # The hot-path setter made before the start: its samples wait too, and an
+    # initial value set after it is still the value the input starts from.
+    with FMIAdapter(DELAY[2], 0.001) as a:
+        a.set_initial_value("d", 0.0)
         set_x = a.input_setter("x")
-        with pytest.raises(AdapterStateError, match="in initialization mode"):
-            set_x(T0, 1.0)
+        set_x(at(2.0), 6.0)
+        a.set_initial_value("x", 2.0)
+        a.exit_initialization_mode(T0)
+        a.do_steps_until(at(1.0))   # between (T0, 2) and (T0 + 2, 6)
+        assert a.get_output_value("y") == pytest.approx(4.0, abs=1e-9)
+        with pytest.raises(VariableUsageError, match="refused non-finite value nan"):
+            set_x(at(3.0), float("nan"))
 
 
 def test_the_lock_serialises_two_threads_on_one_adapter():

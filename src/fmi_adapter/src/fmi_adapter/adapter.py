@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import difflib
 import functools
+import logging
 import math
 import re
 import threading
@@ -39,11 +40,12 @@ from .errors import (
 )
 from .fmu_instance import BOOLEAN, REAL, FMUInstance
 from .input_series import InputSeries
-from .timebase import SAME_INSTANT, TimeLike, checked_step, nsec
+from .timebase import SAME_INSTANT, TimeLike, checked_step, nsec, seconds
 from .variables import Variable
 
 __all__ = ["FMIAdapter", "TimeLike", "SAME_INSTANT", "DEFAULT_MAX_STEPS"]
 
+LOG = logging.getLogger("fmi_adapter")
 _NON_ROS_CHARS = re.compile(r"[^A-Za-z0-9_]")
 # More steps than this in one do_steps_until is a mistake (a step far too
 # small for the span, a clock that jumped by hours), not a simulation: at a
@@ -51,6 +53,19 @@ _NON_ROS_CHARS = re.compile(r"[^A-Za-z0-9_]")
 DEFAULT_MAX_STEPS = 10_000_000
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _means_default_step(step_size: object) -> bool:
+    """Whether `step_size` asks for the FMU's default experiment step: None,
+    or a zero time (0, 0.0, rospy.Duration(0)), as in the C++ adapter."""
+    if step_size is None:
+        return True
+    if isinstance(step_size, bool):
+        return False  # refused as not a time by checked_step
+    try:
+        return seconds(step_size) == 0.0
+    except TypeError:
+        return False
 
 
 def _open_only(method: F) -> F:
@@ -72,8 +87,9 @@ class FMIAdapter:
     Args:
         fmu_path: the .fmu file.
         step_size: the communication step (rospy.Duration or seconds); None
-            or zero means the FMU's default experiment step. It must be a
-            whole number of nanoseconds, at least 1 ns (ROS time's resolution).
+            or zero (0, 0.0, rospy.Duration(0)) means the FMU's default
+            experiment step, as in the C++ adapter. It must be a whole number
+            of nanoseconds, at least 1 ns (ROS time's resolution).
         interpolate_input: between two input samples, interpolate linearly
             (True) or hold the earlier one (False). Integer and Boolean
             inputs are always held.
@@ -98,7 +114,9 @@ class FMIAdapter:
             platform (or one that cannot be loaded) or lacks the interface
             asked for.
         FMUCallError: the FMU failed to instantiate or to enter initialisation.
-        FMIAdapterError: no usable step size, tolerance or max_steps.
+        FMIAdapterError: no usable step size (a negative one; or none given,
+            or zero, and the FMU has no default experiment step), tolerance
+            or max_steps.
 
     A failed construction leaves nothing behind: the FMU is freed, its
     unpacking folder removed and the working directory as it was.
@@ -146,12 +164,17 @@ class FMIAdapter:
             raise FMIAdapterError(f"max_steps {max_steps!r} is invalid: it must be an integer >= 1")
         self._max_steps = max_steps
 
-        if step_size is None or (not isinstance(step_size, bool)
-                                 and isinstance(step_size, (int, float)) and step_size == 0):
+        if _means_default_step(step_size):
+            # The C++ adapter's contract: no step size, or ros::Duration(0),
+            # is the FMU's DefaultExperiment stepSize (its test
+            # ctorWithExplicitDefaultExperimentStepSize).
             default = self._default_step_seconds()
             if default is None:
-                raise FMIAdapterError(f"{self.fmu_path} gives no DefaultExperiment stepSize; "
-                                      "pass a step size")
+                given = "no step size" if step_size is None else f"step size {step_size!r}"
+                raise FMIAdapterError(
+                    f"{given} means the FMU's default experiment step, but {self.fmu_path} "
+                    f"{self._no_default_step()}: pass a step size > 0 (rospy.Duration or "
+                    "seconds)")
             self._step = checked_step(default, f"{self.fmu_path}: its DefaultExperiment stepSize",
                                       self._start_time)
         else:
@@ -168,8 +191,12 @@ class FMIAdapter:
         self._inputs: dict[str, InputSeries] = {}
         self._direct: set[str] = set()    # inputs a Lockstep connection drives, never sampled
         self._initial_values: dict[str, float | int | bool] = {}
+        # samples given in initialisation mode, (input, ROS time in ns, value):
+        # they get their FMU time at exit_initialization_mode
+        self._pending: list[tuple[str, int, float | int | bool]] = []
         self._in_initialization = False
         self._handed_over = False         # hand_over_stepping: the caller steps the FMU
+        self._warned_odd_step = False     # do_step's warning of a step the FMU cannot vary
         self._offset_ns = 0               # ROS time minus FMU time
         self._anchor = self._start_time   # FMU time = anchor + steps * step
         self._steps = 0
@@ -289,6 +316,13 @@ class FMIAdapter:
             return None
         step = float(experiment.stepSize)
         return step if step > 0 else None
+
+    def _no_default_step(self) -> str:
+        """What is wrong with the FMU's default experiment step (there is none to use)."""
+        experiment = self.model_description.defaultExperiment
+        if experiment is None or experiment.stepSize in (None, ""):
+            return "gives no DefaultExperiment stepSize"
+        return f"gives DefaultExperiment stepSize=\"{experiment.stepSize}\", which is not > 0"
 
     @_open_only
     def get_default_experiment_step(self) -> rospy.Duration:
@@ -433,7 +467,10 @@ class FMIAdapter:
 
         The value each input has now (its initial or start value) becomes its
         sample at the start time, as in the C++ adapter: a later sample is
-        interpolated from it.
+        interpolated from it. Samples given before (set_input_value in
+        initialisation mode) take their place in FMU time now; an input with
+        one at or before `ros_time` starts from that instead, as in the C++
+        adapter.
 
         Raises:
             AdapterStateError: when already initialised.
@@ -447,14 +484,31 @@ class FMIAdapter:
         self._in_initialization = False
         self._initialized = True
         self._offset_ns = offset_ns
+        self._place_pending(nsec(ros_time))
         self._instance.apply_inputs = self._apply_inputs_at
 
+    def _place_pending(self, start_ns: int) -> None:
+        """The input series at the start: each input's value there as its
+        sample at the start time, unless a sample given before the start is
+        at or before it (the C++ adapter's exitInitializationMode), and the
+        samples given before the start in FMU time."""
+        pending, self._pending = self._pending, []
+        early = {name for name, ns, _ in pending if ns <= start_ns}
+        # the inputs with samples: series made before the start (by
+        # input_setter) hold none yet, and their initial value may have been
+        # set since
+        for name in dict.fromkeys([*self._inputs, *(name for name, _, _ in pending)]):
+            series = self._inputs.get(name) or self._new_series(name)
+            series.initial = self._initial_values.get(name, self._variables[name].start_value())
+            if name not in early:
+                series.add(self._start_time, series.initial)
+        for name, ns, value in pending:
+            self._inputs[name].add(self._snap((ns - self._offset_ns) * 1e-9), value)
+        self._feed = None
+        self._inputs_set_at = None
+
     # ---------------------------------------------------------------- inputs
-    def _require_initialized(self, function: str) -> None:
-        if self._in_initialization:
-            raise AdapterStateError(f"{function} in initialization mode: samples are in ROS "
-                                    "time, which starts at exit_initialization_mode; use "
-                                    "set_initial_value before it")
+    def _require_samples(self, function: str) -> None:
         if self._handed_over:
             raise self._handed_over_error(function)
 
@@ -474,21 +528,30 @@ class FMIAdapter:
     @_open_only
     def set_input_value(self, name: str, time: TimeLike, value: Any) -> None:
         """Add a sample of input `name` at ROS `time` (may be in the future).
+        In initialisation mode too, as in the C++ adapter: ROS time has no
+        FMU time yet, so the sample takes its place at
+        exit_initialization_mode.
 
         Raises:
-            AdapterStateError: before exit_initialization_mode.
+            AdapterStateError: after hand_over_stepping.
             UnknownVariableError: no such variable.
             VariableUsageError: `name` is not an input, or `value` is one its
                 type cannot hold (NaN, 2.5 for a Boolean...); the last good
                 samples stay.
         """
-        self._require_initialized("set_input_value")
+        self._require_samples("set_input_value")
         value = self._checked_input(name, value)
+        if self._in_initialization:
+            self._pending.append((name, nsec(time), value))
+            return
         self._add_sample(name, self._sample_time(time), value)
 
     def _sample_time(self, time: TimeLike) -> float:
         """FMU time of a sample, snapped onto the step grid when it is there."""
-        t = self._to_fmu_time(time)
+        return self._snap(self._to_fmu_time(time))
+
+    def _snap(self, t: float) -> float:
+        """FMU time `t`, or the grid point within SAME_INSTANT of it."""
         k = round((t - self._anchor) / self._step)
         on_grid = self._anchor + k * self._step
         return on_grid if abs(t - on_grid) <= SAME_INSTANT else t
@@ -500,9 +563,13 @@ class FMIAdapter:
         Raises:
             as set_input_value.
         """
-        self._require_initialized("set_input_values")
-        t = self._sample_time(time)
+        self._require_samples("set_input_values")
         checked = [(name, self._checked_input(name, value)) for name, value in values.items()]
+        if self._in_initialization:
+            ns = nsec(time)
+            self._pending.extend((name, ns, value) for name, value in checked)
+            return
+        t = self._sample_time(time)
         for name, value in checked:
             self._add_sample(name, t, value)
 
@@ -515,8 +582,9 @@ class FMIAdapter:
         Raises:
             UnknownVariableError, VariableUsageError: a name that is not a Real input.
             (when called) VariableUsageError: a NaN or infinite value (no
-            sample is added); AdapterStateError: before initialisation or
-            after close().
+            sample is added); AdapterStateError: after close() or
+            hand_over_stepping. In initialisation mode the samples wait for
+            exit_initialization_mode, as set_input_value's.
         """
         for name in names:
             var = self._variable(name)
@@ -537,7 +605,12 @@ class FMIAdapter:
             with lock:
                 if self._closed:
                     raise self._closed_error("input_setter's function")
-                self._require_initialized("input_setter's function")
+                if self._in_initialization or self._handed_over:
+                    self._require_samples("input_setter's function")
+                    ns = nsec(time)
+                    self._pending.extend((name, ns, float(value))
+                                         for name, value in zip(names, values, strict=True))
+                    return
                 t = self._sample_time(time)
                 for s, value in zip(series, values, strict=True):
                     s.add(t, float(value))
@@ -612,15 +685,22 @@ class FMIAdapter:
         """The samples of input `name`, made on first use with the value it
         has at the start (its initial or start value) as its sample there:
         the C++ adapter stores that sample at exit_initialization_mode, and a
-        series made later must interpolate from it the same way."""
+        series made later must interpolate from it the same way. (Made in
+        initialisation mode, it gets that sample at the start:
+        _place_pending.)"""
         series = self._inputs.get(name)
         if series is None:
-            var = self._variables[name]
-            initial = self._initial_values.get(name, var.start_value())
-            series = InputSeries(initial, self.interpolate_input and var.kind == REAL)
-            series.add(self._start_time, initial)
-            self._inputs[name] = series
-            self._feed = None
+            series = self._new_series(name)
+            if not self._in_initialization:
+                series.add(self._start_time, series.initial)
+        return series
+
+    def _new_series(self, name: str) -> InputSeries:
+        var = self._variables[name]
+        series = InputSeries(self._initial_values.get(name, var.start_value()),
+                             self.interpolate_input and var.kind == REAL)
+        self._inputs[name] = series
+        self._feed = None
         return series
 
     def _add_sample(self, name: str, t: float, value: float | int | bool) -> None:
@@ -673,10 +753,15 @@ class FMIAdapter:
         Returns:
             The new simulation time (ROS time).
 
+        A `step` other than the step size goes to the FMU even when it
+        declares canHandleVariableCommunicationStepSize="false", as in the
+        C++ adapter (the FMU's own checks decide); that is logged once, as a
+        warning.
+
         Raises:
             StopTimeReached: the step would pass the stop time (when honoured).
             FMIAdapterError: the step is not a positive whole number of
-                nanoseconds, or the FMU cannot vary its step.
+                nanoseconds.
             FMUCallError: the FMU refused the step.
         """
         self._require_stepping("do_step")
@@ -684,9 +769,12 @@ class FMIAdapter:
             h = self._step
         else:
             h = checked_step(step, "do_step: step", self._fmu_time)
-            if abs(h - self._step) > 1e-12 and not self._can_vary_step():
-                raise FMIAdapterError(f"{self.fmu_path} cannot handle a variable communication "
-                                      f"step size; it steps by {self._step} s only")
+            if abs(h - self._step) > 1e-12 and not self._warned_odd_step \
+                    and not self._can_vary_step():
+                self._warned_odd_step = True
+                LOG.warning("%s declares canHandleVariableCommunicationStepSize=\"false\" but "
+                            "do_step was given %g s (its step size is %g s): passed on to it, "
+                            "as the C++ adapter does", self.fmu_path, h, self._step)
         self._step_once(h)
         self._apply_inputs_at(self._fmu_time)
         return self._simulation_time()
@@ -727,8 +815,10 @@ class FMIAdapter:
             stop time); False when `max_steps` ended it earlier.
 
         Raises:
-            FMIAdapterError: `time` is before the current simulation time, or
-                it would take more than the adapter's ``max_steps`` steps.
+            FMIAdapterError: `time` is more than half a step before the
+                current simulation time (less is the current communication
+                point, as in the C++ adapter: nothing is stepped), or it would
+                take more than the adapter's ``max_steps`` steps.
         """
         # The guard of _open_only, inline: this runs once per step in a node.
         with self._lock:
@@ -738,7 +828,10 @@ class FMIAdapter:
                 self._require_stepping("do_steps_until")
             target = (nsec(time) - self._offset_ns) * 1e-9  # as _to_fmu_time
             h, slack = self._step, self._slack
-            if target < self._fmu_time - slack:  # as is_after
+            # Within half a step behind, the time is the current communication
+            # point, as in the C++ adapter (its doStepsUntil rounds to the
+            # nearest point): nothing to step. Further back is a mistake.
+            if target < self._fmu_time - 0.5 * h:
                 raise FMIAdapterError(
                     f"do_steps_until: time {target:.9f} s (FMU time) is before the simulation time "
                     f"{self._fmu_time:.9f} s; the FMU cannot step backwards")

@@ -547,18 +547,19 @@ class FMISystem:
             stop time); False when `max_steps` ended it earlier.
 
         Raises:
-            FMIAdapterError: `time` before the system's time, too many steps,
-                or a component's step failed (FMUCallError, naming the FMU).
+            FMIAdapterError: `time` more than half a master step before the
+                system's time, too many steps, or a component's step failed
+                (FMUCallError, naming the FMU).
         """
         with self._lock:
             self._require_started("do_steps_until")
             base, now = self._base_ns, self._start_ns + self._ticks * self._base_ns
             target = nsec(time)
             slack = base // 1_000_000
-            if target < now - slack:
+            if target < now - base // 2:  # less: the current point, as FMIAdapter's
                 raise FMIAdapterError(f"do_steps_until: time {target * 1e-9:.9f} s is before the "
                                       f"system's time {now * 1e-9:.9f} s; it cannot step back")
-            n = (target - now + slack) // base
+            n = max(0, (target - now + slack) // base)
             reached = True
             if max_steps is None:
                 if n > DEFAULT_MAX_STEPS:
