@@ -28,6 +28,15 @@ foreach(model transport_delay pendulum selector)
       OUTPUT "${FMU_OUT}/fmi${version}/${name}.fmu")
   endforeach()
 endforeach()
+# The C++ adapter's own test FMU as its FMIAdapterTest.cpp knows it (x, y and
+# d = 2 s, a fixed 1 ms step): the TransportDelay model in another
+# configuration, for the conformance test of tests/fmi_adapter.
+add_fmu(TransportDelay_cpp_conformance
+  FMI_VERSION 2
+  MODEL_DIR "${CMAKE_CURRENT_SOURCE_DIR}/test_fmus/transport_delay"
+  CONFIG_DIR "${CMAKE_CURRENT_SOURCE_DIR}/test_fmus/transport_delay_cpp"
+  MODEL_DESCRIPTION "${CMAKE_CURRENT_SOURCE_DIR}/test_fmus/transport_delay_cpp/fmi2ModelDescription.xml"
+  OUTPUT "${FMU_OUT}/cpp_conformance/TransportDelay.fmu")
 
 catkin_install_python(PROGRAMS nodes/fmi_adapter_node
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -7,6 +7,12 @@
  */
 #include "model.h"
 
+/* The delay's start value; a configuration may set its own (the C++
+   adapter's test FMU delays by 2 s). */
+#ifndef DELAY_START
+#define DELAY_START 1.0
+#endif
+
 static void record(ModelInstance *m, double t, double x) {
     ModelData *d = &m->data;
     if (d->count > 0 && t <= d->history_t[d->head]) {
@@ -49,7 +55,7 @@ void model_set_start_values(ModelInstance *m) {
     ModelData *d = &m->data;
     d->r[VR_X] = 0.0;
     d->r[VR_Y] = 0.0;
-    d->r[VR_D] = 1.0;
+    d->r[VR_D] = DELAY_START;
     d->i[VR_STEPS - INTEGER_VR_OFFSET] = 0;
     d->b[VR_BYPASS - BOOLEAN_VR_OFFSET] = false;
     d->head = 0;
