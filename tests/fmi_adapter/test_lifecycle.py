@@ -321,6 +321,9 @@ def test_samples_before_initialisation_wait_for_the_start_as_in_the_cpp_adapter(
         a.exit_initialization_mode(T0)
         a.do_steps_until(at(1.0))   # between (T0, 2) and (T0 + 2, 6)
         assert a.get_output_value("y") == pytest.approx(4.0, abs=1e-9)
+        set_x(at(1.5), 9.0)         # and after the start it feeds the same input
+        a.do_steps_until(at(1.5))
+        assert a.get_output_value("y") == pytest.approx(9.0, abs=1e-9)
         with pytest.raises(VariableUsageError, match="refused non-finite value nan"):
             set_x(at(3.0), float("nan"))
 

@@ -498,7 +498,9 @@ class FMIAdapter:
         # input_setter) hold none yet, and their initial value may have been
         # set since
         for name in dict.fromkeys([*self._inputs, *(name for name, _, _ in pending)]):
-            series = self._inputs.get(name) or self._new_series(name)
+            series = self._inputs.get(name)
+            if series is None:  # (not `or`: a series without samples is falsy)
+                series = self._new_series(name)
             series.initial = self._initial_values.get(name, self._variables[name].start_value())
             if name not in early:
                 series.add(self._start_time, series.initial)
