@@ -8,15 +8,18 @@ catkin_package(CFG_EXTRAS fmu_build.cmake)
 include("${CATKIN_DEVEL_PREFIX}/share/${PROJECT_NAME}/cmake/fmu_build.cmake")
 
 # Example FMUs built from this package's own C sources: the C++ adapter's
-# TransportDelay, a DampedPendulum and a Selector (an Enumeration input, a
-# model that fails on purpose), in FMI 2.0 and 3.0. The tests and the
-# demo run them; they land in devel/share/fmi_adapter/fmus/fmi<2|3>/.
+# TransportDelay, a DampedPendulum, a Selector (an Enumeration input, a
+# model that fails on purpose) and Terminating (a model that asks to end the
+# simulation), in FMI 2.0 and 3.0. The tests and the demo run them; they
+# land in devel/share/fmi_adapter/fmus/fmi<2|3>/.
 set(FMU_OUT "${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_SHARE_DESTINATION}/fmus")
-foreach(model transport_delay pendulum selector)
+foreach(model transport_delay pendulum selector terminating)
   if(model STREQUAL transport_delay)
     set(name TransportDelay)
   elseif(model STREQUAL selector)
     set(name Selector)
+  elseif(model STREQUAL terminating)
+    set(name Terminating)
   else()
     set(name DampedPendulum)
   endif()

@@ -257,8 +257,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
     REQUIRE(c, fmi2DoStep);
-    return (fmi2Status)instance_do_step(INST(c), currentCommunicationPoint,
-                                        communicationStepSize);
+    ModelStatus s = instance_do_step(INST(c), currentCommunicationPoint, communicationStepSize);
+    /* FMI 2.0 (4.2.2): a slave that wants to end returns fmi2Discard, and says
+       why in fmi2GetBooleanStatus(fmi2Terminated). */
+    if (s < MODEL_DISCARD && INST(c)->ended) return fmi2Discard;
+    return (fmi2Status)s;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) { UNSUPPORTED(c); }
@@ -285,7 +288,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
     REQUIRE(c, fmi2GetBooleanStatus);
     NOT_NULL(c, fmi2GetBooleanStatus, value);
     if (s != fmi2Terminated) UNSUPPORTED(c);
-    *value = fmi2False;
+    *value = INST(c)->ended ? fmi2True : fmi2False;
     return fmi2OK;
 }
 

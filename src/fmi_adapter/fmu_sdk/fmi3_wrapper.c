@@ -578,8 +578,10 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint,
     fmi3Status s = (fmi3Status)instance_do_step(INST(c), currentCommunicationPoint,
                                                 communicationStepSize);
     *eventHandlingNeeded = fmi3False;
-    *terminateSimulation = fmi3False;
-    *earlyReturn = fmi3False;
+    *terminateSimulation = INST(c)->ended && s < fmi3Discard;
+    /* the step ended where the model ended the simulation, before its end */
+    *earlyReturn = *terminateSimulation &&
+                   INST(c)->m.time < currentCommunicationPoint + communicationStepSize;
     *lastSuccessfulTime = INST(c)->m.time;
     return s;
 }

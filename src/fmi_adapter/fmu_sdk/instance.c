@@ -28,6 +28,14 @@ void model_log(const ModelInstance *m, ModelStatus status, const char *category,
               message);
 }
 
+void model_end_simulation(ModelInstance *m, double time) {
+    Instance *c = (Instance *)m->wrapper;
+    if (!c || c->ended) return;
+    c->ended = true;
+    c->end_time = time;
+    model_log(m, MODEL_OK, "logStatusOK", "the model ends the simulation at t = %.17g", time);
+}
+
 bool model_check_parameter(const ModelInstance *m, bool ok, const char *name, double value,
                            const char *allowed) {
     if (!ok)
@@ -129,6 +137,7 @@ ModelStatus instance_terminate(Instance *c) {
 
 ModelStatus instance_reset(Instance *c) {
     c->mode = MODE_INSTANTIATED;
+    c->ended = false;
     c->m.time = c->m.start_time = 0.0;
     model_set_start_values(&c->m);
     c->dirty = true;
@@ -211,10 +220,15 @@ ModelStatus instance_do_step(Instance *c, double t, double h) {
        drifts from ours is told so rather than silently resynchronised. */
     if (fabs(t - c->m.time) > 1e-9 * fmax(1.0, fabs(c->m.time)))
         FAIL(c, "doStep starts at t = %.17g but the FMU is at t = %.17g", t, c->m.time);
+    /* An importer that steps on after the model asked to end is told so. */
+    if (c->ended)
+        FAIL(c, "doStep after the model ended the simulation at t = %.17g: terminate it",
+             c->end_time);
     evaluate(c);
     ModelStatus s = model_do_step(&c->m, h);
     if (s >= MODEL_DISCARD) return after_model(c, s);
-    c->m.time = t + h;
+    /* the step ends where the model ended the simulation, if it did */
+    c->m.time = c->ended ? fmin(fmax(c->end_time, t), t + h) : t + h;
     c->dirty = true;
     evaluate(c);
     return s;
@@ -307,6 +321,7 @@ ModelStatus instance_set_state(Instance *c, const void *state) {
     c->m.time = s->time;
     c->m.start_time = s->start_time;
     c->m.data = s->data;
+    c->ended = false; /* a state from before the end: the simulation goes on from there */
     c->dirty = true;
     return MODEL_OK;
 }

@@ -37,6 +37,8 @@ typedef struct Instance {
     bool co_simulation;
     Mode mode;
     bool dirty; /* inputs or states changed since the last model_calculate_values */
+    bool ended; /* the model asked to end the simulation (model_end_simulation) */
+    double end_time;
 } Instance;
 
 /* NULL (after logging why) for a wrong token or an interface the model lacks. */
@@ -63,6 +65,8 @@ ModelStatus instance_get_boolean(Instance *c, unsigned vr, bool *value);
 ModelStatus instance_set_boolean(Instance *c, unsigned vr, bool value);
 ModelStatus instance_no_such_variable(Instance *c, const char *type, unsigned vr);
 
+/* A step; MODEL_OK with c->ended set when the model ended the simulation in it
+   (at c->end_time, where c->m.time then is). */
 ModelStatus instance_do_step(Instance *c, double t, double h);
 
 /* Model exchange. */

@@ -54,6 +54,15 @@ void model_log(const ModelInstance *m, ModelStatus status, const char *category,
 bool model_check_parameter(const ModelInstance *m, bool ok, const char *name, double value,
                            const char *allowed);
 
+/* Implemented by the SDK: called from model_do_step, asks the importer to end
+   the simulation at `time` (from the step's start to its end): the step ends
+   there and the instance takes no more steps. FMI 2.0: fmi2DoStep returns
+   fmi2Discard, fmi2GetBooleanStatus(fmi2Terminated) says true and
+   fmi2GetRealStatus(fmi2LastSuccessfulTime) gives `time`; FMI 3.0: fmi3DoStep
+   says terminateSimulation, with earlyReturn and lastSuccessfulTime = `time`
+   when that is before the step's end. */
+void model_end_simulation(ModelInstance *m, double time);
+
 /* Implemented by each model. */
 void        model_set_start_values(ModelInstance *m);   /* instantiate and reset */
 ModelStatus model_exit_initialization(ModelInstance *m); /* check parameters, set states */
