@@ -4,7 +4,8 @@ The Python counterpart of Bosch's C++ ``fmi_adapter::FMIAdapter`` (ROS 1),
 with its functions in PEP 8 names and its times as ``rospy.Time`` and
 ``rospy.Duration`` (plain seconds are accepted too, for use without ROS).
 Beyond it: FMI 3.0, model exchange (integrated here with CVode), Integer and
-Boolean variables, and the FMU's stop time honoured on request.
+Boolean variables, the FMU's stop time honoured on request, and an FMU
+that asks to end the simulation stopped there (SimulationTerminated).
 
 Time: the adapter keeps an FMU time that starts at the FMU's start time and a
 fixed offset, set by ``exit_initialization_mode(ros_time)``, between it and
@@ -34,6 +35,7 @@ from . import fmu_file
 from .errors import (
     AdapterStateError,
     FMIAdapterError,
+    SimulationTerminated,
     StopTimeReached,
     UnknownVariableError,
     VariableUsageError,
@@ -202,6 +204,7 @@ class FMIAdapter:
         self._steps = 0
         self._fmu_time = self._start_time
         self.reached_stop_time = False
+        self._end_time: float | None = None  # FMU time at which the FMU asked to end
         self._feed: list | None = None    # per-kind functions feeding the inputs each step
         self._inputs_set_at: float | None = None  # FMU time the inputs were last set for
         self._output_readers: dict = {}
@@ -486,6 +489,8 @@ class FMIAdapter:
         self._offset_ns = offset_ns
         self._place_pending(nsec(ros_time))
         self._instance.apply_inputs = self._apply_inputs_at
+        if self._instance.terminated_by_fmu:  # model exchange: its first event update said so
+            self._end(self._start_time)
 
     def _place_pending(self, start_ns: int) -> None:
         """The input series at the start: each input's value there as its
@@ -513,6 +518,8 @@ class FMIAdapter:
     def _require_samples(self, function: str) -> None:
         if self._handed_over:
             raise self._handed_over_error(function)
+        if self._end_time is not None:
+            raise self._terminated_error()  # the samples would go nowhere
 
     def _handed_over_error(self, function: str) -> AdapterStateError:
         return AdapterStateError(f"{function}: the stepping of {self.fmu_path} was handed over "
@@ -536,6 +543,7 @@ class FMIAdapter:
 
         Raises:
             AdapterStateError: after hand_over_stepping.
+            SimulationTerminated: the FMU has ended the simulation.
             UnknownVariableError: no such variable.
             VariableUsageError: `name` is not an input, or `value` is one its
                 type cannot hold (NaN, 2.5 for a Boolean...); the last good
@@ -607,7 +615,7 @@ class FMIAdapter:
             with lock:
                 if self._closed:
                     raise self._closed_error("input_setter's function")
-                if self._in_initialization or self._handed_over:
+                if self._in_initialization or self._handed_over or self._end_time is not None:
                     self._require_samples("input_setter's function")
                     ns = nsec(time)
                     self._pending.extend((name, ns, float(value))
@@ -745,6 +753,34 @@ class FMIAdapter:
                                     "call exit_initialization_mode first")
         if self._handed_over:
             raise self._handed_over_error(function)
+        if self._end_time is not None:
+            raise self._terminated_error()
+
+    # ------------------------------------------- an FMU that ends the simulation
+    def _end(self, fmu_time: float) -> SimulationTerminated:
+        """The FMU asked to end the simulation at `fmu_time`: terminate it (FMI
+        asks that of the importer), keep the adapter's time there; the error
+        saying so, for the caller to raise."""
+        self._fmu_time = self._anchor = fmu_time
+        self._steps = 0
+        self._end_time = fmu_time
+        self._instance.terminate()
+        return self._terminated_error()
+
+    def _terminated_error(self) -> SimulationTerminated:
+        assert self._end_time is not None
+        return SimulationTerminated(self.fmu_path, self._end_time,
+                                    self._offset_ns + int(round(self._end_time * 1e9)),
+                                    self._instance.instance_name)
+
+    @property
+    def terminated_at(self) -> rospy.Time | None:
+        """The ROS time at which the FMU asked to end the simulation (it was
+        terminated there and steps no more: SimulationTerminated), or None
+        while it runs."""
+        if self._end_time is None:
+            return None
+        return rospy.Time(nsecs=self._offset_ns + int(round(self._end_time * 1e9)))
 
     @_open_only
     def do_step(self, step: TimeLike | None = None) -> rospy.Time:
@@ -762,6 +798,9 @@ class FMIAdapter:
 
         Raises:
             StopTimeReached: the step would pass the stop time (when honoured).
+            SimulationTerminated: the FMU asked to end the simulation in this
+                step (the time is where it ended: get_simulation_time) or
+                before it.
             FMIAdapterError: the step is not a positive whole number of
                 nanoseconds.
             FMUCallError: the FMU refused the step.
@@ -788,7 +827,10 @@ class FMIAdapter:
             raise StopTimeReached(f"{self.fmu_path}: a step to t = {t + h:.9g} s would pass "
                                   f"the stop time {self._stop_time:g} s")
         self._apply_inputs_at(t)
-        self._instance.do_step(t, h)
+        try:
+            self._instance.do_step(t, h)
+        except SimulationTerminated as ended:
+            raise self._end(ended.fmu_time) from None
         if h == self._step:
             self._steps += 1
             self._fmu_time = self._anchor + self._steps * h
@@ -817,6 +859,9 @@ class FMIAdapter:
             stop time); False when `max_steps` ended it earlier.
 
         Raises:
+            SimulationTerminated: the FMU asked to end the simulation in one
+                of the steps (the time is where it ended: get_simulation_time)
+                or before this call.
             FMIAdapterError: `time` is more than half a step before the
                 current simulation time (less is the current communication
                 point, as in the C++ adapter: nothing is stepped), or it would
@@ -826,7 +871,7 @@ class FMIAdapter:
         with self._lock:
             if self._closed:
                 raise self._closed_error("do_steps_until")
-            if self._in_initialization or self._handed_over:
+            if self._in_initialization or self._handed_over or self._end_time is not None:
                 self._require_stepping("do_steps_until")
             target = (nsec(time) - self._offset_ns) * 1e-9  # as _to_fmu_time
             h, slack = self._step, self._slack
@@ -857,19 +902,23 @@ class FMIAdapter:
                 # exactly max_steps more steps fit below this limit
                 limit = self._anchor + (self._steps + max_steps + 0.5) * h
                 reached = stopped = False
-            if self._coalesce:
-                self._coalesced_steps_until(limit)
-            else:
-                # _step_once inlined for whole steps: limit is at or before the
-                # stop limit, so no step here can pass the stop time.
-                apply, do_step, anchor = self._apply_inputs_at, self._instance.do_step, self._anchor
-                steps, t = self._steps, self._fmu_time
-                while t + h <= limit:
-                    apply(t)
-                    do_step(t, h)
-                    steps += 1
-                    t = anchor + steps * h
-                    self._steps, self._fmu_time = steps, t  # as far as it got, if the next fails
+            try:
+                if self._coalesce:
+                    self._coalesced_steps_until(limit)
+                else:
+                    # _step_once inlined for whole steps: limit is at or before
+                    # the stop limit, so no step here can pass the stop time.
+                    apply, do_step = self._apply_inputs_at, self._instance.do_step
+                    anchor, steps, t = self._anchor, self._steps, self._fmu_time
+                    while t + h <= limit:
+                        apply(t)
+                        do_step(t, h)
+                        steps += 1
+                        t = anchor + steps * h
+                        self._steps, self._fmu_time = steps, t  # as far as it got
+            except SimulationTerminated as ended:
+                # the FMU's end, not an error of it: no inputs are set any more
+                raise self._end(ended.fmu_time) from None
             # Outputs with direct feedthrough then show g(x(t), u(t)) at the time reached.
             self._apply_inputs_at(self._fmu_time)
             if stopped:

@@ -72,5 +72,36 @@ class StopTimeReached(FMIAdapterError):
     """A step past the FMU's stop time, when the adapter was asked to honour it."""
 
 
+class SimulationTerminated(AdapterStateError):
+    """The FMU asked to end the simulation: FMI 2.0's fmi2DoStep returned
+    fmi2Discard with fmi2GetBooleanStatus(fmi2Terminated) true, FMI 3.0's
+    fmi3DoStep said terminateSimulation (or, in model exchange, the event
+    update or the integrator step did). The FMU was terminated there
+    (fmi2Terminate/fmi3Terminate, as FMI asks of the importer) and steps no
+    more; its values stay readable until close(). Every later step and
+    sample is refused with this error. A call the adapter's state no longer
+    allows, hence an AdapterStateError.
+
+    Attributes:
+        fmu_path: the FMU file.
+        fmu_time: the FMU's time at its end (s), its last successful time.
+        ros_time_ns: that time as ROS time in ns (None where it is unknown).
+        instance: the FMI instance name.
+        component: the component of a system whose FMU it is, or None.
+    """
+
+    def __init__(self, fmu_path: str, fmu_time: float, ros_time_ns: int | None = None,
+                 instance: str | None = None, component: str | None = None):
+        who = f"component {component!r} ({fmu_path})" if component else fmu_path
+        ros = f" (ROS time {ros_time_ns * 1e-9:.3f} s)" if ros_time_ns is not None else ""
+        super().__init__(f"{who} asked to end the simulation at t = {fmu_time:.9g} s{ros} and "
+                         "was terminated there: it steps no more")
+        self.fmu_path = fmu_path
+        self.fmu_time = fmu_time
+        self.ros_time_ns = ros_time_ns
+        self.instance = instance
+        self.component = component
+
+
 class FMUValidationWarning(UserWarning):
     """The model description fails fmpy's strict schema validation but can run."""

@@ -49,7 +49,7 @@ from fmpy.fmi2 import (
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from . import fmu_file
-from .errors import FMUCallError, FMUFileError
+from .errors import FMUCallError, FMUFileError, SimulationTerminated
 
 LOG = logging.getLogger("fmi_adapter.fmu")
 
@@ -118,6 +118,8 @@ def value_type(fmi3: bool, type_name: str) -> ValueType | None:
 _LOG_LEVEL = {0: logging.DEBUG, 1: logging.WARNING, 2: logging.WARNING, 3: logging.ERROR,
               4: logging.CRITICAL}
 _FAILED = 2  # fmi2Discard/fmi3Discard and worse
+_DISCARD = 2
+_FMI2_LAST_SUCCESSFUL_TIME, _FMI2_TERMINATED = 2, 3  # of fmi2StatusKind
 
 
 def _without_unzip_dir(message: str, unzip_dir: str) -> str:
@@ -195,10 +197,17 @@ class FMUInstance:
                 self._step_refs = [byref(f) for f in self._step_flags]
             else:
                 self._raw_do_step.argtypes = [c_void_p, c_double, c_double, c_int]
+                for name, value_type in (("fmi2GetBooleanStatus", c_int),
+                                         ("fmi2GetRealStatus", c_double)):
+                    getattr(dll, name).argtypes = [c_void_p, c_int, POINTER(value_type)]
+                    getattr(dll, name).restype = c_int
             self._raw_do_step.restype = c_int
         self.solver: Any = None  # CVodeSolver of a Model Exchange FMU, once initialised
         self.next_event_time: float | None = None
+        #: the FMU asked to end the simulation (its step or event raised
+        #: SimulationTerminated, or, at initialisation, the event update said so)
         self.terminated_by_fmu = False
+        self._terminated = False  # fmi2Terminate/fmi3Terminate called
         self.do_step = self._make_do_step()
 
     # -------------------------------------------------------------- logging
@@ -282,9 +291,21 @@ class FMUInstance:
             self._call("enterContinuousTimeMode", self.fmu.enterContinuousTimeMode)
             self._make_solver(start_time, step_size, tolerance)
 
+    def terminate(self) -> None:
+        """fmi2Terminate/fmi3Terminate, once: for an FMU that asked to end the
+        simulation (FMI: the importer then terminates it). Its values stay
+        readable (FMI allows the get functions in the terminated state)."""
+        if not self._terminated:
+            self._terminated = True
+            try:
+                self.fmu.terminate()
+            except Exception as error:
+                LOG.warning("%s: terminating it failed: %s", self.opened.path, error)
+
     def terminate_and_free(self, initialized: bool = True) -> None:
-        """Terminate (only an initialised FMU may be) and free the instance."""
-        if initialized:
+        """Terminate (only an initialised FMU may be, and only once) and free the instance."""
+        if initialized and not self._terminated:
+            self._terminated = True
             try:
                 self.fmu.terminate()
             except Exception:
@@ -306,16 +327,50 @@ class FMUInstance:
 
             def do_step(t: float, h: float) -> None:
                 status = raw(component, t, h, True, *refs)
+                # terminateSimulation: the FMU asks to end, at lastSuccessfulTime
+                # when it returned early (FMI 3.0, fmi3DoStep)
+                if flags[1].value and status <= _DISCARD:
+                    self._ended(flags[3].value if flags[2].value else t + h)
                 if status >= _FAILED:
                     fail("fmi3DoStep", status)
-                if flags[1].value:
-                    self.terminated_by_fmu = True
         else:
             def do_step(t: float, h: float) -> None:
                 status = raw(component, t, h, 1)
                 if status >= _FAILED:
+                    if status == _DISCARD:
+                        self._fmi2_ended()
                     fail("fmi2DoStep", status)
         return do_step
+
+    def _ended(self, fmu_time: float):
+        """The FMU asked to end the simulation at `fmu_time`.
+
+        Raises:
+            SimulationTerminated: always (naming the FMU, without ROS time:
+                the adapter adds it).
+        """
+        self.terminated_by_fmu = True
+        raise SimulationTerminated(self.opened.path, fmu_time, instance=self.instance_name)
+
+    def _fmi2_ended(self) -> None:
+        """After fmi2DoStep returned fmi2Discard: whether the FMU wants to end
+        (fmi2GetBooleanStatus(fmi2Terminated), FMI 2.0 section 4.2.3), at its
+        fmi2LastSuccessfulTime. A plain discard (a step to retry smaller,
+        which the adapter does not do) returns, to be reported as the failure it is.
+
+        Raises:
+            SimulationTerminated: the FMU asked to end.
+            FMUCallError: it did, but cannot say when.
+        """
+        dll, terminated, last = self.fmu.dll, c_int(), c_double()
+        if dll.fmi2GetBooleanStatus(self.component, _FMI2_TERMINATED, byref(terminated)) != 0 \
+                or not terminated.value:
+            return
+        status = dll.fmi2GetRealStatus(self.component, _FMI2_LAST_SUCCESSFUL_TIME, byref(last))
+        if status != 0:
+            self.fail("fmi2GetRealStatus(fmi2LastSuccessfulTime) of an FMU that asked to end "
+                      "the simulation", status)
+        self._ended(last.value)
 
     def access(self, vtype: ValueType) -> ValueAccess:
         """The raw getter and setter of values of `vtype` (made once per FMI function pair)."""
@@ -419,7 +474,7 @@ class FMUInstance:
         for _ in range(1000):
             info = self._call("event update", update)
             needed, terminate, _, _, time_defined, next_time = info
-            if terminate:
+            if terminate:  # the integration raises SimulationTerminated there
                 self.terminated_by_fmu = True
             if not needed:
                 self.next_event_time = next_time if time_defined else None
@@ -464,3 +519,5 @@ class FMUInstance:
                 fmu.enterContinuousTimeMode()
                 self.solver.reset(t_reached)
             t = t_reached
+            if self.terminated_by_fmu:  # asked at this step or at its events: it ends here
+                self._ended(t)

@@ -18,7 +18,13 @@ from ctypes import c_void_p, cast
 from dataclasses import dataclass
 
 from .adapter import FMIAdapter
-from .errors import AdapterStateError, FMIAdapterError, StopTimeReached, VariableUsageError
+from .errors import (
+    AdapterStateError,
+    FMIAdapterError,
+    SimulationTerminated,
+    StopTimeReached,
+    VariableUsageError,
+)
 from .fmu_instance import REAL
 from .variables import carries
 
@@ -50,6 +56,7 @@ def lockstep(adapter: FMIAdapter) -> Lockstep:
 
     Raises:
         AdapterStateError: in initialisation mode or after close().
+        SimulationTerminated: the FMU has ended the simulation.
     """
     with adapter._lock:
         if adapter._closed:
@@ -74,7 +81,9 @@ class Lockstep:
             with direct feedthrough).
         step: ``step()`` makes one step at the step size, the samples taken
             at its start (do_step without the checks and the rospy.Time).
-            Raises StopTimeReached (when honoured) or FMUCallError.
+            Raises StopTimeReached (when honoured), SimulationTerminated
+            (the FMU asked to end: the adapter is stopped there, as by
+            do_step) or FMUCallError.
     """
 
     def __init__(self, adapter: FMIAdapter):
@@ -92,7 +101,10 @@ class Lockstep:
                 raise StopTimeReached(f"{a.fmu_path}: a step to t = {t + h:.9g} s would pass "
                                       f"the stop time {a._stop_time:g} s")
             apply_at(t)
-            do_step(t, h)
+            try:
+                do_step(t, h)
+            except SimulationTerminated as ended:
+                raise a._end(ended.fmu_time) from None
             a._steps += 1
             a._fmu_time = a._anchor + a._steps * h
         self.apply_inputs = apply_inputs
@@ -161,6 +173,7 @@ def hand_over_stepping(adapter: FMIAdapter) -> RawStepping:
     Raises:
         AdapterStateError: before exit_initialization_mode, handed over
             already, or after close().
+        SimulationTerminated: the FMU has ended the simulation.
         FMIAdapterError: the FMU is not FMI 2.0 co-simulation.
     """
     with adapter._lock:  # as every public call of the adapter: close() waits for it
@@ -175,6 +188,8 @@ def _hand_over(a: FMIAdapter) -> RawStepping:
                                 "exit_initialization_mode first")
     if a._handed_over:
         raise a._handed_over_error("hand_over_stepping")
+    if a._end_time is not None:
+        raise a._terminated_error()
     instance = a._instance
     if instance.fmi3 or instance.model_exchange:
         raise FMIAdapterError(f"hand_over_stepping needs an FMI 2.0 co-simulation FMU; "

@@ -56,6 +56,7 @@ from .errors import (
     AdapterStateError,
     FMIAdapterError,
     FMUCallError,
+    SimulationTerminated,
     StopTimeReached,
     UnknownVariableError,
     VariableUsageError,
@@ -140,6 +141,8 @@ class FMISystem:
         self._closed = False
         self._members: dict[str, _Member] = {}
         self.reached_stop_time = False
+        #: a component's FMU asked to end the simulation: the system steps no more
+        self.terminated: SimulationTerminated | None = None
         try:
             for c in description.components:
                 self._members[c.name] = self._load(c, description, interpolate_input, tmp_path,
@@ -547,6 +550,9 @@ class FMISystem:
             stop time); False when `max_steps` ended it earlier.
 
         Raises:
+            SimulationTerminated: a component's FMU asked to end the
+                simulation (in this call or before it): the system steps no
+                more, its time stays at the last whole master step.
             FMIAdapterError: `time` more than half a master step before the
                 system's time, too many steps, or a component's step failed
                 (FMUCallError, naming the FMU).
@@ -573,6 +579,8 @@ class FMISystem:
                 n, reached = max_steps, False
             if self.reached_stop_time:
                 return True
+            if self.terminated is not None:
+                raise self._terminated_again()
             tick_calls, ticks = self._tick_calls, self._ticks
             with self._holding("do_steps_until"):
                 try:
@@ -594,9 +602,29 @@ class FMISystem:
                 except StopTimeReached:
                     self.reached_stop_time = True
                     return True
+                except SimulationTerminated as ended:
+                    # the others cannot step on without it: the system ends there
+                    self.terminated = self._of_terminated(ended)
+                    raise self._terminated_again() from None
                 except FMUCallError as error:
                     raise self._of_component(error) from error
             return reached
+
+    def _of_terminated(self, ended: SimulationTerminated) -> SimulationTerminated:
+        """`ended` naming the component whose FMU asked to end (by instance
+        name), unless the system names no components (one FMU as a node)."""
+        prefix = self._options[4]
+        component = next((name for name in self._members if ended.instance == prefix + name),
+                         None) if self._named else None
+        return SimulationTerminated(ended.fmu_path, ended.fmu_time, ended.ros_time_ns,
+                                    ended.instance, component)
+
+    def _terminated_again(self) -> SimulationTerminated:
+        """A new error for each call (one raised twice would grow its traceback)."""
+        e = self.terminated
+        assert e is not None
+        return SimulationTerminated(e.fmu_path, e.fmu_time, e.ros_time_ns, e.instance,
+                                    e.component)
 
     def _of_component(self, error: FMUCallError) -> FMUCallError:
         """`error` naming the component whose FMU failed (by its instance name:
