@@ -39,7 +39,15 @@ no topic (one warning names them). An input its variable cannot hold (NaN,
 a value outside its type, its min/max or an Enumeration's items) is refused
 with a warning before it reaches the FMU, and the last good value holds. An
 FMU that fails a step or a set of its inputs is in its error state: that is
-reported once (FATAL) and the node ends with exit status 1. When ROS time is
+reported once (FATAL) and the node ends with exit status 1. An FMU that asks
+to end the simulation (fmi2Terminate requested, terminateSimulation in FMI
+3.0; in a system, any component's) is no failure: the node says so once (a
+warning naming the FMU, or the component, and the time), publishes the
+outputs at that time and then steps no more and publishes nothing new (a
+subscriber sees the model has stopped, not a frozen signal that looks
+alive), and drops its inputs; it stays up, so that a launch and its other
+nodes go on. As clock master, time ends with the last period the FMUs
+completed, as at the stop time. When ROS time is
 set back by more than ``CLOCK_RESET_NS`` (not as clock master: then the
 node owns time), every FMU restarts at the new time from its parameters,
 with a warning. The parameters are checked at start (one FATAL line and exit
@@ -61,7 +69,13 @@ from node_kit.params import Param, read_params, run_node, warn_unknown
 from node_kit.ros_time import shutting_down, wait_for_ros_time
 
 from .adapter import FMIAdapter
-from .errors import AdapterStateError, FMIAdapterError, FMUCallError, FMUErrorState
+from .errors import (
+    AdapterStateError,
+    FMIAdapterError,
+    FMUCallError,
+    FMUErrorState,
+    SimulationTerminated,
+)
 from .messages import check_distinct_topics, read_inputs, read_outputs, std_message
 from .system import FMISystem
 from .system_description import Component, SystemDescription, read_system
@@ -231,7 +245,7 @@ class FMIAdapterNode:
             now = self.now_ns(header.stamp) if header is not None else self.now_ns()
             warning = self.runner.on_input(index, msg, now)
         except AdapterStateError:
-            return  # closed at shutdown
+            return  # closed at shutdown, or the FMU has ended: the sample has nobody to go to
         if warning:
             rospy.logwarn_throttle(1.0, f"{self.name}: {warning}")
 
@@ -239,7 +253,7 @@ class FMIAdapterNode:
         try:
             self.runner.system.set_input_value(end, rospy.Time(nsecs=self.now_ns()), msg.data)
         except AdapterStateError:
-            return  # closed at shutdown: the sample has nobody to go to
+            return  # closed at shutdown, or the FMU has ended: the sample has nobody to go to
         except FMIAdapterError as error:
             where = "" if self.one_fmu else f"{'.'.join(end)}: "
             rospy.logwarn_throttle(1.0, f"{self.name}: {where}{error}; the last good value "
@@ -312,7 +326,11 @@ class FMIAdapterNode:
         timer_tick(self._tick, self.timer, self.what, self.failure)
 
     def _tick(self) -> bool:
-        self.runner.advance(self.now_ns(), self._publish)  # a clock set back: restart, then on
+        try:
+            self.runner.advance(self.now_ns(), self._publish)  # a clock set back: restart, then on
+        except SimulationTerminated:
+            self._publish_ended()
+            raise  # timer_tick says so and stops the timer
         self._publish_free()
         return self.runner.system.reached_stop_time
 
@@ -327,12 +345,22 @@ class FMIAdapterNode:
                                        keep_going=lambda: not shutting_down()):
                 return False
             self._publish_free()
+        except SimulationTerminated as ended:
+            if self.failure.ended is None:
+                self._publish_ended()
+                self.failure.simulation_ended(ended, None, TIME_ENDS)
+            return ended_with_period(ended, int(round(t * 1e9)))
         except AdapterStateError:
             return False
         if self.runner.system.reached_stop_time:
             rospy.loginfo("%s: %s reached its stop time", self.name, self.what)
             return False
         return True
+
+    def _publish_ended(self) -> None:
+        """Every output where an FMU ended the simulation: the last ones."""
+        self.runner.publish_all(self._publish)
+        self._publish_free()
 
     def close(self) -> None:
         """Stop the timer and free the FMUs (after a tick in progress)."""
@@ -349,6 +377,21 @@ def warn_left_out(left_out: list[tuple[str | None, str, str]]) -> None:
                       "Booleans; String, Binary and Clock it leaves out)", rospy.get_name(), names)
 
 
+#: What a node whose FMU ended the simulation does from then on (the log line's end).
+PUBLISHES_NOTHING_NEW = ("the node publishes nothing new (its outputs at that time were the "
+                         "last) and stays up")
+#: ... and as clock master.
+TIME_ENDS = ("time ends with the last period it completed, as at a stop time (its outputs at "
+             "that time were the last)")
+
+
+def ended_with_period(ended: SimulationTerminated, period_end_ns: int) -> bool:
+    """A clock master's answer for the period to `period_end_ns` in which
+    (or before which) its FMU ended: True (its /clock goes out) only when
+    the FMU completed it, ending right at its end; then time ends."""
+    return ended.ros_time_ns is not None and ended.ros_time_ns >= period_end_ns
+
+
 class RunFailure:
     """The error that ends a node's run from its stepping timer: an FMU that
     failed a step or a set of its inputs is in its error state (FMI: it may
@@ -359,6 +402,7 @@ class RunFailure:
 
     def __init__(self) -> None:
         self.error: FMIAdapterError | None = None
+        self.ended: SimulationTerminated | None = None
 
     def end(self, error: FMIAdapterError, timer: rospy.Timer | None) -> None:
         """Keep the first `error`, stop `timer` and shut the node down."""
@@ -367,6 +411,17 @@ class RunFailure:
             if timer is not None:
                 timer.shutdown()
             rospy.signal_shutdown("an FMU in its error state")
+
+    def simulation_ended(self, ended: SimulationTerminated, timer: rospy.Timer | None,
+                         after: str = PUBLISHES_NOTHING_NEW) -> None:
+        """The FMU (a system's component) asked to end the simulation: say so
+        once (one warning naming the FMU and the time, then `after`: what the
+        node does now) and stop `timer`. No failure: the node stays up."""
+        if self.ended is None:
+            self.ended = ended
+            if timer is not None:
+                timer.shutdown()
+            rospy.logwarn("%s: %s; %s", rospy.get_name(), ended, after)
 
     def spin(self) -> None:
         """rospy.spin(), then the error that ended it, if one did.
@@ -386,10 +441,14 @@ def timer_tick(tick: Callable[[], bool], timer: rospy.Timer | None, what: str,
     """One tick of a node's stepping timer: `tick()` steps and publishes and
     says whether the stop time is reached. What a tick may meet is logged,
     throttled, not raised (a closed FMU at shutdown, a publish after the
-    topics closed); an FMU's failure ends the node (`failure`); at the stop
+    topics closed); an FMU's failure ends the node (`failure`); an FMU that
+    ends the simulation stops the timer, said once (`failure`); at the stop
     time the node shuts down."""
     try:
         stop = tick()
+    except SimulationTerminated as ended:  # (an AdapterStateError: first)
+        failure.simulation_ended(ended, timer)
+        return
     except AdapterStateError:
         return  # closed by the shutdown while this tick ran
     except FMUCallError as error:
