@@ -3,6 +3,7 @@ stepping thread, loads that fail without leaving anything behind, and step
 counts that cannot be done."""
 from __future__ import annotations
 
+import gc
 import os
 import re
 import subprocess
@@ -18,12 +19,14 @@ from fmi_adapter import (
     AdapterStateError,
     FMIAdapter,
     FMIAdapterError,
+    FMUCallError,
     FMUFileError,
     VariableUsageError,
 )
 
 DELAY = {v: built_fmu("fmi_adapter", f"fmus/fmi{v}/TransportDelay.fmu") for v in (2, 3)}
 PENDULUM = {v: built_fmu("fmi_adapter", f"fmus/fmi{v}/DampedPendulum.fmu") for v in (2, 3)}
+SELECTOR2 = built_fmu("fmi_adapter", "fmus/fmi2/Selector.fmu")
 T0 = rospy.Time(1_700_000_000, 0)
 
 
@@ -379,3 +382,20 @@ def test_variables_whose_ros_names_collide_are_refused():
     with pytest.raises(FMIAdapterError, match=r"variables 'a.b' and 'a_b' have the same ROS "
                                               r"name 'a_b'"):
         FMIAdapter.rosified_names(["a.b", "a_b"])
+
+
+def test_an_fmus_messages_reach_its_own_error_whatever_became_of_newer_adapters():
+    # fmpy's C proxy for FMI 2.0's messages keeps one logger per process: an
+    # adapter made later and freed before this FMU spoke left it calling freed
+    # memory (the process crashed), and one still open took the messages.
+    with FMIAdapter(SELECTOR2, 0.001) as a:
+        a.set_initial_value("fail_at", 0.005)
+        with FMIAdapter(DELAY[2], 0.001):
+            pass
+        gc.collect()
+        with FMIAdapter(DELAY[2], 0.001) as newer:
+            a.exit_initialization_mode(T0)
+            with pytest.raises(FMUCallError, match=r"Selector\.fmu: fail_at = 0\.005 s reached: "
+                                                   r"the model fails here on purpose"):
+                a.do_steps_until(at(0.01))
+            assert newer.fmu_log() == []

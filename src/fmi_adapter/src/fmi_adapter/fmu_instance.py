@@ -6,9 +6,11 @@ made once, which is what keeps the adapter as fast as a bare fmpy loop.
 """
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 import os
+import weakref
 from collections import deque
 from ctypes import (
     CFUNCTYPE,
@@ -127,6 +129,31 @@ def _without_unzip_dir(message: str, unzip_dir: str) -> str:
     return message.replace(unzip_dir + os.sep, "").replace(unzip_dir, "<unpacked FMU>")
 
 
+# fmpy's proxy that formats FMI 2.0's variadic log messages in C
+# (fmpy.logging.addLoggerProxy) keeps ONE logger for the whole process: the
+# last one given to it. Each instance handing it a logger of its own left it
+# calling that instance's, freed with it (the next message of any other FMU
+# crashed the process), and sent an older instance's messages to the newest.
+# So every instance gives it the same logger, which lives with the module, and
+# its callbacks carry a key of its own as componentEnvironment, by which each
+# message finds its instance.
+_FMI2_INSTANCES: weakref.WeakValueDictionary[int, FMUInstance] = weakref.WeakValueDictionary()
+_FMI2_KEYS = itertools.count(1)
+
+
+def _route_fmi2_message(env: int | None, name: bytes | None, status: int,
+                        category: bytes | None, message: bytes | None) -> None:
+    instance = _FMI2_INSTANCES.get(env or 0)
+    if instance is not None:
+        instance._log(status, category, message)
+    else:  # an FMU loaded by other code through the same proxy (fmpy's own callbacks)
+        LOG.log(_LOG_LEVEL.get(status, logging.ERROR), "%s: %s",
+                (name or b"").decode("utf-8", "replace"),
+                (message or b"").decode("utf-8", "replace"))
+
+
+_FMI2_LOGGER = fmi2CallbackLoggerTYPE(_route_fmi2_message)
+
 # A prototype without argument types: called only with ctypes objects made
 # once (the instance pointer, value-reference and value arrays, counts as
 # c_size_t), so that ctypes does not convert and check four arguments on
@@ -228,9 +255,11 @@ class FMUInstance:
                     self.fmu.instantiate(logMessage=log_message, eventModeUsed=False)
         else:
             from fmpy import calloc, free
+            key = next(_FMI2_KEYS)
+            _FMI2_INSTANCES[key] = self  # gone with this instance (a weak reference)
             self._callbacks = fmi2CallbackFunctions()
-            self._callbacks.logger = fmi2CallbackLoggerTYPE(
-                lambda env, name, status, category, message: self._log(status, category, message))
+            self._callbacks.componentEnvironment = key
+            self._callbacks.logger = _FMI2_LOGGER
             self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
             self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
             try:  # formats the variadic message in C, which ctypes cannot
