@@ -7,13 +7,21 @@ says so as the standards ask, and FMIAdapter and FMISystem step it no more
 from __future__ import annotations
 
 import logging
+import re
 from ctypes import POINTER, byref, c_bool, c_double, c_int, c_void_p
 
 import fmpy
 import pytest
 import rospy
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 from fmpy.fmi3 import FMU3Slave
+from fmpy.logging import addLoggerProxy
 
 from conftest import built_fmu
 from fmi_adapter import AdapterStateError, FMIAdapter, SimulationTerminated
@@ -26,6 +34,9 @@ PENDULUM2 = built_fmu("fmi_adapter", "fmus/fmi2/DampedPendulum.fmu")
 T0 = rospy.Time(1_700_000_000, 250_000_000)
 VR_U, VR_T_END = 0, 2
 DISCARD, ERROR = 2, 3
+# the SDK's refusal of a step after the end (the time in %.17g: 0.010500000000000001)
+ENDED_LOG = re.compile(r"doStep after the model ended the simulation at t = 0\.0105\d*: "
+                       r"terminate it$")
 
 
 def at(seconds: float) -> rospy.Time:
@@ -41,24 +52,44 @@ def ending_at(version: int, t_end: float) -> FMIAdapter:
 
 # ------------------------------------------------------------ the C FMU SDK
 
-def raw_slave(cls, version: int, tmp_path, t_end: float):
-    """fmpy's low-level object for the Terminating binary, initialised with t_end."""
-    md = fmpy.read_model_description(TERMINATING[version])
-    unzipped = fmpy.extract(TERMINATING[version], unzipdir=str(tmp_path / f"fmu{version}"))
-    fmu = cls(guid=md.guid, unzipDirectory=unzipped, modelIdentifier="Terminating",
-              instanceName=f"raw{version}")
-    fmu.instantiate()
-    if version == 2:
-        fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.setReal([VR_T_END], [t_end]) if version == 2 else fmu.setFloat64([VR_T_END], [t_end])
-    fmu.exitInitializationMode()
-    return fmu
+class RawSlave:
+    """fmpy's low-level object for the Terminating binary, instantiated with
+    a logger of our own (its messages in :attr:`log`) and initialised with
+    t_end. (fmpy's freeInstance unloads the library too: :meth:`close` once.)"""
+
+    def __init__(self, version: int, tmp_path, t_end: float):
+        md = fmpy.read_model_description(TERMINATING[version])
+        unzipped = fmpy.extract(TERMINATING[version], unzipdir=str(tmp_path / f"fmu{version}"))
+        cls = FMU2Slave if version == 2 else FMU3Slave
+        self.fmu = fmu = cls(guid=md.guid, unzipDirectory=unzipped,
+                             modelIdentifier="Terminating", instanceName=f"raw{version}")
+        self.log: list[str] = []
+        if version == 2:
+            cb = fmi2CallbackFunctions()
+            cb.logger = fmi2CallbackLoggerTYPE(
+                lambda env, name, status, category, message: self.log.append(message.decode()))
+            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+            addLoggerProxy(byref(cb))  # formats the variadic message in C, which ctypes cannot
+            self.callbacks = cb  # kept: the FMU calls it
+            fmu.instantiate(callbacks=cb)
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+            fmu.setReal([VR_T_END], [t_end])
+        else:
+            fmu.instantiate(logMessage=lambda env, status, category, message:
+                            self.log.append(message.decode()))
+            fmu.enterInitializationMode()
+            fmu.setFloat64([VR_T_END], [t_end])
+        fmu.exitInitializationMode()
+
+    def close(self) -> None:
+        self.fmu.freeInstance()
 
 
 def test_the_fmi2_sdk_asks_to_end_by_discard_and_the_terminated_status(tmp_path):
-    fmu = raw_slave(FMU2Slave, 2, tmp_path, t_end=0.0105)
-    dll, c = fmu.dll, fmu.component
+    raw = RawSlave(2, tmp_path, t_end=0.0105)
+    dll, c = raw.fmu.dll, raw.fmu.component
     dll.fmi2DoStep.argtypes = [c_void_p, c_double, c_double, c_int]
     dll.fmi2GetBooleanStatus.argtypes = [c_void_p, c_int, POINTER(c_int)]
     dll.fmi2GetRealStatus.argtypes = [c_void_p, c_int, POINTER(c_double)]
@@ -72,18 +103,19 @@ def test_the_fmi2_sdk_asks_to_end_by_discard_and_the_terminated_status(tmp_path)
         assert terminated.value == 1
         assert dll.fmi2GetRealStatus(c, 2, byref(last)) == 0   # fmi2LastSuccessfulTime
         assert last.value == pytest.approx(0.0105, abs=1e-15)
-        assert fmu.getReal([3]) == [pytest.approx(0.0105)]    # elapsed: computed to the end
+        assert raw.fmu.getReal([3]) == [pytest.approx(0.0105)]  # elapsed: computed to the end
+        assert raw.log == []
         assert dll.fmi2DoStep(c, 0.0105, 0.001, 1) == ERROR    # refused: it has ended
-        fmu.terminate()
-        assert fmu.getReal([3]) == [pytest.approx(0.0105)]    # readable when terminated
+        assert len(raw.log) == 1 and ENDED_LOG.match(raw.log[0]), raw.log
+        raw.fmu.terminate()
+        assert raw.fmu.getReal([3]) == [pytest.approx(0.0105)]  # readable when terminated
     finally:
-        fmu.freeInstance()
-        fmu.freeLibrary()
+        raw.close()
 
 
 def test_the_fmi3_sdk_asks_to_end_by_terminate_simulation(tmp_path):
-    fmu = raw_slave(FMU3Slave, 3, tmp_path, t_end=0.0105)
-    dll, c = fmu.dll, fmu.component
+    raw = RawSlave(3, tmp_path, t_end=0.0105)
+    dll, c = raw.fmu.dll, raw.fmu.component
     dll.fmi3DoStep.argtypes = [c_void_p, c_double, c_double, c_bool] + [POINTER(c_bool)] * 3 \
         + [POINTER(c_double)]
     flags = [c_bool(), c_bool(), c_bool()]
@@ -100,10 +132,10 @@ def test_the_fmi3_sdk_asks_to_end_by_terminate_simulation(tmp_path):
         assert last.value == pytest.approx(0.0105, abs=1e-15)
         assert do_step(0.01, 0.0005) == ERROR  # not where it is (0.0105)
         assert do_step(0.0105, 0.001) == ERROR  # where it is, but it has ended
-        fmu.terminate()
+        assert ENDED_LOG.match(raw.log[-1]), raw.log
+        raw.fmu.terminate()
     finally:
-        fmu.freeInstance()
-        fmu.freeLibrary()
+        raw.close()
 
 
 # ------------------------------------------------------------------ FMIAdapter
