@@ -57,15 +57,20 @@ def publish_until(pub, make_message, predicate, timeout: float, what: str,
     return wait_for(attempt, timeout, interval=0.0, what=what)
 
 
-def tick_clock(clock, sim, until: float, publish_input, step: float = 0.01):
+def tick_clock(clock, sim, until: float, publish_input, step: float = 0.01,
+               stamped: bool = False):
     """Simulated time from `sim` (a rospy.Time) in steps of `step` s to
-    `until` (s): at each, `publish_input()` and then /clock on the publisher
-    `clock`. Returns the time reached (the caller's next `sim`)."""
+    `until` (s): at each, `publish_input()` (`publish_input(t)` with the
+    tick's time t when `stamped`) and then /clock on the publisher `clock`.
+    Returns the time reached (the caller's next `sim`)."""
     import rospy
     from rosgraph_msgs.msg import Clock
     while sim < rospy.Time.from_sec(until):
         sim += rospy.Duration.from_sec(step)
-        publish_input()
+        if stamped:
+            publish_input(sim)
+        else:
+            publish_input()
         clock.publish(Clock(sim))
         time.sleep(0.002)  # pacing the publisher, not an ordering
     return sim

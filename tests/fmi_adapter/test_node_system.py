@@ -104,7 +104,13 @@ def test_a_clock_set_back_restarts_every_fmu_there(ros_master):
     # mapped and free topics go on from there.
     system = {**CHAIN, "components": {**CHAIN["components"],
                                       "a": {"fmu": DELAY2, "parameters": {"d": 0.5}}}}
-    configure("chain_reset", system=system, inputs=INPUTS, outputs=OUTPUTS)
+    # the commands sampled at their stamps, and held: fed at their arrival,
+    # their time would be the race between /clock's and /reset_cmd's
+    # connections; interpolated, a step from 0 to 4 between two stamps leaves
+    # round-off (2e-14) at the last 0's instant
+    stamped = {"cmd": {**INPUTS["cmd"], "use_header_stamp": True}}
+    configure("chain_reset", system=system, inputs=stamped, outputs=OUTPUTS,
+              interpolate_input=False)
     rospy.set_param("/use_sim_time", True)
     clock = rospy.Publisher("/clock", Clock, queue_size=10)
     try:
@@ -117,19 +123,26 @@ def test_a_clock_set_back_restarts_every_fmu_there(ros_master):
             publish_until(clock, lambda: Clock(sim), lambda: pub.get_num_connections() > 0,
                           30.0, "chain_reset started at 100 s and subscribing")
 
-            def command(value: float) -> TwistStamped:
+            def command(value: float, stamp: rospy.Time) -> TwistStamped:
                 msg = TwistStamped()
+                msg.header.stamp = stamp
                 msg.twist.linear.x = value
                 return msg
 
             def tick(until: float, value: float) -> None:
                 nonlocal sim
-                sim = tick_clock(clock, sim, until, lambda: pub.publish(command(value)))
+                sim = tick_clock(clock, sim, until, lambda t: pub.publish(command(value, t)),
+                                 stamped=True)
             tick(100.2, 0.0)
             tick(101.5, 4.0)
             wait_for(lambda: out.messages and out.messages[-1][1].twist.linear.x == 4.0, 5.0,
                      what="b.y = 4")
-            wait_for(lambda: steps.messages, 5.0, what="the free topic b/steps")
+            # the jump back must find the node's timer asleep (waiting for 101.51 s):
+            # one that lands while a tick still steps to 101.5 s is seen only when the
+            # new clock has run a period on (rospy's Rate), past 50.000 s; b's step
+            # count, the last a tick publishes, says the tick to 101.5 s is done
+            wait_for(lambda: steps.messages and steps.messages[-1][1].data >= 1500, 30.0,
+                     what="the free topic b/steps at 101.5 s")
             steps_before = steps.messages[-1][1].data
             sim = rospy.Time(50)
             publish_until(clock, lambda: Clock(sim),
