@@ -53,6 +53,36 @@ def test_cli_names_a_bad_parameter(capsys):
     assert "unknown plant parameter 'mass_kg'" in capsys.readouterr().err
 
 
+def test_a_plant_yaml_is_the_same_run_as_its_values_given_with_set(tmp_path):
+    # calibrate's plant.yaml, as the launch and the study read it; --set goes on top
+    plant = tmp_path / "plant.yaml"
+    plant.write_text("mu_bore: 0.78  # fitted\nK_p: 18.75\n")
+
+    def summary(*argv: str) -> dict:
+        out = tmp_path / "s.json"
+        assert main(["--scenario", "S_TURN", "--mass", "200", "--json", str(out), *argv]) == 0
+        # the figures of the run, less how fast this machine made it
+        return {k: v for k, v in json.loads(out.read_text()).items()
+                if k not in ("plant_params", "real_time_factor")}
+    from_yaml = summary("--plant-params", str(plant))
+    assert from_yaml == summary("--set", "mu_bore=0.78", "--set", "K_p=18.75")
+    assert from_yaml != summary()  # the file did move the plant
+    assert summary("--plant-params", str(plant), "--set", "mu_bore=0.6") == \
+        summary("--set", "K_p=18.75")  # the default mu_bore is 0.6
+
+
+@pytest.mark.parametrize("text, words", [
+    (None, "No such file"), ("mu_bor: 1\n", "unknown plant parameter 'mu_bor'"),
+    ("m: 100\n", "the mass is --mass")])
+def test_a_bad_plant_yaml_is_a_usage_error_naming_it(text, words, tmp_path, capsys):
+    plant = tmp_path / "plant.yaml"
+    if text is not None:
+        plant.write_text(text)
+    assert main(["--plant-params", str(plant)]) == 2
+    err = capsys.readouterr().err
+    assert "argument --plant-params" in err and words in err, err
+
+
 def test_rosrun_mil_lists_the_parameters():
     out = subprocess.run(["rosrun", "as_mil", "mil", "--help"], capture_output=True, text=True,
                          check=True).stdout

@@ -115,6 +115,9 @@ def parser() -> argparse.ArgumentParser:
                         "path_filter_node's parameters, e.g. torque_share=0.3)")
     p.add_argument("--seed", type=seed,
                    default=1, help="seed of the micro-slip noise")
+    p.add_argument("--plant-params", metavar="YAML",
+                   help="the plant's parameters as rosparam YAML (a calibrated vehicle's "
+                        "plant.yaml from `calibrate`); --set items go on top")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a plant parameter (repeatable)")
     p.add_argument("--duration", type=number(lambda d: math.isfinite(d) and d > 0.0,
@@ -146,13 +149,24 @@ def add_pool_options(p: argparse.ArgumentParser, what: str) -> None:
 
 
 def plant_params(p: argparse.ArgumentParser, mass: float, items: list[str],
-                 option: str = "--set", **fixed: Any) -> PlantParams:
-    """The plant parameters of `--mass` and the `option` NAME=VALUE items
-    (then `fixed`), or a usage error naming `option` (`p.error` exits)."""
+                 option: str = "--set", yaml_path: str | None = None,
+                 **fixed: Any) -> PlantParams:
+    """The plant parameters of `--mass`, the --plant-params YAML at
+    `yaml_path` and the `option` NAME=VALUE items on top (then `fixed`), or a
+    usage error naming the option (`p.error` exits)."""
+    given: dict[str, Any] = {}
+    if yaml_path is not None:
+        try:
+            given = PlantParams.given_in_yaml(yaml_path)
+        except AsSimError as error:
+            p.error(f"argument --plant-params: {error}")
+        if "m" in given:
+            p.error(f"argument --plant-params: {yaml_path}: m: the mass is --mass, not a plant "
+                    "parameter of the file")
     values = name_values(p, option, items)
     if "m" in values:  # two ways to one number: one of them would be dropped unsaid
         p.error(f"argument {option}: m={values['m']}: the mass is --mass, not a {option} item")
-    overrides: dict[str, Any] = {"m": mass, **values, **fixed}
+    overrides: dict[str, Any] = {"m": mass, **given, **values, **fixed}
     try:
         return PlantParams().with_overrides(**overrides)
     except AsSimError as error:
@@ -217,7 +231,7 @@ def _main(argv: list[str] | None) -> int:
         p.error(f"argument --fmu: --filter {args.filter} runs no FMU; --fmu goes with "
                 f"--filter {' or '.join(FMU_FILTERS)}")
     distinct_outputs(p, args, MIL_OUTPUTS)
-    params = plant_params(p, args.mass, args.set)
+    params = plant_params(p, args.mass, args.set, yaml_path=args.plant_params)
     filter_params = _filter_params(p, args)
     kwargs = {"direction": args.direction} if args.direction is not None else {}
     try:
