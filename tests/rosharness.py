@@ -4,18 +4,83 @@ Nothing here assumes a master is running or talks to anything but loopback.
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
+import pathlib
+import random
 import signal
 import socket
 import subprocess
 import tempfile
 import time
 
+# The ports free_port gives: below the kernel's ephemeral range (32768 and
+# up on Linux), so that neither a socket bound to port 0 (every node's
+# XML-RPC and TCPROS server) nor an outgoing connection takes one between its
+# choice and the master's start; and each held by a lock file in
+# PORT_LOCKS while this process may still start something on it, so that two
+# test processes at once (pytest-xdist's workers, another checkout's suite)
+# never get the same port. ``roslaunch -p PORT`` takes a master it finds on
+# its port for its own: a port given twice would join two tests' launches.
+PORT_RANGE = (20000, 32000)
+PORT_LOCKS = pathlib.Path(tempfile.gettempdir()) / "rosharness-ports"
+# A port's lock is kept until this many later ports were given: by then its
+# master is long bound to it (or gone), and a process holds few files open.
+PORTS_HELD = 64
+_held: dict[int, int] = {}   # port -> the descriptor holding its lock, oldest first
+_random = random.SystemRandom()   # not the random module's own: tests seed that one
+
+
+def _lock_port(port: int) -> int | None:
+    """A descriptor holding `port`'s lock, or None when another process holds it."""
+    path = PORT_LOCKS / str(port)
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except PermissionError:   # another user's lock file: a lock needs no write access
+        fd = os.open(path, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def _bindable(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
 
 def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    """A loopback port that nothing listens on and that no other test process
+    of this machine is given meanwhile (see PORT_RANGE)."""
+    if not PORT_LOCKS.is_dir():
+        PORT_LOCKS.mkdir(exist_ok=True)
+        with contextlib.suppress(OSError):   # for every user's test processes
+            PORT_LOCKS.chmod(0o1777)
+    low, high = PORT_RANGE
+    start = _random.randrange(high - low)
+    for k in range(high - low):
+        port = low + (start + k) % (high - low)
+        if port in _held:
+            continue
+        fd = _lock_port(port)
+        if fd is None:
+            continue
+        if not _bindable(port):
+            os.close(fd)
+            continue
+        _held[port] = fd
+        while len(_held) > PORTS_HELD:
+            os.close(_held.pop(next(iter(_held))))
+        return port
+    raise RuntimeError(f"no free port in {low}..{high - 1}: every one is in use or "
+                       f"locked in {PORT_LOCKS}")
 
 
 def wait_for(predicate, timeout: float, interval: float = 0.02, what: str = "condition"):
