@@ -13,7 +13,9 @@ note of issue 8.
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import glob
+import json
 import os
 import pathlib
 import re
@@ -34,6 +36,7 @@ PY = sys.executable
 RUN_LAUNCH = str(ROOT / "scripts" / "run_launch.py")
 DEVKIT = str(ROOT / "launch" / "devkit.launch")
 TABLE = ROOT / "out" / "faults" / "cases.md"
+PARTS = TABLE.parent / "cases.parts"   # each test process's cases (write_case_table)
 SEGFAULT = re.compile(r"Segmentation fault|core dumped|exit code -11\b|signal 11\b")
 
 CASES: list[dict[str, str]] = []
@@ -52,17 +55,30 @@ def case(name: str, command: str) -> Iterator[None]:
 
 
 def write_case_table() -> None:
-    """Write every recorded case as a Markdown table, with the counts."""
+    """Write every recorded case of this test run as a Markdown table, with
+    the counts. Under pytest-xdist each worker process records its own
+    cases: each keeps them in a part file of the run (PARTS), and the table
+    is written from all of the run's parts, under a lock."""
     if not CASES:
         return
-    TABLE.parent.mkdir(parents=True, exist_ok=True)
-    failed = sum(1 for c in CASES if c["outcome"] != "ok")
-    lines = [f"# Fault and bad-input cases: {len(CASES)} tried, {len(CASES) - failed} ok, "
-             f"{failed} failing", "", "| case | command | outcome |", "| --- | --- | --- |"]
-    for c in CASES:
-        cells = [c[k].replace("|", "\\|") for k in ("case", "command", "outcome")]
-        lines.append(f"| {cells[0]} | `{cells[1]}` | {cells[2]} |")
-    TABLE.write_text("\n".join(lines) + "\n")
+    PARTS.mkdir(parents=True, exist_ok=True)
+    run = os.environ.get("PYTEST_XDIST_TESTRUNUID", f"pid{os.getpid()}")
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
+    with open(PARTS / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        for old in PARTS.glob("*.json"):      # an earlier run's
+            if not old.name.startswith(f"{run}."):
+                old.unlink()
+        (PARTS / f"{run}.{worker}.json").write_text(json.dumps(CASES))
+        cases = [c for part in sorted(PARTS.glob(f"{run}.*.json"))
+                 for c in json.loads(part.read_text())]
+        failed = sum(1 for c in cases if c["outcome"] != "ok")
+        lines = [f"# Fault and bad-input cases: {len(cases)} tried, {len(cases) - failed} ok, "
+                 f"{failed} failing", "", "| case | command | outcome |", "| --- | --- | --- |"]
+        for c in cases:
+            cells = [c[k].replace("|", "\\|") for k in ("case", "command", "outcome")]
+            lines.append(f"| {cells[0]} | `{cells[1]}` | {cells[2]} |")
+        TABLE.write_text("\n".join(lines) + "\n")
 
 
 # The fault modules' shared fixtures; a module imports them by these names
