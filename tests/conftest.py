@@ -10,16 +10,25 @@ It also marks the tests that need ROS processes, so that `make test-fast`
   ``@pytest.mark.ros`` itself.
 - ``slow``: said by the test itself (``@pytest.mark.slow``), for tests of a
   minute or more such as a whole catkin_make and install.
+
+What the marks say is also checked while the tests run: a test that is not
+marked ``ros`` and starts a ROS master or node (a roscore, a roslaunch that
+runs a launch, rosrun, rostest, rosbag record or play, scripts/run_launch.py)
+fails, naming the command (see _ros_start). The static marking above cannot
+see every helper of another module; this check sees what actually starts.
 """
 from __future__ import annotations
 
 import ast
+import functools
 import inspect
 import os
 import pathlib
 import re
+import shlex
+import subprocess
 import textwrap
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from types import ModuleType
 
 import pytest
@@ -65,18 +74,55 @@ def ros_master() -> Iterator[RosMaster]:
         yield master
 
 
+UNRENDERED = b"not rendered: the test is marked plots('unrendered') (tests/conftest.py)\n"
+
+
+@pytest.fixture(autouse=True)
+def _plots(request: pytest.FixtureRequest) -> Iterator[None]:
+    """A test (or module) marked ``plots("unrendered")`` has matplotlib draw
+    nothing: a figure's savefig writes a short stand-in file where the PNG
+    goes, and tight_layout lays out nothing. Every figure is still made,
+    plotted into and saved where it belongs, so that what a test checks of
+    which plots are written holds; only the pixels, most of an analysis'
+    time, are left out. For the tests that are not about the plots; a test
+    of a module so marked that is about them says ``plots("rendered")``."""
+    mark = request.node.get_closest_marker("plots")
+    if mark is None or mark.args[0] != "unrendered":
+        yield
+        return
+    from matplotlib.figure import Figure
+
+    def savefig(self: Figure, fname: object, **kwargs: object) -> None:
+        if hasattr(fname, "write"):
+            fname.write(UNRENDERED)
+        else:
+            pathlib.Path(os.fsdecode(fname)).write_bytes(UNRENDERED)  # type: ignore[arg-type]
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(Figure, "savefig", savefig)
+        patch.setattr(Figure, "tight_layout", lambda self, *args, **kwargs: None)
+        yield
+
+
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
         "markers", "ros: needs a roscore or starts ROS processes (set by tests/conftest.py)")
     config.addinivalue_line(
         "markers", "slow: a minute or more (a whole catkin_make); left out by make test-fast")
+    config.addinivalue_line(
+        "markers", "plots(how): 'unrendered' (matplotlib draws no pixels) or 'rendered' "
+                   "(see tests/conftest.py's _plots)")
+
+
+_sources: dict[object, str] = {}   # each function's once: a parametrised test is many items
 
 
 def _source(obj: object) -> str:
-    try:
-        return inspect.getsource(obj)  # type: ignore[arg-type]
-    except (OSError, TypeError):
-        return ""
+    if obj not in _sources:
+        try:
+            _sources[obj] = inspect.getsource(obj)  # type: ignore[arg-type]
+        except (OSError, TypeError):
+            _sources[obj] = ""
+    return _sources[obj]
 
 
 def _parse(source: str) -> ast.AST | None:
@@ -86,14 +132,16 @@ def _parse(source: str) -> ast.AST | None:
         return None
 
 
-def _names_used(source: str) -> set[str]:
+@functools.cache
+def _names_used(source: str) -> frozenset[str]:
     """The plain names that a piece of source code refers to (calls, decorators, arguments)."""
     tree = _parse(source)
     if tree is None:
-        return set()
-    return {node.id for node in ast.walk(tree) if isinstance(node, ast.Name)}
+        return frozenset()
+    return frozenset(node.id for node in ast.walk(tree) if isinstance(node, ast.Name))
 
 
+@functools.cache
 def _starts_ros(source: str) -> bool:
     """Whether a piece of source code itself starts a ROS process (see _ROS_COMMAND)."""
     tree = _parse(source)
@@ -131,7 +179,35 @@ def _ros_helpers(module: ModuleType) -> set[str]:
     return ros
 
 
+def _shares_a_fixture(item: pytest.Item) -> bool:
+    """Whether the test asks (itself or through the fixtures it asks for) for
+    a fixture of module, class or package scope: one made once for several
+    tests. (An autouse fixture alone, as faultrun's case table, does not count.)"""
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:
+        return False
+    todo = [*info.argnames, *(name for mark in item.iter_markers("usefixtures")
+                              for name in mark.args)]
+    seen: set[str] = set()
+    while todo:
+        name = todo.pop()
+        defs = info.name2fixturedefs.get(name)
+        if name in seen or not defs:
+            continue
+        seen.add(name)
+        if defs[-1].scope in ("module", "class", "package"):
+            return True
+        todo.extend(defs[-1].argnames)
+    return False
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        # pytest-xdist (make test runs --dist loadgroup): the tests of a module
+        # that share a module's fixture run on one worker, which makes it
+        # once; the others go one by one to whichever worker is free
+        if _shares_a_fixture(item):
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
     helpers: dict[str, set[str]] = {}
     for item in items:
         if item.get_closest_marker("ros"):
@@ -148,3 +224,75 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if ("ros_master" in fixtures or fixtures & ros_names
                 or _starts_ros(source) or _names_used(source) & ros_names):
             item.add_marker(pytest.mark.ros)
+
+
+# ------------------------------------------------------------------ the check at run time
+
+# roslaunch's options that print and end: no master, no node
+_ROSLAUNCH_QUERIES = {"--nodes", "--find-node", "--args", "--files", "--dump-params",
+                      "--ros-args", "-h", "--help"}
+_ROS_PROGRAMS = {"roscore", "rosrun", "rostest", "rosnode", "rostopic", "rosservice",
+                 "rosparam"}
+_SHELL_ROS = re.compile(r"(^|[\s;&|(`])(roscore|roslaunch|rosrun|rostest)\s")
+
+
+def _ros_start(args: object) -> str | None:
+    """What starts a ROS master or node in a command line (subprocess.Popen's
+    `args`), shown; None when it starts none."""
+    if isinstance(args, (str, bytes, os.PathLike)):
+        text = os.fsdecode(args)
+        try:
+            argv = shlex.split(text)
+        except ValueError:
+            argv = text.split()
+    elif isinstance(args, Sequence):
+        argv = [os.fsdecode(a) if isinstance(a, (bytes, os.PathLike)) else str(a) for a in args]
+    else:
+        return None
+    if not argv:
+        return None
+    program = os.path.basename(argv[0])
+    shown = " ".join(argv)[:200]
+    if program in _ROS_PROGRAMS:
+        return shown
+    if program == "roslaunch" and not _ROSLAUNCH_QUERIES & set(argv[1:]):
+        return shown
+    if program == "rosbag" and argv[1:2] in (["record"], ["play"]):
+        return shown
+    if any(os.path.basename(a) == "run_launch.py" for a in argv):
+        return shown
+    if program in ("bash", "sh") and any(_SHELL_ROS.search(a) for a in argv[1:]):
+        return shown
+    return None
+
+
+# The test whose setup, call or teardown runs now (None between tests).
+_running: pytest.Item | None = None
+_popen_init: Callable[..., None] = subprocess.Popen.__init__
+
+
+def _checked_popen_init(self: subprocess.Popen, args: object, *rest: object,
+                        **options: object) -> None:
+    item = _running
+    if item is not None and not item.get_closest_marker("ros"):
+        started = _ros_start(args)
+        if started is not None:
+            self._child_created = False  # type: ignore[attr-defined]  # Popen.__del__: none started
+            pytest.fail(f"{item.nodeid} starts ROS ({started!r}) but is not marked ros: "
+                        "give it @pytest.mark.ros, or name what starts it in "
+                        "tests/conftest.py's _ROS_NAMES, so that make test-fast leaves "
+                        "it out", pytrace=False)
+    _popen_init(self, args, *rest, **options)
+
+
+subprocess.Popen.__init__ = _checked_popen_init  # type: ignore[method-assign]
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> Iterator[None]:
+    global _running
+    _running = item
+    try:
+        return (yield)
+    finally:
+        _running = None

@@ -47,3 +47,44 @@ def test_helpers_that_start_ros_are_followed_through_other_helpers():
               "    return text.split()\n")
     with module_from(source) as module:
         assert conftest._ros_helpers(module) == {"launch", "launch_twice"}
+
+
+
+# Command lines for the check at run time (tests/conftest.py's _ros_start).
+# Module constants, not in the tests' code: there the static marking would
+# take the tests that only look at them for tests that start ROS.
+STARTS_ROS = [["roscore", "-p", "20001"], ["/usr/bin/roslaunch", "-p", "1", "a.launch"],
+              ["rosrun", "as_sim", "engine_sim_node"], ["rosbag", "record", "/velDes"],
+              ["python3", "scripts/run_launch.py", "launch/devkit.launch"],
+              ["bash", "-c", "source devel/setup.bash && roslaunch x.launch"],
+              "roscore -p 20001"]
+STARTS_NONE = [["roslaunch", "--dump-params", "a.launch"], ["roslaunch", "--nodes", "a.launch"],
+               ["rosbag", "reindex", "a.bag"], ["python3", "-m", "fmpy", "validate", "x.fmu"],
+               ["bash", "-c", "echo rosbags are read by rosbags"], []]
+
+
+def test_what_starts_a_master_or_a_node_at_run_time():
+    for argv in STARTS_ROS:
+        assert conftest._ros_start(argv), argv
+    for argv in STARTS_NONE:
+        assert not conftest._ros_start(argv), argv
+
+
+class _Unmarked:
+    nodeid = "tests/x.py::test_unmarked"
+
+    def get_closest_marker(self, name: str) -> None:
+        return None
+
+
+def test_an_unmarked_test_that_starts_a_master_fails_naming_it(monkeypatch):
+    import subprocess
+
+    import pytest
+    monkeypatch.setattr(conftest, "_running", _Unmarked())
+    with pytest.raises(pytest.fail.Exception, match=r"tests/x.py::test_unmarked starts ROS "
+                                                    r"\('roscore -p 20001'\) but is not marked "
+                                                    r"ros: give it @pytest.mark.ros"):
+        subprocess.Popen(STARTS_ROS[0])
+    # a command that starts no master goes on as before
+    assert subprocess.run(["true"], check=False).returncode == 0
