@@ -18,6 +18,16 @@ MYPY_PATHS ?= $(wildcard src/*/src) tests bench $(wildcard launch/*.py scripts/*
 # `make test TEST_ARGS="tests/path_filter -x"` runs that folder alone: the
 # whole tests/ only when TEST_ARGS names no test path of its own.
 TEST_PATHS = $(if $(filter tests%,$(TEST_ARGS)),,tests)
+# The tests run on as many pytest-xdist worker processes as the machine has
+# cores (each ROS test has a master of its own); TEST_JOBS=1 runs them in the
+# one pytest process. --dist loadgroup: a test goes to whichever worker is
+# free, but the tests of a module that share a fixture of the module go to
+# one worker together, which makes it once (tests/conftest.py groups them).
+TEST_JOBS ?= $(JOBS)
+ifneq ($(shell [ "$(TEST_JOBS)" -ge 1 ] 2>/dev/null && echo ok),ok)
+  $(error TEST_JOBS=$(TEST_JOBS) is not a number of test processes: give a whole number, 1 or more (default: JOBS))
+endif
+PYTEST = $(ENV) $(PY) -m pytest -q $(if $(filter 1,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadgroup)
 
 .PHONY: setup build install demo test test-fast lint lock bench clean
 
@@ -49,12 +59,12 @@ demo: build
 # The whole suite, then ruff and mypy: both run whatever the other found,
 # and either failing fails the target.
 test: build
-	@status=0; $(ENV) $(PY) -m pytest -q $(TEST_PATHS) $(TEST_ARGS) || status=1; \
+	@status=0; $(PYTEST) $(TEST_PATHS) $(TEST_ARGS) || status=1; \
 	$(MAKE) --no-print-directory lint || status=1; exit $$status
 
 # The ROS-free tests alone: no roscore, no nodes, no catkin_make (tests/conftest.py marks the others).
 test-fast: build
-	@$(ENV) $(PY) -m pytest -q -m "not ros and not slow" $(TEST_PATHS) $(TEST_ARGS)
+	@$(PYTEST) -m "not ros and not slow" $(TEST_PATHS) $(TEST_ARGS)
 
 lint: setup
 	@status=0; \
