@@ -15,6 +15,9 @@ from as_mil.calibrate_cli import main
 from as_sim import PlantParams
 from daskharness import DaskCluster
 
+# The plots are drawn, not rendered (tests/conftest.py's _plots), but in the
+# test that is about them.
+pytestmark = pytest.mark.plots("unrendered")
 NAMES = ("K_p", "k_t")
 TRUTH_2 = {n: TRUTH[n] for n in NAMES}
 
@@ -55,6 +58,7 @@ def fitted(out_dir) -> dict:
         return yaml.safe_load(f)
 
 
+@pytest.mark.plots("rendered")
 def test_a_bag_in_gives_the_calibrated_plant_the_report_and_the_plots(bags, tmp_path, capsys):
     out = tmp_path / "cal"
     status, text, err = calibrate(capsys, bags["good"], "--out", str(out), "--fit", "K_p",

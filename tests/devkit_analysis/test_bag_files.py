@@ -23,6 +23,11 @@ from devkit_analysis.cli import main
 from devkit_analysis.errors import BagError
 from rosharness import Node, wait_for
 
+# The CLI's plots are drawn, not rendered (tests/conftest.py's _plots): the
+# tests here check which plots it writes, not their pixels; those of
+# test_analysis.py render them.
+pytestmark = pytest.mark.plots("unrendered")
+
 REFERENCE_ON = min(glob.glob(str(ROOT / "bags/reference/*filter-on*.bag")))
 REINDEX = "rosbag reindex"
 

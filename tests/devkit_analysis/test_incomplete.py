@@ -18,6 +18,11 @@ from devkit_analysis.analysis import MAX_GAP, TAIL, Vehicle, analyse_run, ratios
 from devkit_analysis.bagio import read_bag
 from devkit_analysis.cli import main
 
+# The CLI's plots are drawn, not rendered (tests/conftest.py's _plots): the
+# tests here check which plots it writes, not their pixels; those of
+# test_analysis.py render them.
+pytestmark = pytest.mark.plots("unrendered")
+
 
 def analysed(path, **kw):
     write_bag(path, **kw)

@@ -21,6 +21,11 @@ from devkit_analysis.analysis import Vehicle, analyse_run
 from devkit_analysis.bagio import read_bag
 from devkit_analysis.cli import main
 
+# The CLI's plots are drawn, not rendered (tests/conftest.py's _plots): the
+# tests here check which plots it writes, not their pixels; those of
+# test_analysis.py render them.
+pytestmark = pytest.mark.plots("unrendered")
+
 T = TS.types
 TWIST, ENGINE = "geometry_msgs/msg/TwistStamped", "as_sim/msg/EngineData"
 
