@@ -31,6 +31,19 @@ PYTEST = $(ENV) $(PY) -m pytest -q $(if $(filter 1,$(TEST_JOBS)),,-n $(TEST_JOBS
 
 .PHONY: setup build install demo test test-fast lint lock bench clean
 
+CONFIGURE = cmake -S src -B build -DPYTHON_EXECUTABLE=$(PY) -DCATKIN_DEVEL_PREFIX=$(ROOT)/devel \
+	-DCMAKE_INSTALL_PREFIX=$(ROOT)/install -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=OFF
+# What a configure reads: its command and the prefix path it searches, the
+# names of the source space's files (catkin finds the packages, their
+# scripts, messages and FMU sources there at configure time) and the
+# contents of its CMake and catkin inputs. Other changes (C, Python, msg
+# contents) are the build's own dependencies.
+CONFIGURED_BY = { echo '$(CONFIGURE)'; echo "$$CMAKE_PREFIX_PATH"; \
+	find src -type f -not -path '*/__pycache__/*' | LC_ALL=C sort; \
+	find src -type f \( -name CMakeLists.txt -o -name package.xml -o -name setup.py \
+	  -o -name '*.cmake' -o -name '*.in' -o -name '*.em' \) -not -path '*/__pycache__/*' \
+	  | LC_ALL=C sort | xargs sha256sum; }
+
 setup:
 	@bash scripts/setup.sh
 
@@ -39,11 +52,17 @@ build: setup
 	@# another source folder (the root, before) cannot be reused: start it anew
 	@grep -qs "^CMAKE_HOME_DIRECTORY:INTERNAL=$(ROOT)/src$$" build/CMakeCache.txt || rm -rf build
 	@mkdir -p build
-	@# configured every time: catkin finds the packages under src/ at configure time
-	@cmake -S src -B build -DPYTHON_EXECUTABLE=$(PY) -DCATKIN_DEVEL_PREFIX=$(ROOT)/devel \
-	       -DCMAKE_INSTALL_PREFIX=$(ROOT)/install \
-	       -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=OFF >build/configure.log 2>&1 || \
-	  { cat build/configure.log; exit 1; }
+	@# configured when what a configure reads changed (CONFIGURED_BY), another
+	@# configure (catkin_make's, CMake's own re-run) wrote the cache since
+	@# ours, or the devel space's set-up files are gone; 5 s saved otherwise
+	@want=$$($(CONFIGURED_BY) | sha256sum); \
+	if [ "$$(cat build/.configured 2>/dev/null)" != "$$want" ] || \
+	   [ build/CMakeCache.txt -nt build/.configured ] || [ ! -f devel/env.sh ] || \
+	   [ ! -f devel/setup.bash ]; then \
+	  rm -f build/.configured; \
+	  $(CONFIGURE) >build/configure.log 2>&1 || { cat build/configure.log; exit 1; }; \
+	  echo "$$want" >build/.configured; \
+	fi
 	@$(MAKE) --no-print-directory -C build -j$(JOBS) >build/build.log 2>&1 || { tail -50 build/build.log; exit 1; }
 	@echo "build: devel space in $(ROOT)/devel (source devel/setup.bash)"
 
@@ -56,11 +75,14 @@ install: build
 demo: build
 	@$(ENV) bash scripts/demo.sh $(DEMO_ARGS)
 
-# The whole suite, then ruff and mypy: both run whatever the other found,
-# and either failing fails the target.
+# The whole suite and, meanwhile, ruff and mypy (make lint, its report after
+# the tests'): both run whatever the other found, and either failing fails
+# the target.
 test: build
-	@status=0; $(PYTEST) $(TEST_PATHS) $(TEST_ARGS) || status=1; \
-	$(MAKE) --no-print-directory lint || status=1; exit $$status
+	@lint_log=$$(mktemp); trap 'rm -f "$$lint_log"' EXIT; \
+	$(MAKE) --no-print-directory lint >"$$lint_log" 2>&1 & lint=$$!; \
+	status=0; $(PYTEST) $(TEST_PATHS) $(TEST_ARGS) || status=1; \
+	wait $$lint || status=1; cat "$$lint_log"; exit $$status
 
 # The ROS-free tests alone: no roscore, no nodes, no catkin_make (tests/conftest.py marks the others).
 test-fast: build
