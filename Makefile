@@ -18,16 +18,23 @@ MYPY_PATHS ?= $(wildcard src/*/src) tests bench $(wildcard launch/*.py scripts/*
 # `make test TEST_ARGS="tests/path_filter -x"` runs that folder alone: the
 # whole tests/ only when TEST_ARGS names no test path of its own.
 TEST_PATHS = $(if $(filter tests%,$(TEST_ARGS)),,tests)
-# The tests run on as many pytest-xdist worker processes as the machine has
-# cores (each ROS test has a master of its own); TEST_JOBS=1 runs them in the
-# one pytest process. --dist loadgroup: a test goes to whichever worker is
-# free, but the tests of a module that share a fixture of the module go to
-# one worker together, which makes it once (tests/conftest.py groups them).
-TEST_JOBS ?= $(JOBS)
+# The tests run on pytest-xdist worker processes, twice as many as the
+# machine has cores: each ROS test has a master of its own, and the suite
+# waits about half of its time (real-time runs, patience and grace periods,
+# processes starting), so one worker per core leaves the cores half idle
+# (2 cores: 9 min with 2 workers, 6 with 3, 5.5 with 4). TEST_JOBS=1 runs
+# them in the one pytest process. --dist loadgroup: a test goes to whichever
+# worker is free, but the tests of a module that share a fixture of the
+# module go to one worker together, which makes it once (tests/conftest.py
+# groups them, and puts the slow and the ROS tests first).
+TEST_JOBS ?= $(shell echo $$(( 2 * $$(nproc 2>/dev/null || echo 1) )))
 ifneq ($(shell [ "$(TEST_JOBS)" -ge 1 ] 2>/dev/null && echo ok),ok)
-  $(error TEST_JOBS=$(TEST_JOBS) is not a number of test processes: give a whole number, 1 or more (default: JOBS))
+  $(error TEST_JOBS=$(TEST_JOBS) is not a number of test processes: give a whole number, 1 or more (default: twice the cores))
 endif
-PYTEST = $(ENV) $(PY) -m pytest -q $(if $(filter 1,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadgroup)
+# PYTHONDONTWRITEBYTECODE unset for the tests: pytest keeps the test modules
+# with their asserts rewritten (3 s of each worker's collection otherwise)
+PYTEST = env -u PYTHONDONTWRITEBYTECODE $(ENV) $(PY) -m pytest -q \
+	$(if $(filter 1,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadgroup)
 
 .PHONY: setup build install demo test test-fast lint lock bench clean
 

@@ -224,6 +224,12 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if ("ros_master" in fixtures or fixtures & ros_names
                 or _starts_ros(source) or _names_used(source) & ros_names):
             item.add_marker(pytest.mark.ros)
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        # longest first, as the workers take them: the slow tests, then those
+        # that start ROS (a launch takes seconds), then the rest, which fill
+        # the end (each worker sorts alike: their collections must be equal)
+        items.sort(key=lambda item: 0 if item.get_closest_marker("slow") else
+                   1 if item.get_closest_marker("ros") else 2)
 
 
 # ------------------------------------------------------------------ the check at run time
