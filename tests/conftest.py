@@ -205,9 +205,13 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     for item in items:
         # pytest-xdist (make test runs --dist loadgroup): the tests of a module
         # that share a module's fixture run on one worker, which makes it
-        # once; the others go one by one to whichever worker is free
+        # once; the others go one by one to whichever worker is free. Modules
+        # whose fixtures share work among them (test_devkit_launch's
+        # launched) name one group in XDIST_GROUP.
         if _shares_a_fixture(item):
-            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+            group = getattr(getattr(item, "module", None), "XDIST_GROUP",
+                            item.nodeid.split("::")[0])
+            item.add_marker(pytest.mark.xdist_group(group))
     helpers: dict[str, set[str]] = {}
     for item in items:
         if item.get_closest_marker("ros"):

@@ -23,7 +23,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from test_devkit_launch import launch
+from test_devkit_launch import XDIST_GROUP, launch, launched  # noqa: F401 (XDIST_GROUP: conftest)
 
 from devkit_analysis.bagio import read_bag
 
@@ -34,8 +34,11 @@ PEAKS = ("peak_current_left_A", "peak_current_right_A")
 
 @pytest.fixture(scope="module")
 def turn_bags(tmp_path_factory):
-    return {plant: [launch(tmp_path_factory.mktemp(f"{plant}{k}"), plant=plant, mass=250,
-                           profile="S_TURN") for k in range(RUNS)]
+    # the first run of each pipeline is launched()'s, which test_devkit_launch
+    # reads too (the engine_sim pipeline's); any further one is a launch of its own
+    return {plant: [launched(tmp_path_factory, plant=plant, mass=250, profile="S_TURN")] +
+            [launch(tmp_path_factory.mktemp(f"{plant}{k}"), plant=plant, mass=250,
+                    profile="S_TURN") for k in range(1, RUNS)]
             for plant in ("fmu", "sim")}
 
 
@@ -116,8 +119,8 @@ def feedback_bags(tmp_path_factory):
     filter gets the plant's measured motion through the system's connection
     at every plant step, under engine_sim_node over /measured_velocity at
     100 Hz."""
-    return {plant: [launch(tmp_path_factory.mktemp(f"feedback_{plant}"), plant=plant,
-                           path_filter="feedback", mass=250, profile="S_TURN")]
+    return {plant: [launched(tmp_path_factory, plant=plant, path_filter="feedback", mass=250,
+                             profile="S_TURN")]
             for plant in ("fmu", "sim")}
 
 

@@ -16,6 +16,24 @@ from conftest import ROOT
 from devkit_analysis.bagio import read_bag
 from rosharness import free_port
 
+# the modules whose fixtures share launched()'s runs: one pytest-xdist worker
+# runs their tests that use them (tests/conftest.py)
+XDIST_GROUP = "devkit launches"
+# devkit.launch's defaults of the arguments the tests give
+DEFAULTS = {"plant": "sim", "path_filter": "true", "real_time_factor": "0"}
+_launched: dict[tuple[tuple[str, str], ...], str] = {}
+
+
+def launched(tmp_path_factory, **args) -> str:
+    """launch()'s bag, made once per test process for the same arguments (with
+    devkit.launch's defaults filled in): in lockstep a launch records the same
+    bag at any speed and load (test_lockstep_runs), so the modules that read
+    one run of a pipeline read the same bag, and it is launched once."""
+    key = tuple(sorted({**DEFAULTS, **{k: str(v) for k, v in args.items()}}.items()))
+    if key not in _launched:
+        _launched[key] = launch(tmp_path_factory.mktemp("launched"), **args)
+    return _launched[key]
+
 
 def launch(tmp_path, folder: str = "bags", **args) -> str:
     port = free_port()
@@ -34,8 +52,8 @@ def launch(tmp_path, folder: str = "bags", **args) -> str:
 
 @pytest.fixture(scope="module")
 def turn_bags(tmp_path_factory):
-    return {f: launch(tmp_path_factory.mktemp(f"turn_{f}"), path_filter=f, mass=250,
-                      profile="S_TURN") for f in ("true", "false", "feedback")}
+    return {f: launched(tmp_path_factory, path_filter=f, mass=250, profile="S_TURN")
+            for f in ("true", "false", "feedback")}
 
 
 @pytest.mark.parametrize("path_filter", ["false", "true", "feedback"])

@@ -17,7 +17,7 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 from replay import RECORDED, bag_reports, messages, mil_reports, system_messages
-from test_devkit_launch import launch
+from test_devkit_launch import XDIST_GROUP, launch, launched  # noqa: F401 (XDIST_GROUP: conftest)
 
 pytestmark = pytest.mark.ros
 
@@ -47,11 +47,15 @@ def runs(tmp_path_factory) -> dict[tuple[str, str], list[str]]:
     for (plant, path_filter), variants in PIPELINES.items():
         bags[plant, path_filter] = []
         for factor, busy in variants:
-            out = tmp_path_factory.mktemp(f"{plant}_{path_filter}_{factor}")
-            with busy_cores() if busy else contextlib.nullcontext():
-                bags[plant, path_filter].append(
-                    launch(out, plant=plant, path_filter=path_filter, profile="S_TURN",
-                           mass=250, real_time_factor=factor))
+            args = {"plant": plant, "path_filter": path_filter, "profile": "S_TURN",
+                    "mass": 250, "real_time_factor": factor}
+            if busy:
+                with busy_cores():
+                    bags[plant, path_filter].append(
+                        launch(tmp_path_factory.mktemp(f"{plant}_{path_filter}_{factor}"),
+                               **args))
+            else:   # the quiet run: the one test_devkit_launch and test_devkit_fmu read too
+                bags[plant, path_filter].append(launched(tmp_path_factory, **args))
     return bags
 
 
