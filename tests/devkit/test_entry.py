@@ -43,3 +43,17 @@ def test_main_runs_with_pythons_own_handlers(module):
         run(name)
     seen = sys.modules[name].seen
     assert seen["int"] is signal.default_int_handler and seen["term"] is signal.SIG_DFL
+
+
+def test_a_library_error_made_of_a_ctrl_c_is_130_too(module):
+    # rospy.init_node turns a Ctrl-C into ROSInitException; it is a Ctrl-C all the same
+    name = module("entry_wrapped", "def main():\n    try:\n        raise KeyboardInterrupt\n"
+                  "    except KeyboardInterrupt:\n        raise RuntimeError('init failed')\n")
+    with pytest.raises(SystemExit) as done:
+        run(name)
+    assert done.value.code == 130
+
+
+def test_another_error_of_main_is_not_taken_for_a_ctrl_c(module):
+    with pytest.raises(ValueError, match="bad"):
+        run(module("entry_bad", "def main():\n    raise ValueError('bad')\n"))

@@ -71,7 +71,8 @@ def test_a_subscriber_ahead_of_its_publishers_report_is_a_wait_not_a_verdict():
     # the filter's report may come after the recorder's: more handled than reported sent
     waits = barrier(chain(record={"received": {"/velDes": 5, "/velDesFil": 6,
                                                "/engine_data": 4}})).waiting_for(T)
-    assert waits is not None and "the publishers of /velDesFil to report" in waits
+    assert waits is not None and ("/PathFilter to report what it sent on /velDesFil "
+                                  "(6 handled by /record, 5 reported sent") in waits
 
 
 def test_a_node_outside_the_run_publishing_on_its_chain_is_named():

@@ -698,7 +698,8 @@ class Fit:
 
 
 def _pm(relative: float) -> str:
-    return f"+-{100 * relative:.0f} %" if relative < 100 else "more than +-10000 %"
+    # one decimal: a width just over the limit must not read as the limit itself
+    return f"+-{100 * relative:.1f} %" if relative < 100 else "more than +-10000 %"
 
 
 def _shown(values: Mapping[str, float]) -> str:

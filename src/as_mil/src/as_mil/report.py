@@ -129,7 +129,8 @@ def write_report(path: str, result: FitResult, runs: Sequence[MeasuredRun],
         f"start, {result.cost:.4g} calibrated.",
         "",
         f"A parameter is *determined* when its replays change with it and its 95 % interval "
-        f"lies within +-{100 * MAX_HALF_WIDTH:g} % of its value (the covariance of the fit "
+        f"lies within +-{100 * MAX_HALF_WIDTH:g} % of its value (for I_0, which may well be "
+        f"0: of a tenth of the RMS measured current) (the covariance of the fit "
         f"from its Jacobian, inflated {result.inflation:.3g}x for the residuals' correlation "
         "from sample to sample). One that is not is left at its start value and named here; "
         "it gets no number.",

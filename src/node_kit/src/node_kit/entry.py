@@ -48,4 +48,24 @@ def run(module: str, function: str = "main") -> NoReturn:
         status = main()
     except KeyboardInterrupt:
         status = EXIT_INTERRUPTED
+    except Exception as error:
+        if not _interrupted(error):
+            raise
+        # a Ctrl-C that a library turned into its own error (rospy.init_node
+        # raises ROSInitException from the KeyboardInterrupt): a Ctrl-C all the same
+        status = EXIT_INTERRUPTED
+    # ending now: a second Ctrl-C must not print a traceback from the way out
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     sys.exit(status)
+
+
+def _interrupted(error: BaseException) -> bool:
+    """Whether `error` came from a KeyboardInterrupt (its cause or context)."""
+    seen: set[int] = set()
+    cause: BaseException | None = error
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return True
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return False

@@ -210,8 +210,12 @@ class Barrier:
                     waits.append(f"{name} to handle {topic} ({handled} of "
                                  f"{_plural(due, 'message')} so far)")
                 elif handled > sent:
-                    waits.append(f"the publishers of {topic} to report what {name} handled "
-                                 f"({handled} handled, {sent} reported sent: does a node "
+                    # a publisher sends before it reports: named, it is the one stalled
+                    publishers = [n for n, p in self.reports.items() if topic in p.sent]
+                    who = (", ".join(publishers) if publishers
+                           else f"the publishers of {topic}")
+                    waits.append(f"{who} to report what it sent on {topic} ({handled} "
+                                 f"handled by {name}, {sent} reported sent: does a node "
                                  "outside the run publish on it?)")
         self.check_foreign()
         return "; ".join(waits) or None
