@@ -5,6 +5,4 @@ catkin_python_setup()
 add_message_files(FILES LockstepReport.msg)
 generate_messages()
 catkin_package(CATKIN_DEPENDS message_runtime)
-# `source devel/setup.bash` puts the workspace's Python first on PATH
-catkin_add_env_hooks(10.workspace_python SHELLS sh DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/env-hooks")
 catkin_install_python(PROGRAMS nodes/lockstep_record DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
