@@ -8,8 +8,9 @@ It also marks the tests that need ROS processes, so that `make test-fast`
   it uses) starts ROS processes: roscore, rosrun, roslaunch, rostest,
   rosbag, or rosharness's ``Node``/``RosMaster``. A test may also say
   ``@pytest.mark.ros`` itself.
-- ``slow``: said by the test itself (``@pytest.mark.slow``), for tests of a
-  minute or more such as a whole catkin_make and install.
+- ``slow``: said by the test itself (``@pytest.mark.slow``), for tests of
+  many seconds of processes: a whole catkin_make and install, a study's
+  worker pools and Dask clusters killed or lost on purpose.
 
 What the marks say is also checked while the tests run: a test that is not
 marked ``ros`` and starts a ROS master or node (a roscore, a roslaunch that
@@ -107,7 +108,8 @@ def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
         "markers", "ros: needs a roscore or starts ROS processes (set by tests/conftest.py)")
     config.addinivalue_line(
-        "markers", "slow: a minute or more (a whole catkin_make); left out by make test-fast")
+        "markers", "slow: many seconds of processes (a whole catkin_make; worker pools and Dask "
+        "clusters killed or lost on purpose); left out by make test-fast")
     config.addinivalue_line(
         "markers", "plots(how): 'unrendered' (matplotlib draws no pixels) or 'rendered' "
                    "(see tests/conftest.py's _plots)")

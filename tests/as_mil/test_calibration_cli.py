@@ -141,6 +141,7 @@ def test_a_dask_address_that_is_no_address_is_a_usage_error(bags, tmp_path, caps
     assert status == 2 and "expected a scheduler address" in err
 
 
+@pytest.mark.slow  # worker processes or a Dask cluster, killed or lost on purpose
 def test_the_replays_run_on_a_dask_scheduler_with_the_same_result(bags, tmp_path, capsys):
     argv = (bags["good"], bags["other"], "--fit", "K_p", "--fit", "k_t")
     assert calibrate(capsys, *argv, "--out", str(tmp_path / "local"))[0] == 0

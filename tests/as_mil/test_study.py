@@ -143,6 +143,7 @@ def test_a_broken_middle_line_is_named_and_its_run_done_again(tmp_path, capsys):
     assert len(table) == 6 and all(r["status"] == "ok" for r in table)
 
 
+@pytest.mark.slow  # worker processes or a Dask cluster, killed or lost on purpose
 def test_kill_9_mid_study_leaves_a_readable_table_and_the_same_command_resumes(tmp_path):
     argv = study_cmd(tmp_path, *KILLED)
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -227,6 +228,7 @@ def _grandchildren(pid: int) -> list[int]:
     return [p.pid for p in me.children(recursive=True) if p.ppid() != pid]
 
 
+@pytest.mark.slow  # worker processes or a Dask cluster, killed or lost on purpose
 def test_a_local_worker_killed_mid_study_costs_no_run(tmp_path):
     def kill(pid):  # workers are forked by the forkserver, a child of the study
         workers = wait_for(lambda: _grandchildren(pid), 10.0, what="the worker processes")
@@ -252,6 +254,7 @@ class _ThreadPool(executors.LocalPool):
         self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
 
 
+@pytest.mark.slow  # worker processes or a Dask cluster, killed or lost on purpose
 def test_a_run_that_kills_its_worker_each_time_fails_alone_and_the_rest_finish(
         tmp_path, monkeypatch, capsys):
     from concurrent.futures.process import BrokenProcessPool
@@ -322,6 +325,7 @@ def cluster():
         yield c
 
 
+@pytest.mark.slow  # worker processes or a Dask cluster, killed or lost on purpose
 def test_a_study_on_a_dask_cluster_gives_the_local_studys_rows(cluster, small, tmp_path):
     done = subprocess.run(study_cmd(tmp_path, *SMALL, "--dask", cluster.address),
                           capture_output=True, text=True, timeout=300)
@@ -335,6 +339,7 @@ def test_a_study_on_a_dask_cluster_gives_the_local_studys_rows(cluster, small, t
     assert "Register worker" in cluster.log("scheduler")
 
 
+@pytest.mark.slow  # worker processes or a Dask cluster, killed or lost on purpose
 def test_a_dask_worker_killed_mid_study_costs_no_run(cluster, tmp_path):
     status, err = kill_mid_study(study_cmd(tmp_path, *KILLED, "--dask", cluster.address),
                                  tmp_path, 8, lambda pid: cluster.kill_worker(0))
@@ -343,6 +348,7 @@ def test_a_dask_worker_killed_mid_study_costs_no_run(cluster, tmp_path):
     assert len(table) == 36 and all(r["status"] == "ok" for r in table)
 
 
+@pytest.mark.slow  # worker processes or a Dask cluster, killed or lost on purpose
 def test_runs_whose_dask_worker_dies_are_reported_failed_and_the_rest_kept(tmp_path):
     # a scheduler that gives a task no second worker: a death fails its runs
     with DaskCluster(workers=2, DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="0") as c:
@@ -375,6 +381,7 @@ def test_a_dask_worker_that_cannot_import_the_workspace_is_named_with_the_fix(tm
     assert not (tmp_path / "s" / "study.csv").exists()
 
 
+@pytest.mark.slow  # worker processes or a Dask cluster, killed or lost on purpose
 def test_an_unreachable_scheduler_is_a_clear_error_and_no_table(tmp_path):
     port = free_port()          # nobody listens there
     done = subprocess.run(study_cmd(tmp_path / "s", "--mass", "150", "--seed", "1", "--dask",
@@ -387,6 +394,7 @@ def test_an_unreachable_scheduler_is_a_clear_error_and_no_table(tmp_path):
     assert not (tmp_path / "s" / "study.csv").exists()
 
 
+@pytest.mark.slow  # worker processes or a Dask cluster, killed or lost on purpose
 def test_a_peer_that_accepts_and_never_answers_is_no_hang(tmp_path):
     import socket
     with socket.socket() as silent:
@@ -401,6 +409,7 @@ def test_a_peer_that_accepts_and_never_answers_is_no_hang(tmp_path):
                            "within 7 s: is it a Dask scheduler?\n")
 
 
+@pytest.mark.slow  # worker processes or a Dask cluster, killed or lost on purpose
 def test_a_scheduler_lost_mid_study_ends_it_keeping_the_finished_runs(cluster, tmp_path):
     def kill(pid):
         os.killpg(cluster.scheduler.pid, signal.SIGKILL)
