@@ -185,3 +185,20 @@ def test_catch_up_steps_in_chunks_within_its_budget_and_reports_the_lag():
         assert keep.advance(at(0.05)) is True   # 40 -> 50 steps: one chunk, reached
         assert keep.lag == 0.0
         assert a.get_simulation_time() == at(0.050)
+
+
+def test_catch_up_behind_the_model_waits_for_ros_time_and_says_so_once_a_period():
+    # a clock set back by less than a restart's second: nothing to step, no error
+    reports: list[str] = []
+    with FMIAdapter(DELAY[2], 0.001) as a:
+        a.exit_initialization_mode(T0)
+        keep = CatchUp(a, 0.15, report=reports.append, report_period=1.0,
+                       clock=FakeClock(0.1), restart=lambda ns: a)
+        assert keep.advance(at(0.5)) is True
+        assert keep.advance(at(0.2)) is False          # 0.3 s back: waits
+        assert a.get_simulation_time() == at(0.5)
+        assert len(reports) == 1 and "is 0.300 s behind the model, which cannot step back: " \
+            "it waits until ROS time is there again" in reports[0]
+        assert keep.advance(at(0.3)) is False and len(reports) == 1  # throttled
+        assert keep.advance(at(0.5004)) is True        # within half a step: there
+        assert keep.advance(at(0.6)) is True and a.get_simulation_time() == at(0.6)

@@ -78,6 +78,20 @@ class CatchUp:
         if self.restart is not None:
             self._restart_if_set_back(_ns(target))
         adapter = self.adapter
+        ahead_ns = _ns(adapter.get_simulation_time()) - _ns(target)
+        if ahead_ns > adapter.get_step_size().to_nsec() // 2:
+            # ROS time set back by less than a restart's CLOCK_RESET_NS (or with no
+            # restart): the model cannot step back, so it waits for ROS time
+            now = self._clock()
+            if self.report and (self._last_report is None
+                                or now - self._last_report >= self._report_period):
+                self._last_report = now
+                self.report(f"ROS time {_ns(target) / 1e9:.3f} s is {ahead_ns / 1e9:.3f} s "
+                            "behind the model, which cannot step back: it waits until ROS "
+                            "time is there again (a clock set back by more than "
+                            f"{CLOCK_RESET_NS / 1e9:g} s restarts it)")
+            self.lag = 0.0
+            return False
         start = self._clock()
         deadline = start + self.budget
         sim_start = adapter.get_fmu_time()
