@@ -75,21 +75,18 @@ class CatchUp:
             what do_steps_until raises (AdapterStateError once the adapter is
             closed), and what `restart` raises.
         """
+        target_ns = _ns(target)
         if self.restart is not None:
-            self._restart_if_set_back(_ns(target))
+            self._restart_if_set_back(target_ns)
         adapter = self.adapter
-        ahead_ns = _ns(adapter.get_simulation_time()) - _ns(target)
+        ahead_ns = _ns(adapter.get_simulation_time()) - target_ns
         if ahead_ns > adapter.get_step_size().to_nsec() // 2:
             # ROS time set back by less than a restart's CLOCK_RESET_NS (or with no
             # restart): the model cannot step back, so it waits for ROS time
-            now = self._clock()
-            if self.report and (self._last_report is None
-                                or now - self._last_report >= self._report_period):
-                self._last_report = now
-                self.report(f"ROS time {_ns(target) / 1e9:.3f} s is {ahead_ns / 1e9:.3f} s "
-                            "behind the model, which cannot step back: it waits until ROS "
-                            "time is there again (a clock set back by more than "
-                            f"{CLOCK_RESET_NS / 1e9:g} s restarts it)")
+            self._say(self._clock(), lambda: (
+                f"ROS time {target_ns / 1e9:.3f} s is {ahead_ns / 1e9:.3f} s behind the "
+                "model, which cannot step back: it waits until ROS time is there again (a "
+                f"clock set back by more than {CLOCK_RESET_NS / 1e9:g} s restarts it)"))
             self.lag = 0.0
             return False
         start = self._clock()
@@ -105,17 +102,25 @@ class CatchUp:
         stepped = adapter.get_fmu_time() - sim_start
         target_s = target.to_sec() if hasattr(target, "to_sec") else float(target)
         self.lag = target_s - adapter.get_simulation_time().to_sec()
-        if self.report and (self._last_report is None
-                             or now - self._last_report >= self._report_period):
-            self._last_report = now
-            wall = now - start
+        wall = now - start
+
+        def falling_behind() -> str:
             rate = stepped / wall if wall > 0 else float("inf")
             step = adapter.get_step_size().to_sec()
-            self.report(f"falling behind real time: the FMU is {self.lag:.3f} s behind ROS "
-                         f"time; it steps at {rate:.3g} s of FMU time per s of wall time "
-                         f"({stepped / step:.0f} steps of {step:g} s in {wall:.3g} s); "
-                         "a larger ~step_size keeps up")
+            return (f"falling behind real time: the FMU is {self.lag:.3f} s behind ROS time; "
+                    f"it steps at {rate:.3g} s of FMU time per s of wall time "
+                    f"({stepped / step:.0f} steps of {step:g} s in {wall:.3g} s); "
+                    "a larger ~step_size keeps up")
+        self._say(now, falling_behind)
         return False
+
+    def _say(self, now: float, message: Callable[[], str]) -> None:
+        """Report `message()` unless one was reported within the report period
+        (made only when said: the figures cost a little)."""
+        if self.report and (self._last_report is None
+                            or now - self._last_report >= self._report_period):
+            self._last_report = now
+            self.report(message())
 
     def _restart_if_set_back(self, target_ns: int) -> None:
         model_ns = _ns(self.adapter.get_simulation_time())
